@@ -1,0 +1,28 @@
+"""drake-ff summary: build the plants and print the model and the motors."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "summary",
+        help="build the PUMA560 plants and print a summary of model and motors",
+        description=__doc__,
+        epilog="example:\n  drake-ff summary --motor-file my_motors.yaml",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--motor-file", default=None, help="motor YAML (default: shipped)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from drake_ff.motors import load_motors
+    from drake_ff.robot import make_plant, summary_text
+
+    motors = load_motors(args.motor_file)
+    for kind in ("actuated", "rotors_only", "bare"):
+        make_plant(motors, kind=kind)
+    print(summary_text(motors))
+    return 0

@@ -1,0 +1,558 @@
+"""Gain design by the paper's procedure: numpy only, no Drake.
+
+Per joint the DC motor with its load is the 3rd-order model of the paper's eq.
+(31), state ``x = [theta, theta', theta'']`` (joint side, SI units)::
+
+    A = [[0, 1, 0], [0, 0, 1], [0, -a1, -a2]],   B = [0, 0, b]^T
+    a1 = (R Bm + Km Kb) / (Jm L),  a2 = R/L + Bm/Jm,  b = Km / (|G| Jm L)
+
+(eq. 31 of the paper prints B as a 2-row matrix; it is ``[0, 0, b]^T``).
+
+Inner loop (eq. 3): ``u = -K x + k0 v`` with characteristic polynomial
+``s^3 + (a2 + b K3) s^2 + (a1 + b K2) s + b K1``; unit DC gain from ``v`` to
+``theta`` needs ``k0 = K1``.
+
+Outer loop (eqs. 12-23): with the disturbance model
+``beta(s) = s^p - b1 s^(p-1) - ... - bp`` (eq. 14) and ``s = -mu Z``, the
+closed-loop characteristic polynomial of ``Lambda - psi mu`` is::
+
+    P(s) = beta(s) [D_in(s) + g mu_z(s)] + g mu_y(s),    g = b k0
+
+where ``D_in`` is the inner polynomial, ``mu_z(s) = mu_z1 + mu_z2 s + mu_z3 s^2``
+(the three gains on ``z``) and ``mu_y(s) = mu_y1 + mu_y2 s + ...`` (the ``p``
+gains on ``y'`` and its derivatives). Dividing the requested ``P`` by ``beta``
+therefore gives the gains exactly: the remainder is ``g mu_y`` and the quotient
+is ``D_in + g mu_z``. No matrix inversion and no iterative pole placement is
+involved, repeated poles are fine, and every design is verified afterwards by
+the characteristic polynomials of the actual matrices.
+
+Order of ``mu`` (here, in the JSON and on the command line): the ``p``
+coefficients on ``y', y'', ...`` (the tracking error and its derivatives) first,
+then the three on ``z``. For ``p = 1`` that is the paper's Table 2 order
+``[mu_1, mu_2, mu_3, mu_4]``.
+
+A consequence (DESIGN.md, "a property of the design"): the total feedback on
+the tracking error, ``K + k0 mu_z`` on the state and ``k0 mu_y`` on the
+integrals, depends on the quotient and remainder of ``P`` alone, so the
+nominal closed loop has exactly the outer poles, and the inner poles only
+choose how the same controller is split into K and mu.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drake_ff.errors import DesignError
+from drake_ff.motors import MotorParameters, MotorSet
+
+#: Relative tolerance of the characteristic-polynomial verification.
+VERIFY_RTOL = 1e-9
+
+
+@dataclass(frozen=True)
+class MotorModel:
+    """The linear 3rd-order motor model of one joint (paper eq. 31)."""
+
+    a1: float  # [1/s^2]
+    a2: float  # [1/s]
+    b: float  # [rad/(V s^3)]
+
+    @classmethod
+    def from_parameters(cls, m: MotorParameters) -> MotorModel:
+        jm, bm, r, ll = m.rotor_inertia, m.viscous_friction, m.resistance, m.inductance
+        km, kb, g = m.torque_constant, m.back_emf_constant, m.gear_ratio
+        return cls(
+            a1=(r * bm + km * kb) / (jm * ll),
+            a2=r / ll + bm / jm,
+            b=km / (g * jm * ll),
+        )
+
+    @property
+    def A(self) -> np.ndarray:
+        return np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, -self.a1, -self.a2]])
+
+    @property
+    def B(self) -> np.ndarray:
+        return np.array([[0.0], [0.0], [self.b]])
+
+
+def check_poles(poles, count: int, what: str) -> np.ndarray:
+    """Validates a requested pole set and returns it as a complex array.
+
+    Allowed: exactly ``count`` finite poles, each with a strictly negative real
+    part, complex poles in conjugate pairs (repeated poles are fine).
+
+    Raises:
+        DesignError: naming the set, the offending value and what is allowed.
+    """
+    try:
+        p = np.asarray(poles, dtype=complex).reshape(-1)
+    except (TypeError, ValueError):
+        raise DesignError(f"{what}: {poles!r} is not a list of numbers") from None
+    if p.size != count:
+        raise DesignError(
+            f"{what}: {p.size} poles given ({_fmt(p)}); allowed: exactly {count}"
+        )
+    if not np.all(np.isfinite(p)):
+        raise DesignError(f"{what}: poles {_fmt(p)} are not all finite")
+    for z in p:
+        if not z.real < 0.0:
+            raise DesignError(
+                f"{what}: pole {_fmt([z])} is not in the open left half-plane; "
+                "allowed: real part < 0"
+            )
+    scale = max(1.0, float(np.max(np.abs(p))))
+    remaining = list(p)
+    while remaining:
+        z = remaining.pop(0)
+        if abs(z.imag) <= 1e-12 * scale:
+            continue
+        j = int(np.argmin([abs(w - np.conj(z)) for w in remaining])) if remaining else -1
+        if j < 0 or abs(remaining[j] - np.conj(z)) > 1e-9 * scale:
+            raise DesignError(
+                f"{what}: complex pole {_fmt([z])} has no conjugate partner; "
+                "allowed: complex poles in conjugate pairs"
+            )
+        remaining.pop(j)
+    return p
+
+
+def _fmt(poles) -> str:
+    parts = []
+    for z in np.asarray(poles, dtype=complex).reshape(-1):
+        parts.append(f"{z.real:g}" if z.imag == 0 else f"{z.real:g}{z.imag:+g}j")
+    return "[" + ", ".join(parts) + "]"
+
+
+def real_poly(poles) -> np.ndarray:
+    """Monic characteristic polynomial (highest power first) of a pole set."""
+    return np.real(np.poly(np.asarray(poles, dtype=complex)))
+
+
+def scaled_mismatch(coeffs, reference) -> float:
+    """Relative mismatch of two monic polynomials of the same degree.
+
+    The variable is scaled by ``w = |c_n|^(1/n)`` of the reference (the
+    geometric mean of its root magnitudes) so that every coefficient is of
+    order one, then the largest coefficient difference is divided by the
+    largest reference coefficient. This is the "relative" of the 1e-9
+    verification: unscaled coefficients span many decades (1 to 1e9).
+    """
+    c = np.asarray(coeffs, dtype=float)
+    r = np.asarray(reference, dtype=float)
+    n = r.size - 1
+    w = abs(r[-1]) ** (1.0 / n) if r[-1] != 0 else 1.0
+    powers = w ** -np.arange(n + 1)
+    cs, rs = c * powers, r * powers
+    return float(np.max(np.abs(cs - rs)) / np.max(np.abs(rs)))
+
+
+def charpoly(M) -> np.ndarray:
+    """Characteristic polynomial of a square matrix, computed after balancing.
+
+    The state of the outer loop mixes an integral of radians with radians per
+    second squared, so its matrices are badly scaled; a diagonal similarity
+    (powers of the typical pole magnitude) makes the eigenvalue computation
+    behind ``np.poly`` accurate without changing the polynomial.
+    """
+    M = np.asarray(M, dtype=float)
+    n = M.shape[0]
+    w = max(1.0, float(np.max(np.abs(np.linalg.eigvals(M)))))
+    T = np.diag(w ** -np.arange(n, dtype=float))
+    Tinv = np.diag(w ** np.arange(n, dtype=float))
+    return np.real(np.poly(T @ M @ Tinv))
+
+
+def augmented_pair(model: MotorModel, K, k0: float, b_coeffs) -> tuple:
+    """The outer-loop pair (Lambda, psi) of eqs. (17)-(22).
+
+    ``Z = [y', y'', ..., y'^(p-1), z]`` with ``z`` the 3-vector of eq. (12).
+    """
+    p = len(b_coeffs)
+    Acl = model.A - model.B @ np.atleast_2d(np.asarray(K, dtype=float))
+    n = p + 3
+    Lam = np.zeros((n, n))
+    for i in range(p - 1):
+        Lam[i, i + 1] = 1.0
+    # Row p-1: y'^(p) = sum_j b_j y'^(p-j) + c z   (eq. 16).
+    for j, bj in enumerate(b_coeffs, start=1):
+        Lam[p - 1, p - j] = bj
+    Lam[p - 1, p] = 1.0
+    Lam[p:, p:] = Acl
+    psi = np.zeros((n, 1))
+    psi[p:, :] = model.B * k0
+    return Lam, psi
+
+
+def is_controllable(Lam, psi, rtol: float = 1e-10) -> bool:
+    """PBH test: rank [s I - Lambda, psi] = n at every eigenvalue of Lambda.
+
+    The rank is judged on the scaled matrix (see :func:`charpoly`), relative to
+    its largest singular value.
+    """
+    n = Lam.shape[0]
+    w = max(1.0, float(np.max(np.abs(np.linalg.eigvals(Lam)))))
+    T = np.diag(w ** -np.arange(n, dtype=float))
+    Tinv = np.diag(w ** np.arange(n, dtype=float))
+    Ls, ps = T @ Lam @ Tinv, T @ psi
+    for lam in np.linalg.eigvals(Ls):
+        M = np.hstack([lam * np.eye(n) - Ls, ps])
+        sv = np.linalg.svd(M, compute_uv=False)
+        if sv[-1] <= rtol * max(sv[0], 1.0):
+            return False
+    return True
+
+
+@dataclass
+class JointDesign:
+    """The verified gains of one joint.
+
+    ``K`` [V/rad, V s/rad, V s^2/rad], ``k0`` [-], ``mu`` in the order of the
+    module docstring, ``b_coeffs`` the disturbance model ``[b1, ..., bp]``.
+    """
+
+    name: str
+    motor: MotorParameters
+    model: MotorModel
+    K: np.ndarray
+    k0: float
+    mu: np.ndarray
+    p: int
+    b_coeffs: np.ndarray
+    inner_poles: np.ndarray
+    outer_poles: np.ndarray
+    inner_mismatch: float = 0.0
+    outer_mismatch: float = 0.0
+
+    @property
+    def mu_y(self) -> np.ndarray:
+        """The p gains on the tracking error and its derivatives."""
+        return self.mu[: self.p]
+
+    @property
+    def mu_z(self) -> np.ndarray:
+        """The three gains on z (error state for p = 1, b1 = 0)."""
+        return self.mu[self.p :]
+
+    @property
+    def inner_coeffs(self) -> np.ndarray:
+        """[alpha2, alpha1, alpha0] of s^3 + alpha2 s^2 + alpha1 s + alpha0."""
+        m = self.model
+        K1, K2, K3 = self.K
+        return np.array([m.a2 + m.b * K3, m.a1 + m.b * K2, m.b * K1])
+
+    @property
+    def total_state_gain(self) -> np.ndarray:
+        """K + k0 mu_z: the whole controller's gain on x - x_d [V per unit]."""
+        return self.K + self.k0 * self.mu_z
+
+    def matrices(self):
+        """(Lambda, psi) of this design."""
+        return augmented_pair(self.model, self.K, self.k0, self.b_coeffs)
+
+
+def design_joint(
+    motor: MotorParameters,
+    *,
+    outer_poles,
+    inner_poles,
+    p: int = 1,
+    b_coeffs=None,
+) -> JointDesign:
+    """Designs and verifies one joint's K, k0 and mu.
+
+    Args:
+        motor: the joint's motor parameters (SI, |G|).
+        outer_poles: the p + 3 poles of Lambda - psi mu [1/s].
+        inner_poles: the 3 poles of A - B K [1/s].
+        p: order of the disturbance model, 1 or 2.
+        b_coeffs: [b1, ..., bp] of eq. (14); default zeros (a constant
+            disturbance for p = 1, a ramp for p = 2).
+
+    Raises:
+        DesignError: bad pole sets, an uncontrollable pair, or a design whose
+            characteristic polynomials miss the request by more than 1e-9.
+    """
+    name = motor.name
+    if p not in (1, 2):
+        raise DesignError(f"joint '{name}': p = {p!r}; allowed: 1 or 2")
+    b_coeffs = np.zeros(p) if b_coeffs is None else np.asarray(b_coeffs, dtype=float)
+    if b_coeffs.shape != (p,) or not np.all(np.isfinite(b_coeffs)):
+        raise DesignError(
+            f"joint '{name}': b_coeffs = {b_coeffs.tolist()}; allowed: {p} finite "
+            f"number(s), one per order of the disturbance model (p = {p})"
+        )
+    inner = check_poles(inner_poles, 3, f"joint '{name}': inner_poles")
+    outer = check_poles(outer_poles, p + 3, f"joint '{name}': outer_poles")
+    model = MotorModel.from_parameters(motor)
+
+    alpha = real_poly(inner)  # [1, alpha2, alpha1, alpha0]
+    K = np.array(
+        [alpha[3] / model.b, (alpha[2] - model.a1) / model.b, (alpha[1] - model.a2) / model.b]
+    )
+    k0 = float(K[0])
+    g = model.b * k0
+
+    Lam, psi = augmented_pair(model, K, k0, b_coeffs)
+    if not is_controllable(Lam, psi):
+        raise DesignError(
+            f"joint '{name}': the pair (Lambda, psi) is not controllable "
+            f"(b k0 = {g:g}); the inner loop must have no pole at 0 so that "
+            "k0 = K1 is not 0"
+        )
+
+    P = real_poly(outer)
+    beta = np.concatenate([[1.0], -b_coeffs])
+    quotient, remainder = np.polydiv(P, beta)
+    # remainder = g mu_y(s); quotient = D_in(s) + g mu_z(s), both highest power first.
+    rem = np.zeros(p)
+    rem[p - remainder.size :] = remainder if remainder.size <= p else remainder[-p:]
+    mu_y = rem[::-1] / g
+    mu_z = (quotient[::-1][:3] - alpha[::-1][:3]) / g
+    mu = np.concatenate([mu_y, mu_z])
+
+    result = JointDesign(
+        name=name,
+        motor=motor,
+        model=model,
+        K=K,
+        k0=k0,
+        mu=mu,
+        p=p,
+        b_coeffs=b_coeffs,
+        inner_poles=inner,
+        outer_poles=outer,
+    )
+    verify_joint(result)
+    return result
+
+
+def outer_closed_loop(d: JointDesign) -> np.ndarray:
+    """Lambda - psi mu."""
+    Lam, psi = d.matrices()
+    return Lam - psi @ d.mu.reshape(1, -1)
+
+
+def verify_joint(d: JointDesign, rtol: float = VERIFY_RTOL) -> None:
+    """Checks both loops' characteristic polynomials; sets the mismatches.
+
+    Raises:
+        DesignError: when either polynomial misses its request by more than
+            ``rtol`` (see :func:`scaled_mismatch`).
+    """
+    inner_cl = d.model.A - d.model.B @ d.K.reshape(1, 3)
+    d.inner_mismatch = scaled_mismatch(charpoly(inner_cl), real_poly(d.inner_poles))
+    d.outer_mismatch = scaled_mismatch(
+        charpoly(outer_closed_loop(d)), real_poly(d.outer_poles)
+    )
+    for what, err in (("inner", d.inner_mismatch), ("outer", d.outer_mismatch)):
+        if not err <= rtol:
+            raise DesignError(
+                f"joint '{d.name}': the {what} closed-loop characteristic polynomial "
+                f"misses the requested poles by {err:.3g} (relative); allowed: "
+                f"<= {rtol:g}. The pole set may be too badly conditioned."
+            )
+
+
+def gains_from_table(
+    motor: MotorParameters, K, mu, *, p: int = 1, b_coeffs=None
+) -> JointDesign:
+    """A JointDesign from given gains (e.g. the paper's Tables 1-2), k0 = K1.
+
+    The poles are the ones the gains imply under ``motor``; they are not
+    checked for stability here (see :func:`is_stable`).
+    """
+    model = MotorModel.from_parameters(motor)
+    K = np.asarray(K, dtype=float).reshape(3)
+    mu = np.asarray(mu, dtype=float).reshape(p + 3)
+    b_coeffs = np.zeros(p) if b_coeffs is None else np.asarray(b_coeffs, dtype=float)
+    k0 = float(K[0])
+    d = JointDesign(
+        name=motor.name,
+        motor=motor,
+        model=model,
+        K=K,
+        k0=k0,
+        mu=mu,
+        p=p,
+        b_coeffs=b_coeffs,
+        inner_poles=np.linalg.eigvals(model.A - model.B @ K.reshape(1, 3)),
+        outer_poles=np.array([]),
+    )
+    d.outer_poles = np.linalg.eigvals(outer_closed_loop(d))
+    return d
+
+
+def is_stable(poles) -> bool:
+    """True when every pole has a strictly negative real part."""
+    return bool(np.all(np.real(poles) < 0.0))
+
+
+# --- The default design -------------------------------------------------------
+
+
+@dataclass
+class PoleChoice:
+    """A joint's requested poles [1/s] and the reason for them."""
+
+    outer: list
+    inner: list
+    reason: str = ""
+
+
+def default_poles(motor: MotorParameters, p: int = 1) -> PoleChoice:
+    """The default pole choice of one joint; see DEFAULT_POLE_RULE."""
+    w = DEFAULT_OUTER_BANDWIDTH[motor.name]
+    outer = [-w * k for k in _OUTER_PATTERN[p]]
+    inner = inner_poles_for(outer)
+    return PoleChoice(outer=outer, inner=inner, reason=DEFAULT_REASONS[motor.name])
+
+
+def inner_poles_for(outer) -> list:
+    """Inner poles that split the controller into K and mu well conditioned.
+
+    Three real poles at half the geometric-mean magnitude of the outer poles
+    (the paper's rule: outer poles to the left of the inner ones), spread by a
+    factor 0.8-1.25 so that none is repeated.
+    """
+    w = float(np.exp(np.mean(np.log(np.abs(np.asarray(outer, dtype=complex))))))
+    return [-0.5 * w * k for k in (0.8, 1.0, 1.25)]
+
+
+# The default outer poles: p + 3 real poles, all at -w per joint. A repeated real
+# pole gives the error dynamics no overshoot and the widest margin against the
+# arm's inertia, which the design treats as a disturbance: with the nominal
+# gains the loop must stay stable when the arm's inertia adds to the rotor's.
+_OUTER_PATTERN = {1: (1.0, 1.0, 1.0, 1.0), 2: (1.0, 1.0, 1.0, 1.0, 1.0)}
+
+#: Default outer bandwidth w [rad/s] per joint (outer poles at -w).
+DEFAULT_OUTER_BANDWIDTH = {
+    "joint1": 200.0,
+    "joint2": 200.0,
+    "joint3": 200.0,
+    "joint4": 150.0,
+    "joint5": 150.0,
+    "joint6": 150.0,
+}
+
+#: Why each joint's default bandwidth is what it is.
+DEFAULT_REASONS = {
+    "joint1": "the arm adds up to 4.1x the rotor's reflected inertia (3.18 vs "
+    "0.78 kg m^2) on the paper trajectory; four real poles must be faster than "
+    "about 150 rad/s for the nominal gains to stay stable with it: 200 for margin",
+    "joint2": "largest load (gravity about 37 N m at q = 0, 49 N m peak): fast "
+    "poles keep the error from its variation small; arm inertia up to 0.9x rotor",
+    "joint3": "load up to 10 N m and arm inertia up to 0.6x rotor; same motor and "
+    "bandwidth as joints 1-2",
+    "joint4": "wrist: load below 0.02 N m, error comes from the start transient "
+    "(theta_d'' jumps to a w^2): 150 rad/s keeps it below 1e-4 rad",
+    "joint5": "wrist, as joint 4",
+    "joint6": "wrist, as joint 4",
+}
+
+
+@dataclass
+class Design:
+    """The verified design of all joints."""
+
+    joints: list[JointDesign] = field(default_factory=list)
+
+    @property
+    def p(self) -> int:
+        return self.joints[0].p
+
+    def __iter__(self):
+        return iter(self.joints)
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+    def __getitem__(self, i) -> JointDesign:
+        return self.joints[i]
+
+    def to_json(self) -> dict:
+        """The design as JSON-ready data (see the module docstring for mu)."""
+        return {
+            "mu_order": "coefficients on y' and its derivatives (p of them), "
+            "then the three on z",
+            "joints": [joint_to_json(d) for d in self.joints],
+        }
+
+
+def _pairs(poles) -> list:
+    return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(poles, complex)]
+
+
+def joint_to_json(d: JointDesign) -> dict:
+    m = d.motor
+    return {
+        "name": d.name,
+        "motor": {
+            "R": m.resistance,
+            "L": m.inductance,
+            "Km": m.torque_constant,
+            "Kb": m.back_emf_constant,
+            "Jm": m.rotor_inertia,
+            "Bm": m.viscous_friction,
+            "G": m.gear_ratio,
+        },
+        "model": dataclasses.asdict(d.model),
+        "K": d.K.tolist(),
+        "k0": d.k0,
+        "mu": d.mu.tolist(),
+        "p": d.p,
+        "b": d.b_coeffs.tolist(),
+        "inner_poles": _pairs(d.inner_poles),
+        "outer_poles": _pairs(d.outer_poles),
+        "inner_mismatch": d.inner_mismatch,
+        "outer_mismatch": d.outer_mismatch,
+    }
+
+
+def design_all(
+    motors: MotorSet,
+    *,
+    p: int = 1,
+    outer_poles: Sequence | None = None,
+    inner_poles: Sequence | None = None,
+    b_coeffs=None,
+) -> Design:
+    """Designs every joint.
+
+    Args:
+        motors: the nominal motor set the controller is designed for.
+        p: disturbance-model order (1 or 2), all joints.
+        outer_poles: per joint a list of p + 3 poles, or None for the defaults.
+        inner_poles: per joint a list of 3 poles, or None for
+            :func:`inner_poles_for` of the outer poles.
+        b_coeffs: per joint [b1..bp], or None (zeros).
+    """
+    n = len(motors)
+    for label, given in (("outer_poles", outer_poles), ("inner_poles", inner_poles)):
+        if given is not None and len(given) != n:
+            raise DesignError(
+                f"{label}: {len(given)} joint entries; allowed: exactly {n}, one "
+                "list of poles per joint"
+            )
+    joints = []
+    for j, m in enumerate(motors):
+        default = default_poles(m, p)
+        outer = default.outer if outer_poles is None else outer_poles[j]
+        if inner_poles is not None:
+            inner = inner_poles[j]
+        elif outer_poles is None:
+            inner = default.inner
+        else:
+            inner = inner_poles_for(check_poles(outer, p + 3, f"joint '{m.name}': outer_poles"))
+        bj = None if b_coeffs is None else b_coeffs[j]
+        joints.append(design_joint(m, outer_poles=outer, inner_poles=inner, p=p, b_coeffs=bj))
+    return Design(joints=joints)
+
+
+def isclose_rel(a: float, b: float, rtol: float) -> bool:
+    return math.isclose(a, b, rel_tol=rtol)

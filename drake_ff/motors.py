@@ -1,0 +1,234 @@
+"""The six DC motors' parameters: typed dataclasses, loaded and validated.
+
+The parameter file is ``models/puma560_motors.yaml``; it says where every value
+comes from and which are assumed. Conventions used in every equation of
+drake_ff (design, diagram and analysis alike):
+
+- ``gear_ratio`` is the magnitude ``|G| > 0``. Voltage, current, torque and
+  angle are all measured in the joint's positive direction, so the sign of the
+  sourced G (negative on joints 1 and 3, the motor's turning direction) plays
+  no part in the dynamics; it is kept in ``motor_direction`` and used only to
+  pick which motor-side Coulomb value applies to which joint direction.
+- Motor-side rotor inertia ``Jm``, viscous friction ``Bm`` and Coulomb
+  friction ``Tc`` become ``G^2 Jm``, ``G^2 Bm`` and ``|G| Tc`` at the joint.
+- Per joint: ``L di/dt = v - R i - Kb G qdot``, joint torque ``G Km i``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from drake_ff.config_io import from_dict, read_yaml
+from drake_ff.errors import ConfigError
+from drake_ff.paths import MOTOR_FILE, model_file
+
+#: Names of the PUMA560's joints in the model, base to wrist.
+PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
+
+
+@dataclass
+class MotorParameters:
+    """One joint's DC motor and gearbox. SI units throughout."""
+
+    # Name of the joint this motor drives, as in the model file.
+    name: str
+    # Jm: rotor inertia, motor side [kg m^2].
+    rotor_inertia: float
+    # Bm: viscous friction, motor side [N m s/rad].
+    viscous_friction: float
+    # Tc+: Coulomb friction for positive motor speed, motor side [N m] (>= 0).
+    coulomb_friction_positive: float
+    # Tc-: Coulomb friction for negative motor speed, motor side [N m] (<= 0).
+    coulomb_friction_negative: float
+    # |G|: gear ratio magnitude, motor angle / joint angle [-] (> 0).
+    gear_ratio: float
+    # Sign of the sourced gear ratio (+1 or -1), the motor's turning direction.
+    motor_direction: int
+    # Km: torque constant [N m/A].
+    torque_constant: float
+    # Kb: back-emf constant [V s/rad]; equal to Km in SI units.
+    back_emf_constant: float
+    # R: armature resistance [ohm].
+    resistance: float
+    # L: armature inductance [H].
+    inductance: float
+    # Largest armature voltage magnitude the amplifier gives [V].
+    voltage_limit: float
+    # Largest armature current magnitude [A].
+    current_limit: float
+    # Largest motor speed magnitude, motor side [rad/s].
+    speed_limit: float
+
+    def validate(self, where: str = "") -> None:
+        """Raises ConfigError naming the joint, field, value and what is allowed."""
+        label = where or f"joint '{self.name}'"
+        positive = (
+            "rotor_inertia",
+            "gear_ratio",
+            "torque_constant",
+            "back_emf_constant",
+            "resistance",
+            "inductance",
+            "voltage_limit",
+            "current_limit",
+            "speed_limit",
+        )
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(
+                    f"{label}: {f.name} = {value!r} is not finite; "
+                    "allowed: a finite number"
+                )
+        for name in positive:
+            value = getattr(self, name)
+            if not value > 0.0:
+                hint = ""
+                if name == "gear_ratio" and value < 0:
+                    hint = (
+                        " (drake_ff takes the magnitude |G|; put the sign of a "
+                        "sourced negative G in motor_direction)"
+                    )
+                raise ConfigError(
+                    f"{label}: {name} = {value!r}; allowed: a number > 0{hint}"
+                )
+        if self.viscous_friction < 0.0:
+            raise ConfigError(
+                f"{label}: viscous_friction = {self.viscous_friction!r}; "
+                "allowed: a number >= 0"
+            )
+        if self.coulomb_friction_positive < 0.0:
+            raise ConfigError(
+                f"{label}: coulomb_friction_positive = "
+                f"{self.coulomb_friction_positive!r}; allowed: a number >= 0"
+            )
+        if self.coulomb_friction_negative > 0.0:
+            raise ConfigError(
+                f"{label}: coulomb_friction_negative = "
+                f"{self.coulomb_friction_negative!r}; allowed: a number <= 0"
+            )
+        if self.motor_direction not in (1, -1):
+            raise ConfigError(
+                f"{label}: motor_direction = {self.motor_direction!r}; "
+                "allowed: 1 or -1"
+            )
+        km, kb = self.torque_constant, self.back_emf_constant
+        if abs(km - kb) > 1e-9 * max(abs(km), abs(kb)):
+            raise ConfigError(
+                f"{label}: back_emf_constant = {kb!r} differs from "
+                f"torque_constant = {km!r}; allowed: equal values (Kb = Km in SI "
+                "units for a permanent-magnet DC motor)"
+            )
+
+    # Joint-side quantities, the forms the plant and the equations use.
+    @property
+    def reflected_inertia(self) -> float:
+        """G^2 Jm [kg m^2], the rotor inertia seen at the joint."""
+        return self.gear_ratio**2 * self.rotor_inertia
+
+    @property
+    def joint_damping(self) -> float:
+        """G^2 Bm [N m s/rad], the viscous friction seen at the joint."""
+        return self.gear_ratio**2 * self.viscous_friction
+
+
+@dataclass
+class MotorSet:
+    """The motors of all joints, in the model's joint order."""
+
+    joints: list[MotorParameters] = field(default_factory=list)
+
+    @property
+    def names(self) -> list[str]:
+        return [m.name for m in self.joints]
+
+    def __len__(self) -> int:
+        return len(self.joints)
+
+    def __iter__(self):
+        return iter(self.joints)
+
+    def __getitem__(self, i) -> MotorParameters:
+        return self.joints[i]
+
+    def validate(self, joint_names=PUMA560_JOINTS, source: str = "motor file") -> None:
+        """Checks every motor and that the set matches the model's joints."""
+        if len(self.joints) != len(joint_names):
+            raise ConfigError(
+                f"{source}: joints has {len(self.joints)} entries; allowed: exactly "
+                f"{len(joint_names)}, one per joint ({', '.join(joint_names)})"
+            )
+        seen = set()
+        for i, m in enumerate(self.joints):
+            if m.name not in joint_names:
+                raise ConfigError(
+                    f"{source}: joints[{i}].name = '{m.name}' is not a joint of the "
+                    f"model; allowed: {', '.join(joint_names)}"
+                )
+            if m.name in seen:
+                raise ConfigError(
+                    f"{source}: joints[{i}].name = '{m.name}' appears twice; "
+                    "allowed: each joint once"
+                )
+            seen.add(m.name)
+            m.validate(where=f"{source}: joint '{m.name}'")
+        if [m.name for m in self.joints] != list(joint_names):
+            raise ConfigError(
+                f"{source}: joints are in the order {self.names}; allowed: the "
+                f"model's order {list(joint_names)}"
+            )
+
+    def column(self, name: str):
+        """One parameter of every joint, as a list (e.g. ``column('resistance')``)."""
+        return [getattr(m, name) for m in self.joints]
+
+    def replace(self, **scales) -> MotorSet:
+        """A copy with parameters multiplied per name, e.g. ``resistance=1.1``.
+
+        A scale may be a number (all joints) or a sequence (one per joint).
+        The original set is never changed.
+        """
+        out = []
+        for j, m in enumerate(self.joints):
+            changes = {}
+            for name, s in scales.items():
+                factor = s[j] if isinstance(s, list | tuple) else s
+                changes[name] = getattr(m, name) * factor
+            out.append(dataclasses.replace(m, **changes))
+        return MotorSet(joints=out)
+
+
+def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
+    """Builds and validates a MotorSet from plain data (as read from YAML)."""
+    if not isinstance(data, dict):
+        raise ConfigError(f"{source}: expected a mapping with key 'joints', got {data!r}")
+    if "joints" not in data:
+        raise ConfigError(f"{source}: missing required key 'joints'")
+    if not isinstance(data["joints"], list):
+        raise ConfigError(f"{source}: joints must be a list, got {data['joints']!r}")
+    motors = []
+    for i, entry in enumerate(data["joints"]):
+        name = entry.get("name", f"#{i}") if isinstance(entry, dict) else f"#{i}"
+        motors.append(
+            from_dict(MotorParameters, entry, where=f"{source}: joint '{name}'")
+        )
+    unknown = set(data) - {"joints"}
+    if unknown:
+        raise ConfigError(
+            f"{source}: unknown key '{sorted(unknown)[0]}'; allowed keys: joints"
+        )
+    result = MotorSet(joints=motors)
+    result.validate(source=source)
+    return result
+
+
+def load_motors(path=None) -> MotorSet:
+    """Loads the motor file (the shipped one by default) and validates it.
+
+    Raises:
+        ConfigError: the file is missing, malformed, or a value is not allowed.
+    """
+    path = model_file(MOTOR_FILE) if path is None else path
+    return motors_from_data(read_yaml(path), source=f"motor file '{path}'")

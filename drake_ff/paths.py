@@ -1,0 +1,31 @@
+"""Where the shipped data files are.
+
+``models/`` sits at the top of the source tree and is installed inside the
+wheel as the package ``drake_ff.models`` (see pyproject.toml), so both a
+source checkout and a plain ``pip install .`` find it.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+
+def models_dir() -> Path:
+    """The folder holding the PUMA560 model and the motor file."""
+    try:
+        path = Path(str(resources.files("drake_ff.models")))
+        if (path / "puma560.urdf").exists():
+            return path
+    except ModuleNotFoundError:
+        pass
+    return Path(__file__).resolve().parent.parent / "models"
+
+
+def model_file(name: str) -> Path:
+    """A file in :func:`models_dir`."""
+    return models_dir() / name
+
+
+PUMA560_URDF = "puma560.urdf"
+MOTOR_FILE = "puma560_motors.yaml"

@@ -1,0 +1,211 @@
+"""The robust feedforward compensator: feedforward v_d plus the mu loop v'.
+
+Per joint (state ``x = [theta, theta', theta'']``, desired ``x_d``)::
+
+    u   = -K x + k0 (v_d + v')                                    (eqs. 3, 26)
+    v_d = (theta_d''' + al2 theta_d'' + al1 theta_d' + al0 theta_d) / (b k0)
+                                                          (eq. 28, Fig. 1)
+
+with ``s^3 + al2 s^2 + al1 s + al0`` the inner closed-loop polynomial. The
+paper's outer law (eqs. 23-25) needs derivatives of the error beyond theta'';
+integrated once (p = 1) or twice (p = 2) it needs only measured signals.
+With ``e = x - x_d``, ``e_th = theta - theta_d`` and ``w = v' + mu_z . e``::
+
+    p = 1:  w'  - b1 w          = -mu_y1 e_th
+    p = 2:  w'' - b1 w' - b2 w  = -mu_y1 e_th - mu_y2 e_th'
+
+(for b = 0: an integral, or a double and a single integral, of the angle
+error, plus full-state feedback ``-mu_z . e``). The compensator's state is
+``w`` (and ``w'`` for p = 2) per joint; everything is linear in the inputs, so
+the whole compensator is one C++ LinearSystem.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
+from pydrake.systems.primitives import LinearSystem, Multiplexer
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from drake_ff.design import Design
+
+
+def compensator_matrices(design: Design, *, feedback: bool = True):
+    """(A, B, C, D) of the compensator as one linear system.
+
+    Input ``[x (3n); x_d (3n); theta_d''' (n)]`` with ``x = [q; qdot; qddot]``
+    stacked by quantity; state ``[w_1..w_n]`` for p = 1 and
+    ``[w_1, w_1', ..., w_n, w_n']`` for p = 2; output the voltages (n).
+
+    Args:
+        design: the verified gains.
+        feedback: False drops the mu loop (v' = 0): the feedforward branch
+            with the inner state feedback only.
+    """
+    n, p = len(design), design.p
+    nu = 7 * n
+    A = np.zeros((p * n, p * n))
+    B = np.zeros((p * n, nu))
+    C = np.zeros((n, p * n))
+    D = np.zeros((n, nu))
+
+    def x_idx(j, k):  # measured quantity k of joint j
+        return k * n + j
+
+    def xd_idx(j, k):  # desired quantity k of joint j
+        return 3 * n + k * n + j
+
+    for j, d in enumerate(design):
+        m = d.model
+        al2, al1, al0 = d.inner_coeffs
+        gain_ff = 1.0 / m.b  # k0 * v_d = (jerk + al2 th'' + al1 th' + al0 th) / b
+        D[j, 6 * n + j] += gain_ff
+        for k, coef in enumerate((al0, al1, al2)):
+            D[j, xd_idx(j, k)] += gain_ff * coef
+        for k in range(3):
+            D[j, x_idx(j, k)] -= d.K[k]
+        if not feedback:
+            continue
+        s = p * j  # first state of joint j
+        mu_y, mu_z = d.mu_y, d.mu_z
+        # v' = w - mu_z . e  (w = state s), scaled by k0 in u.
+        C[j, s] = d.k0
+        for k in range(3):
+            D[j, x_idx(j, k)] -= d.k0 * mu_z[k]
+            D[j, xd_idx(j, k)] += d.k0 * mu_z[k]
+        # The last state's derivative: sum_j b_j w^(p-j) - mu_y . [e_th, e_th'].
+        last = s + p - 1
+        for i in range(p - 1):
+            A[s + i, s + i + 1] = 1.0
+        for jj, bj in enumerate(d.b_coeffs, start=1):
+            A[last, s + p - jj] += bj
+        for k in range(p):
+            B[last, x_idx(j, k)] -= mu_y[k]
+            B[last, xd_idx(j, k)] += mu_y[k]
+    return A, B, C, D
+
+
+def holding_state(design: Design, voltage) -> np.ndarray:
+    """Compensator state that outputs ``voltage`` [V] at rest with zero error.
+
+    At rest on a constant desired position the output is ``k0 w`` (v_d = 0 at
+    theta_d = 0 and K x = 0 at x = 0), so ``w = voltage / k0`` and ``w' = 0``.
+    """
+    v = np.asarray(voltage, dtype=float)
+    out = np.zeros(design.p * len(design))
+    for j, d in enumerate(design):
+        out[design.p * j] = v[j] / d.k0
+    return out
+
+
+class RobustFeedforwardCompensator(Diagram):
+    """The paper's controller (Fig. 1) as one C++ LinearSystem.
+
+    .. pydrake_system::
+
+        name: RobustFeedforwardCompensator
+        input_ports:
+        - measured_state
+        - desired_state
+        - desired_jerk
+        output_ports:
+        - voltage
+
+    - ``measured_state`` [rad, rad/s, rad/s^2]: ``[q; qdot; qddot]`` (3n).
+    - ``desired_state``: ``[theta_d; theta_d'; theta_d'']`` (3n).
+    - ``desired_jerk`` [rad/s^3]: ``theta_d'''`` (n).
+    - ``voltage`` [V]: the armature voltages ``u`` (n).
+
+    Args:
+        design: the verified per-joint gains (drake_ff.design).
+        feedback: False gives the feedforward-only controller (no mu loop).
+    """
+
+    def __init__(self, design: Design, *, feedback: bool = True):
+        super().__init__()
+        n = len(design)
+        self.design, self.feedback = design, feedback
+        b = DiagramBuilder()
+        mux = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
+        law = b.AddNamedSystem(
+            "law", LinearSystem(*compensator_matrices(design, feedback=feedback))
+        )
+        b.Connect(mux.get_output_port(), law.get_input_port())
+        b.ExportInput(mux.get_input_port(0), "measured_state")
+        b.ExportInput(mux.get_input_port(1), "desired_state")
+        b.ExportInput(mux.get_input_port(2), "desired_jerk")
+        b.ExportOutput(law.get_output_port(), "voltage")
+        b.BuildInto(self)
+        self.set_name("compensator")
+        self._law = law
+        self.num_states = design.p * n
+
+    def set_state(self, diagram_context, w) -> None:
+        """Sets the compensator's integrator states in a (root) diagram context."""
+        if self.num_states:
+            ctx = self._law.GetMyMutableContextFromRoot(diagram_context)
+            ctx.SetContinuousState(np.asarray(w, dtype=float))
+
+
+@TemplateSystem.define("RobustFeedforwardCompensatorReference_")
+def RobustFeedforwardCompensatorReference_(T):
+    class Impl(LeafSystem_[T]):
+        """Pure-Python compensator: the per-joint law written out, same ports.
+
+        Kept for readability and as an independent check of the matrices.
+        """
+
+        def _construct(self, design, feedback=True, converter=None):
+            LeafSystem_[T].__init__(self, converter)
+            self._design, self._feedback = design, feedback
+            n, p = len(design), design.p
+            self._n, self._p = n, p
+            self.DeclareContinuousState(p * n)
+            self._x = self.DeclareVectorInputPort("measured_state", 3 * n)
+            self._xd = self.DeclareVectorInputPort("desired_state", 3 * n)
+            self._jerk = self.DeclareVectorInputPort("desired_jerk", n)
+            self.DeclareVectorOutputPort("voltage", n, self._calc_voltage)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._design, other._feedback, converter=converter)
+
+        def _signals(self, context):
+            n = self._n
+            x = self._x.Eval(context).reshape(3, n)
+            xd = self._xd.Eval(context).reshape(3, n)
+            return x, xd, self._jerk.Eval(context)
+
+        def _calc_voltage(self, context, output):
+            x, xd, jerk = self._signals(context)
+            w = context.get_continuous_state_vector().CopyToVector()
+            u = []
+            for j, d in enumerate(self._design):
+                al2, al1, al0 = d.inner_coeffs
+                v_d = (jerk[j] + al2 * xd[2, j] + al1 * xd[1, j] + al0 * xd[0, j]) / (
+                    d.model.b * d.k0
+                )
+                e = x[:, j] - xd[:, j]
+                v_prime = (w[self._p * j] - d.mu_z.dot(e)) if self._feedback else 0.0
+                u.append(-d.K.dot(x[:, j]) + d.k0 * (v_d + v_prime))
+            output.SetFromVector(np.array(u))
+
+        def DoCalcTimeDerivatives(self, context, derivatives):
+            x, xd, _ = self._signals(context)
+            w = context.get_continuous_state_vector().CopyToVector()
+            dw = []
+            for j, d in enumerate(self._design):
+                s = self._p * j
+                e = x[:, j] - xd[:, j]
+                drive = -d.mu_y.dot(e[: self._p]) if self._feedback else 0.0
+                states = w[s : s + self._p]
+                # Companion form: states = [w, w', ...]; last derivative closes it.
+                last = drive + sum(
+                    d.b_coeffs[k - 1] * states[self._p - k] for k in range(1, self._p + 1)
+                )
+                dw.extend(list(states[1:]) + [last])
+            derivatives.get_mutable_vector().SetFromVector(np.array(dw))
+
+    return Impl
+
+
+RobustFeedforwardCompensatorReference = RobustFeedforwardCompensatorReference_[None]

@@ -1,0 +1,88 @@
+"""The desired trajectory of the paper's eq. (32), per joint.
+
+``theta_d(t) = a (1 - cos(w t))`` with ``w = pi / T``, for ``t >= 0``, and its
+analytic derivatives ``a w sin``, ``a w^2 cos`` and ``-a w^3 sin``. Built from
+Drake's C++ ``Sine`` (evaluated exactly at the simulation time, so the
+reference carries no integration error) and a static AffineSystem that adds
+the offset ``a`` and forms the third derivative ``-w^2 theta_d'``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import AffineSystem, Demultiplexer, Multiplexer, Sine
+
+from drake_ff.errors import ConfigError
+
+
+def trajectory_values(t, amplitude, period):
+    """theta_d and its first three derivatives at times ``t`` (analytic).
+
+    Returns arrays of shape (len(t), n) each: (theta, theta', theta'', theta''').
+    """
+    t = np.asarray(t, dtype=float).reshape(-1, 1)
+    a = np.asarray(amplitude, dtype=float).reshape(1, -1)
+    w = np.pi / np.asarray(period, dtype=float).reshape(1, -1)
+    s, c = np.sin(w * t), np.cos(w * t)
+    return a * (1 - c), a * w * s, a * w**2 * c, -a * w**3 * s
+
+
+class TrajectoryGenerator(Diagram):
+    """Eq. (32) for every joint, with amplitude ``a`` and period ``T`` per joint.
+
+    .. pydrake_system::
+
+        name: TrajectoryGenerator
+        output_ports:
+        - desired_state
+        - desired_jerk
+
+    - ``desired_state`` [rad, rad/s, rad/s^2]: ``[theta_d; theta_d'; theta_d'']``,
+      stacked by quantity (all joints' angles first).
+    - ``desired_jerk`` [rad/s^3]: ``theta_d'''``, which the feedforward needs.
+
+    Args:
+        amplitude: ``a`` per joint [rad].
+        period: ``T`` per joint [s] (> 0); the joint goes from 0 to ``2a`` in T.
+    """
+
+    def __init__(self, amplitude, period):
+        super().__init__()
+        a = np.asarray(amplitude, dtype=float).reshape(-1)
+        T = np.asarray(period, dtype=float).reshape(-1)
+        n = a.size
+        if T.size != n:
+            raise ConfigError(
+                f"trajectory.period has {T.size} entries; allowed: {n}, one per joint"
+            )
+        if not np.all(np.isfinite(a)):
+            raise ConfigError(f"trajectory.amplitude = {a.tolist()}; allowed: finite")
+        if not np.all(np.isfinite(T)) or np.any(T <= 0):
+            raise ConfigError(
+                f"trajectory.period = {T.tolist()}; allowed: finite numbers > 0 [s]"
+            )
+        w = np.pi / T
+        self.amplitude, self.period = a, T
+        b = DiagramBuilder()
+        # -a sin(w t + pi/2) = -a cos(w t); its derivatives are the Sine's y1, y2.
+        sine = b.AddNamedSystem("sine", Sine(-a, w, np.full(n, np.pi / 2)))
+        mux = b.AddNamedSystem("mux", Multiplexer([n, n, n]))
+        for k in range(3):
+            b.Connect(sine.get_output_port(k), mux.get_input_port(k))
+        I, Z = np.eye(n), np.zeros((n, n))
+        D = np.block([[I, Z, Z], [Z, I, Z], [Z, Z, I], [Z, -np.diag(w**2), Z]])
+        y0 = np.concatenate([a, np.zeros(3 * n)])
+        shape = AffineSystem(
+            np.zeros((0, 0)), np.zeros((0, 3 * n)), np.zeros(0),
+            np.zeros((4 * n, 0)), D, y0,
+        )
+        affine = b.AddNamedSystem("offset_and_jerk", shape)
+        demux = b.AddNamedSystem("demux", Demultiplexer([3 * n, n]))
+        b.Connect(mux.get_output_port(), affine.get_input_port())
+        b.Connect(affine.get_output_port(), demux.get_input_port())
+        b.ExportOutput(demux.get_output_port(0), "desired_state")
+        b.ExportOutput(demux.get_output_port(1), "desired_jerk")
+        b.BuildInto(self)
+        self.set_name("trajectory")
+        self.num_joints = n
