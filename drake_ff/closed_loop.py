@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
-from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
 
 from drake_ff import design as design_mod
@@ -302,27 +302,56 @@ def collect(loop: ClosedLoop, context) -> Results:
     )
 
 
-def simulate(cfg: Config, *, loop: ClosedLoop | None = None, monitor=None, **build) -> Results:
+def combine_monitors(monitors):
+    """One Drake monitor from several ``f(context) -> EventStatus | None``.
+
+    The first monitor that does not return "did nothing" decides (a guard
+    that reaches a termination wins over a progress bar listed after it).
+    """
+    monitors = [m for m in monitors if m is not None]
+    if not monitors:
+        return None
+
+    def monitor(context):
+        for m in monitors:
+            status = m(context)
+            if status is not None and status.severity() != EventStatus.Severity.kDidNothing:
+                return status
+        return EventStatus.DidNothing()
+
+    return monitor
+
+
+def simulate(
+    cfg: Config, *, loop: ClosedLoop | None = None, monitors=(), **build
+) -> Results:
     """Builds (unless given) and runs the closed loop; returns the logs.
 
     Args:
         cfg: the configuration.
         loop: a ClosedLoop already built for ``cfg`` (built here when None).
-        monitor: an optional Drake simulator monitor ``f(context) -> EventStatus``.
+        monitors: Drake simulator monitors ``f(context) -> EventStatus | None``
+            (progress bars, divergence guards), combined by
+            :func:`combine_monitors`. A monitor that returns
+            ``EventStatus.ReachedTermination`` ends the run early; the result
+            is then marked ``partial``.
         **build: passed to :func:`build_closed_loop`.
     """
     loop = build_closed_loop(cfg, **build) if loop is None else loop
     simulator = make_simulator(loop, cfg)
+    monitor = combine_monitors(monitors)
     if monitor is not None:
         simulator.set_monitor(monitor)
     simulator.Initialize()
     start = time.perf_counter()
-    simulator.AdvanceTo(cfg.simulation.duration)
+    status = simulator.AdvanceTo(cfg.simulation.duration)
     wall = time.perf_counter() - start
     res = collect(loop, simulator.get_context())
+    res.partial = status.reason() != status.ReturnReason.kReachedBoundaryTime
+    res.info["stop_message"] = status.FormatMessage() if res.partial else ""
     res.steps = simulator.get_num_steps_taken()
     res.wall_time_s = wall
-    res.info = {
+    res.info |= {
         "integrator": cfg.simulation.integrator,
         "accuracy": cfg.simulation.accuracy,
         "initial_condition": cfg.simulation.initial_condition,

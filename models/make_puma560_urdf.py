@@ -134,7 +134,13 @@ _CYL_Y_NEG = (-PI / 2, 0.0, 0.0)  # a cylinder's axis turned onto +y
 _D1 = DH[0][0]
 VISUALS = {
     "base_link": [
-        ("cylinder", (0.10, _D1 - 0.12), (0.0, 0.0, (_D1 - 0.12) / 2), (0, 0, 0), "grey"),
+        (
+            "cylinder",
+            (0.10, _D1 - 0.12),
+            (0.0, 0.0, (_D1 - 0.12) / 2),
+            (0, 0, 0),
+            "grey",
+        ),
         ("cylinder", (0.18, 0.02), (0.0, 0.0, 0.01), (0, 0, 0), "grey"),
     ],
     "link1": [

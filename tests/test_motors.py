@@ -67,7 +67,11 @@ BAD_FILES = [
         ["joint3", "resistence", "did you mean 'resistance'", "allowed keys"],
     ),
     ("zero R", _set("resistance", 0.0), ["joint1", "resistance", "0.0", "> 0"]),
-    ("negative R", _set("resistance", -1.6, 3), ["joint4", "resistance", "-1.6", "> 0"]),
+    (
+        "negative R",
+        _set("resistance", -1.6, 3),
+        ["joint4", "resistance", "-1.6", "> 0"],
+    ),
     ("zero L", _set("inductance", 0.0, 4), ["joint5", "inductance", "0.0", "> 0"]),
     (
         "negative L",
@@ -90,7 +94,11 @@ BAD_FILES = [
         _both_constants(-0.228, 3),
         ["joint4", "torque_constant", "-0.228", "> 0"],
     ),
-    ("zero gear ratio", _set("gear_ratio", 0.0), ["joint1", "gear_ratio", "0.0", "> 0"]),
+    (
+        "zero gear ratio",
+        _set("gear_ratio", 0.0),
+        ["joint1", "gear_ratio", "0.0", "> 0"],
+    ),
     (
         "negative gear ratio",
         _set("gear_ratio", -62.6111),
@@ -177,15 +185,24 @@ def test_bad_motor_file(tmp_path, mutate, words):
 @pytest.mark.parametrize(
     "text, words",
     [
-        ("joints:\n  - name: joint1\n    resistance: [1.6\n", ["malformed YAML", "line"]),
+        (
+            "joints:\n  - name: joint1\n    resistance: [1.6\n",
+            ["malformed YAML", "line"],
+        ),
         ("joints: {name: joint1", ["malformed YAML"]),
         ("\tjoints: []\n", ["malformed YAML", "line 1"]),
         ("- 1\n- 2\n", ["expected a mapping", "joints"]),
         ("motors: []\n", ["missing required key 'joints'"]),
         ("joints: 3\n", ["joints must be a list", "3"]),
     ],
-    ids=["unclosed list", "unclosed mapping", "tab", "top-level list", "no joints",
-         "joints not a list"],
+    ids=[
+        "unclosed list",
+        "unclosed mapping",
+        "tab",
+        "top-level list",
+        "no joints",
+        "joints not a list",
+    ],
 )
 def test_malformed_motor_file(tmp_path, text, words):
     path = tmp_path / "motors.yaml"

@@ -127,8 +127,7 @@ def test_link3_fix_effect_against_unmodified_toolbox(bare, states):
             tau = robot.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
             worst = np.maximum(worst, np.abs(tau - orig.rne(q, v, vdot)))
         assert np.all(worst <= bound), (
-            f"{label}: link-3 fix changed torques by {worst} N m, "
-            f"stated bound {bound}"
+            f"{label}: link-3 fix changed torques by {worst} N m, stated bound {bound}"
         )
         assert worst[0] > 0.01, f"{label}: expected a visible joint-1 change {worst}"
 
@@ -228,7 +227,9 @@ def test_rotors_only_plant():
         assert np.all(tg == 0), f"gravity forces {tg}"
         cv = plant.CalcBiasTerm(ctx)
         assert np.all(cv == 0), f"bias term {cv}"
-    names = [plant.get_joint_actuator(i).name() for i in plant.GetJointActuatorIndices()]
+    names = [
+        plant.get_joint_actuator(i).name() for i in plant.GetJointActuatorIndices()
+    ]
     assert names == list(PUMA560_JOINTS), f"actuator names {names}"
     for m in motors:
         d = plant.GetJointByName(m.name).default_damping()
