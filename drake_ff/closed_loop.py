@@ -101,6 +101,7 @@ def build_closed_loop(
     controller=None,
     plant_kwargs: dict | None = None,
     with_load_torque: bool = True,
+    extend=None,
 ) -> ClosedLoop:
     """Builds the closed-loop diagram of a configuration.
 
@@ -115,6 +116,8 @@ def build_closed_loop(
         plant_kwargs: extra arguments of drake_ff.robot.add_puma560
             (payload_mass, mass_scale) for robustness studies.
         with_load_torque: add the LoadTorque system and its logger.
+        extend: optional ``f(builder, plant, scene_graph)`` called just before
+            ``Build()``, to add visualizers or extra loggers.
     """
     from drake_ff.robot import add_puma560, make_plant
 
@@ -180,6 +183,8 @@ def build_closed_loop(
         )
     for name, logger in loggers.items():
         logger.set_name(f"log_{name}")
+    if extend is not None:
+        extend(builder, plant, scene_graph)
     diagram = builder.Build()
     diagram.set_name("drake_ff_closed_loop")
     return ClosedLoop(

@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_ff.config_io import from_dict, read_yaml, to_dict
+from drake_ff.config_robustness import RobustnessConfig
+from drake_ff.config_sweep import SweepConfig
 from drake_ff.errors import ConfigError
 
 N_JOINTS = 6
@@ -78,6 +80,8 @@ class Config:
     trajectory: TrajectoryConfig = field(default_factory=TrajectoryConfig)
     design: DesignConfig = field(default_factory=DesignConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
 
     def validate(self) -> None:
         """Raises ConfigError naming the field, value and what is allowed."""
