@@ -25,6 +25,10 @@
 #       this size (a 200e-6 kg m^2 rotor for joints 1-3, 33e-6 for the wrist),
 #       chosen for this project. Replace them with measured values when you
 #       have them: everything downstream reads this file.
+# W:    the wrist motors' R and Km are chosen so that the paper's own gains
+#       (Tables 1-2, models/paper_gains.yaml) give stable loops: Table 1 needs
+#       R/Km above about 56-67 ohm A/(N m) on joints 4-6 for the inner loop to
+#       be stable (shared reference analysis, section 3); 6.0/0.08 = 75.
 #
 # Change log:
 # 2026-12-13  first version (drake_ff 0.1.0).
@@ -78,9 +82,9 @@ joints:
     coulomb_friction_negative: -16.9e-3  # Tc- [N m], motor side, [C94]
     gear_ratio: 76.0364                # |G| [-], [C94]
     motor_direction: 1                 # sign of the sourced G, [C94]
-    torque_constant: 0.09              # Km [N m/A], assumed (smaller wrist motor)
-    back_emf_constant: 0.09            # Kb [V s/rad], = Km in SI units
-    resistance: 3.9                    # R [ohm], assumed
+    torque_constant: 0.08              # Km [N m/A], assumed (smaller wrist motor, see W)
+    back_emf_constant: 0.08            # Kb [V s/rad], = Km in SI units
+    resistance: 6.0                    # R [ohm], assumed, see W
     inductance: 2.0e-3                 # L [H], assumed
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed
@@ -92,9 +96,9 @@ joints:
     coulomb_friction_negative: -14.5e-3  # Tc- [N m], motor side, [C94]
     gear_ratio: 71.923                 # |G| [-], [C94]
     motor_direction: 1                 # sign of the sourced G, [C94]
-    torque_constant: 0.09              # Km [N m/A], assumed (smaller wrist motor)
-    back_emf_constant: 0.09            # Kb [V s/rad], = Km in SI units
-    resistance: 3.9                    # R [ohm], assumed
+    torque_constant: 0.08              # Km [N m/A], assumed (smaller wrist motor, see W)
+    back_emf_constant: 0.08            # Kb [V s/rad], = Km in SI units
+    resistance: 6.0                    # R [ohm], assumed, see W
     inductance: 2.0e-3                 # L [H], assumed
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed
@@ -106,9 +110,9 @@ joints:
     coulomb_friction_negative: -10.5e-3  # Tc- [N m], motor side, [C94]
     gear_ratio: 76.686                 # |G| [-], [C94]
     motor_direction: 1                 # sign of the sourced G, [C94]
-    torque_constant: 0.09              # Km [N m/A], assumed (smaller wrist motor)
-    back_emf_constant: 0.09            # Kb [V s/rad], = Km in SI units
-    resistance: 3.9                    # R [ohm], assumed
+    torque_constant: 0.08              # Km [N m/A], assumed (smaller wrist motor, see W)
+    back_emf_constant: 0.08            # Kb [V s/rad], = Km in SI units
+    resistance: 6.0                    # R [ohm], assumed, see W
     inductance: 2.0e-3                 # L [H], assumed
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed

@@ -1,0 +1,237 @@
+"""3D views of a run with Meshcat: a live view and a standalone HTML replay.
+
+Meshcat is Drake's browser visualizer; it serves the scene from a local web
+server (``http://localhost:7000`` or the next free port) and needs no network.
+``Meshcat.StaticHtml()`` inlines the viewer's JavaScript and the recorded
+animation in one page, so the exported file plays back offline.
+
+The visualizer is added to the closed loop through the ``extend=`` hook of
+:func:`drake_ff.closed_loop.build_closed_loop`. Its periodic publish events
+(every ``publish_period`` seconds of simulated time) make the error-controlled
+integrator stop at those instants, so a visualized run takes slightly
+different steps from a plain one; its logs match the plain run to the
+integrator's accuracy, not bit for bit.
+
+Typical use::
+
+    from drake_ff.animate import record_animation
+    out = record_animation(cfg, "results/anim")   # writes animation.html
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
+
+from drake_ff import io
+from drake_ff.closed_loop import ClosedLoop, Results, build_closed_loop, simulate
+from drake_ff.config import Config
+from drake_ff.errors import ConfigError
+
+log = logging.getLogger(__name__)
+
+#: File name of the exported page inside the output folder.
+HTML_NAME = "animation.html"
+#: Meshcat scene paths of the two end-effector paths.
+DESIRED_PATH = "/drake_ff/ee_desired"
+ACTUAL_PATH = "/drake_ff/ee_actual"
+#: Colours: desired path green, actual path orange-red.
+DESIRED_RGBA = Rgba(0.1, 0.7, 0.2, 1.0)
+ACTUAL_RGBA = Rgba(0.9, 0.3, 0.1, 1.0)
+#: Most vertices drawn per path; longer logs are thinned evenly (the page
+#: carries every vertex, and a few thousand already trace the path smoothly).
+MAX_PATH_POINTS = 2000
+#: Visualizer publish period [s] of simulated time (64 frames per second).
+PUBLISH_PERIOD = 1.0 / 64.0
+#: Camera position [m] in Drake's z-up world frame: in front of the arm and
+#: above the shoulder, looking at the origin (Meshcat's orbit target), so the
+#: whole arm and its paths fit the default window.
+CAMERA_POSITION = (1.4, -1.5, 1.2)
+
+
+def _check_scenario(cfg: Config) -> None:
+    if cfg.scenario != "paper":
+        raise ConfigError(
+            f"scenario = {cfg.scenario!r} has no arm to show (the rotors have no "
+            "visual geometry); allowed: 'paper'"
+        )
+
+
+def _add_visualizer(meshcat: Meshcat, holder: dict):
+    """An ``extend`` hook adding a MeshcatVisualizer; ``holder`` gets its handle."""
+
+    def extend(builder, plant, scene_graph):
+        params = MeshcatVisualizerParams(publish_period=PUBLISH_PERIOD)
+        holder["visualizer"] = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, params
+        )
+
+    return extend
+
+
+def live_meshcat_extend(meshcat: Meshcat | None = None):
+    """A Meshcat server and the ``extend`` hook that shows a run in it live.
+
+    For ``drake-ff simulate --meshcat``::
+
+        meshcat, extend = live_meshcat_extend()
+        print(f"Meshcat: {meshcat.web_url()}")
+        loop = build_closed_loop(cfg, extend=extend)
+        res = simulate(cfg, loop=loop)
+        draw_paths(meshcat, loop, res)  # optional: the end-effector paths
+
+    Without a realtime rate the run is over in a fraction of a second; set
+    ``simulator.set_target_realtime_rate(1.0)`` (or record and replay with
+    :func:`record_animation`) to watch it.
+
+    Args:
+        meshcat: an existing Meshcat; default a new one on localhost (port
+            7000 or the next free one).
+
+    Returns:
+        ``(meshcat, extend)``: ``extend(builder, plant, scene_graph)`` adds a
+        MeshcatVisualizer publishing every ``PUBLISH_PERIOD`` s of simulated
+        time; pass it as ``build_closed_loop(cfg, extend=extend)``.
+    """
+    meshcat = Meshcat() if meshcat is None else meshcat
+    return meshcat, _add_visualizer(meshcat, {})
+
+
+def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray):
+    """World positions [m] of the end-effector frame along two joint paths.
+
+    Args:
+        plant: a finalized arm plant (kind "actuated" or "bare").
+        q: actual joint angles [rad], N x nq.
+        q_desired: desired joint angles [rad], N x nq.
+
+    Returns:
+        ``(desired, actual)``, each 3 x N [m] (Meshcat's vertex layout).
+
+    Raises:
+        ConfigError: the plant has no end-effector frame.
+    """
+    from drake_ff.robot import end_effector_frame
+
+    frame = end_effector_frame(plant)
+    context = plant.CreateDefaultContext()
+
+    def positions(path):
+        out = np.empty((3, len(path)))
+        for k, qk in enumerate(path):
+            plant.SetPositions(context, qk)
+            out[:, k] = frame.CalcPoseInWorld(context).translation()
+        return out
+
+    return positions(np.asarray(q_desired)), positions(np.asarray(q))
+
+
+def _thin(n: int, most: int) -> np.ndarray:
+    """Indices of at most ``most`` evenly spread samples, first and last kept."""
+    if n <= most:
+        return np.arange(n)
+    return np.unique(np.linspace(0, n - 1, most).round().astype(int))
+
+
+def draw_paths(meshcat: Meshcat, loop: ClosedLoop, results: Results):
+    """Draws the desired and actual end-effector paths as lines in ``meshcat``.
+
+    Args:
+        meshcat: the Meshcat to draw in.
+        loop: the closed loop that produced ``results`` (its plant gives the
+            forward kinematics).
+        results: the run's logs (q and q_desired [rad]).
+
+    Returns:
+        ``(desired, actual)`` end-effector positions [m], 3 x M each, as drawn.
+    """
+    keep = _thin(results.t.size, MAX_PATH_POINTS)
+    desired, actual = end_effector_paths(
+        loop.plant, results.q[keep], results.q_desired[keep]
+    )
+    meshcat.SetLine(DESIRED_PATH, desired, line_width=3.0, rgba=DESIRED_RGBA)
+    meshcat.SetLine(ACTUAL_PATH, actual, line_width=3.0, rgba=ACTUAL_RGBA)
+    return desired, actual
+
+
+def set_camera(meshcat: Meshcat, position=CAMERA_POSITION) -> None:
+    """Places the viewer's camera at ``position`` [m] (Drake world frame).
+
+    ``SetCameraPose`` would be simpler, but it is a message to open browsers
+    only: ``StaticHtml()`` replays the scene tree, so the camera is set as a
+    property of the scene's default camera instead. Its ``position`` is in
+    three.js's y-up frame, hence the axis swap.
+    """
+    x, y, z = position
+    meshcat.SetProperty(
+        "/Cameras/default/rotated/<object>", "position", [x, z, -y]
+    )
+
+
+@dataclass
+class Animation:
+    """What :func:`record_animation` made."""
+
+    #: The written page.
+    html_path: Path
+    #: The run's logs.
+    results: Results
+    #: End-effector paths [m], 3 x M each, as drawn.
+    desired_path: np.ndarray
+    actual_path: np.ndarray
+    #: Size of the page [bytes].
+    html_bytes: int
+
+
+def record_animation(
+    cfg: Config,
+    out_dir,
+    *,
+    meshcat: Meshcat | None = None,
+    monitors=(),
+) -> Animation:
+    """Simulates ``cfg`` with Meshcat recording and writes ``animation.html``.
+
+    The page shows the PUMA560's visual geometry moving as simulated, plus
+    the desired (green) and actual (orange) end-effector paths as lines. It
+    is written atomically, replacing an earlier ``animation.html`` in
+    ``out_dir``.
+
+    Args:
+        cfg: the configuration (scenario "paper": the arm must be there).
+        out_dir: the output folder, created as needed.
+        meshcat: an existing Meshcat to record into; default a new one.
+        monitors: simulator monitors (e.g. a progress bar), as for
+            :func:`drake_ff.closed_loop.simulate`.
+
+    Raises:
+        ConfigError: a scenario without the arm, or an unusable folder.
+    """
+    _check_scenario(cfg)
+    out_dir = io.ensure_dir(out_dir)
+    meshcat = Meshcat() if meshcat is None else meshcat
+    holder: dict = {}
+    loop = build_closed_loop(cfg, extend=_add_visualizer(meshcat, holder))
+    visualizer = holder["visualizer"]
+    visualizer.StartRecording()
+    results = simulate(cfg, loop=loop, monitors=monitors)
+    visualizer.StopRecording()
+    visualizer.PublishRecording()
+    # The recording holds only the bodies' poses; the paths and the camera
+    # are static scene objects, which StaticHtml() carries as well.
+    desired, actual = draw_paths(meshcat, loop, results)
+    set_camera(meshcat)
+    html = meshcat.StaticHtml()
+    path = io.atomic_write_text(out_dir / HTML_NAME, html)
+    log.info("wrote %s (%.1f MB)", path, len(html) / 1e6)
+    return Animation(
+        html_path=path,
+        results=results,
+        desired_path=desired,
+        actual_path=actual,
+        html_bytes=len(html.encode()),
+    )
