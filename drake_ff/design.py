@@ -432,7 +432,7 @@ _OUTER_PATTERN = {1: (1.0, 1.0, 1.0, 1.0), 2: (1.0, 1.0, 1.0, 1.0, 1.0)}
 
 #: Default outer bandwidth w [rad/s] per joint (outer poles at -w).
 DEFAULT_OUTER_BANDWIDTH = {
-    "joint1": 200.0,
+    "joint1": 300.0,
     "joint2": 200.0,
     "joint3": 200.0,
     "joint4": 150.0,
@@ -444,7 +444,9 @@ DEFAULT_OUTER_BANDWIDTH = {
 DEFAULT_REASONS = {
     "joint1": "the arm adds up to 4.1x the rotor's reflected inertia (3.18 vs "
     "0.78 kg m^2) on the paper trajectory; four real poles must be faster than "
-    "about 150 rad/s for the nominal gains to stay stable with it: 200 for margin",
+    "about 150 rad/s for the nominal gains to stay stable with it, and at 200 the "
+    "loop still rings (0.26 mrad peak); 300 damps it (0.085 mrad) for 25 % more "
+    "integrator steps",
     "joint2": "largest load (gravity about 37 N m at q = 0, 49 N m peak): fast "
     "poles keep the error from its variation small; arm inertia up to 0.9x rotor",
     "joint3": "load up to 10 N m and arm inertia up to 0.6x rotor; same motor and "
