@@ -14,7 +14,7 @@ from drake_ff import design as design_mod
 from drake_ff.closed_loop import design_for, motors_for, simulate
 from drake_ff.config import Config, replace
 from drake_ff.config_io import read_yaml
-from drake_ff.errors import DesignError
+from drake_ff.errors import ConfigError, DesignError
 from drake_ff.paths import model_file
 from drake_ff.runs import limits_of, within_limits
 
@@ -100,13 +100,6 @@ def claims(design, motors, results) -> list[dict]:
             "limit": lim["current"].tolist(),
             "holds": bool(all(ok["current"])),
         },
-        {
-            "claim": "no computed-torque term is needed: the controller uses only "
-            "the motors' linear models",
-            "measured": "the compensator is one linear system per joint "
-            f"({design.p + 3} gains in mu, 3 in K)",
-            "holds": True,
-        },
     ]
 
 
@@ -171,8 +164,12 @@ def paper_tables(literal_joint5: bool = False) -> dict:
     data = read_yaml(model_file("paper_gains.yaml"))
     K = np.array(data["K"], dtype=float)
     mu = np.array(data["mu"], dtype=float)
+    if mu[4, 3] != data["joint5_mu4_printed"]:
+        raise ConfigError(
+            f"paper_gains.yaml: mu[4][3] = {mu[4, 3]!r} but joint5_mu4_printed = "
+            f"{data['joint5_mu4_printed']!r}; allowed: the printed table value"
+        )
     if not literal_joint5:
-        assert mu[4, 3] == data["joint5_mu4_printed"]
         mu[4, 3] = data["joint5_mu4_corrected"]
     return {"K": K, "mu": mu, "joint5_mu4": float(mu[4, 3])}
 

@@ -1,0 +1,301 @@
+"""Baseline controllers that drive the same six motors through their voltages.
+
+Each baseline is a Drake Diagram of C++ blocks with the paper compensator's
+ports (``measured_state``, ``desired_state``, ``desired_jerk`` -> ``voltage``),
+so :func:`drake_ff.closed_loop.build_closed_loop` takes it as ``controller=``.
+
+- :class:`ComputedTorqueController`: Drake's ``InverseDynamicsController`` on
+  the nominal actuated plant (arm + reflected rotor inertia + joint damping)
+  gives the joint torques ``tau = M(q)(qdd_d + kd e' + kp e) + C v + g + D v``;
+  a PI current loop per motor, with back-emf feedforward, turns them into
+  voltages. It needs the measured armature currents: an extra input port
+  ``current``, wired by :func:`controller_kwargs` through the ``extend`` hook
+  of ``build_closed_loop``.
+- :class:`PDVoltageController`: independent-joint PD on the voltage,
+  ``v = kp (theta_d - theta) + kd (theta_d' - theta')``; no model, no
+  feedforward, no integral action.
+- :func:`feedforward_only`: the paper's compensator without the mu loop
+  (``RobustFeedforwardCompensator(design, feedback=False)``): plant-inversion
+  feedforward plus the inner state feedback ``-K x``.
+
+Gains (documented defaults, all overridable):
+
+- computed torque: outer error dynamics ``e'' + 2 w_n e' + w_n^2 e = 0`` with
+  ``w_n = CT_BANDWIDTH`` (critically damped); current loop
+  ``v = R i_d + Kb G qdot + L w_c (i_d - i) + R w_c \\int (i_d - i)``, which
+  cancels the armature's pole ``R/L`` and leaves ``i / i_d = w_c / (s + w_c)``
+  with ``w_c = CURRENT_LOOP_BANDWIDTH``, 20 times faster than ``w_n`` (the
+  usual cascade separation is 5-10x).
+- PD: per joint the nominal motor model's closed loop
+  ``s^3 + a2 s^2 + (a1 + b kd) s + b kp`` is given a pair of poles with
+  damping ``PD_DAMPING`` at the paper design's outer bandwidth of that joint
+  (the geometric mean of its outer poles' magnitudes, capped at ``a2 / 2``
+  so that the third pole, which with two gains lands at ``-(a2 - 2 zeta w)``,
+  stays in the left half-plane with room to spare).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.controllers import InverseDynamicsController
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    Demultiplexer,
+    LinearSystem,
+    MatrixGain,
+    Multiplexer,
+    PassThrough,
+)
+
+from drake_ff.design import Design
+from drake_ff.errors import DesignError
+from drake_ff.motors import MotorSet
+from drake_ff.systems import RobustFeedforwardCompensator
+
+#: Natural frequency w_n [rad/s] of computed torque's outer error dynamics.
+CT_BANDWIDTH = 100.0
+#: Bandwidth w_c [rad/s] of computed torque's armature current loop.
+CURRENT_LOOP_BANDWIDTH = 2000.0
+#: Damping ratio of the PD controller's dominant pole pair [-].
+PD_DAMPING = 0.7
+
+#: The controllers :func:`make_controller` knows, in the order compare reports.
+CONTROLLERS = ("robust_feedforward", "feedforward_only", "computed_torque", "pd_voltage")
+
+
+def _motor_arrays(motors: MotorSet):
+    col = motors.column
+    return (
+        np.array(col("resistance")),
+        np.array(col("inductance")),
+        np.array(col("back_emf_constant")),
+        np.array(col("torque_constant")),
+        np.array(col("gear_ratio")),
+    )
+
+
+def current_loop_matrices(motors: MotorSet, bandwidth: float = CURRENT_LOOP_BANDWIDTH):
+    """(A, B, C, D) of the PI current loop with back-emf feedforward.
+
+    Input ``[tau (n); i (n); qdot (n)]`` [N m, A, rad/s], state the integral
+    of the current error ``\\int (i_d - i)`` [A s], output the voltages [V],
+    with ``i_d = tau / (G Km)``.
+    """
+    R, L, Kb, Km, G = _motor_arrays(motors)
+    n = len(motors)
+    to_current = np.diag(1.0 / (G * Km))
+    kp, ki = L * bandwidth, R * bandwidth
+    A = np.zeros((n, n))
+    B = np.hstack([to_current, -np.eye(n), np.zeros((n, n))])
+    C = np.diag(ki)
+    D = np.hstack([np.diag(R + kp) @ to_current, -np.diag(kp), np.diag(Kb * G)])
+    return A, B, C, D
+
+
+class ComputedTorqueController(Diagram):
+    """Computed torque (inverse dynamics) plus a PI current loop per motor.
+
+    .. pydrake_system::
+
+        name: ComputedTorqueController
+        input_ports:
+        - measured_state
+        - desired_state
+        - desired_jerk
+        - current
+        output_ports:
+        - voltage
+        - desired_torque
+
+    - ``measured_state`` [rad, rad/s, rad/s^2]: ``[q; qdot; qddot]`` (3n);
+      ``qddot`` is not used.
+    - ``desired_state``: ``[theta_d; theta_d'; theta_d'']`` (3n).
+    - ``desired_jerk`` [rad/s^3]: not used (kept for the common ports).
+    - ``current`` [A]: the measured armature currents (n).
+    - ``voltage`` [V]: the armature voltages (n).
+    - ``desired_torque`` [N m]: the inverse-dynamics joint torques (n).
+
+    Args:
+        model_plant: the controller's finalized model of the arm, kind
+            ``"actuated"`` (with the *nominal* motors and masses: a mismatch
+            study changes the simulated plant, not this one).
+        motors: the nominal motors (R, L, Kb, Km, G of the current loop).
+        bandwidth: ``w_n`` of the outer error dynamics [rad/s].
+        current_bandwidth: ``w_c`` of the current loop [rad/s].
+    """
+
+    def __init__(
+        self,
+        model_plant,
+        motors: MotorSet,
+        *,
+        bandwidth: float = CT_BANDWIDTH,
+        current_bandwidth: float = CURRENT_LOOP_BANDWIDTH,
+    ):
+        super().__init__()
+        for name, value in (("bandwidth", bandwidth), ("current_bandwidth", current_bandwidth)):
+            if not (np.isfinite(value) and value > 0):
+                raise DesignError(
+                    f"computed torque: {name} = {value!r}; allowed: a number > 0 [rad/s]"
+                )
+        n = len(motors)
+        self.model_plant, self.motors = model_plant, motors
+        self.bandwidth, self.current_bandwidth = bandwidth, current_bandwidth
+        b = DiagramBuilder()
+        meas = b.AddNamedSystem("split_measured", Demultiplexer([2 * n, n]))
+        des = b.AddNamedSystem("split_desired", Demultiplexer([2 * n, n]))
+        speed = b.AddNamedSystem("speed", Demultiplexer([n, n]))
+        idc = b.AddNamedSystem(
+            "inverse_dynamics",
+            InverseDynamicsController(
+                model_plant,
+                kp=np.full(n, bandwidth**2),
+                ki=np.zeros(n),
+                kd=np.full(n, 2.0 * bandwidth),
+                has_reference_acceleration=True,
+            ),
+        )
+        mux = b.AddNamedSystem("current_loop_inputs", Multiplexer([n, n, n]))
+        loop = b.AddNamedSystem(
+            "current_loop",
+            LinearSystem(*current_loop_matrices(motors, current_bandwidth)),
+        )
+        jerk = b.AddNamedSystem("unused_jerk", PassThrough(n))
+        b.Connect(meas.get_output_port(0), idc.get_input_port_estimated_state())
+        b.Connect(des.get_output_port(0), idc.get_input_port_desired_state())
+        b.Connect(des.get_output_port(1), idc.get_input_port_desired_acceleration())
+        b.Connect(meas.get_output_port(0), speed.get_input_port())
+        b.Connect(idc.GetOutputPort("generalized_force"), mux.get_input_port(0))
+        b.Connect(speed.get_output_port(1), mux.get_input_port(2))
+        b.Connect(mux.get_output_port(), loop.get_input_port())
+        b.ExportInput(meas.get_input_port(), "measured_state")
+        b.ExportInput(des.get_input_port(), "desired_state")
+        b.ExportInput(jerk.get_input_port(), "desired_jerk")
+        b.ExportInput(mux.get_input_port(1), "current")
+        b.ExportOutput(loop.get_output_port(), "voltage")
+        b.ExportOutput(idc.GetOutputPort("generalized_force"), "desired_torque")
+        b.BuildInto(self)
+        self.set_name("computed_torque")
+
+
+def _outer_bandwidth(d) -> float:
+    """Geometric-mean magnitude of a joint design's outer poles [rad/s]."""
+    return float(np.exp(np.mean(np.log(np.abs(d.outer_poles)))))
+
+
+def pd_gains(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """Per-joint PD gains ``(kp [V/rad], kd [V s/rad])`` by the module's rule.
+
+    Raises:
+        DesignError: when the rule asks for a negative kd (the motor's own
+            back-emf damping already exceeds the requested pair's).
+    """
+    kp, kd = [], []
+    for d in design:
+        m = d.model
+        w = min(_outer_bandwidth(d), 0.5 * m.a2)
+        alpha = m.a2 - 2.0 * PD_DAMPING * w
+        if not alpha > 0:
+            raise DesignError(
+                f"PD, joint '{d.name}': a pole pair at {w} rad/s needs a third pole "
+                f"at {-alpha:g} rad/s; allowed: w < a2 / (2 zeta) = "
+                f"{m.a2 / (2 * PD_DAMPING):g} rad/s"
+            )
+        s_coeff = w**2 + 2.0 * PD_DAMPING * w * alpha
+        kd_j = (s_coeff - m.a1) / m.b
+        if kd_j < 0:
+            raise DesignError(
+                f"PD, joint '{d.name}': kd = {kd_j:g} < 0; allowed: kd >= 0 (choose "
+                "a faster pole pair)"
+            )
+        kp.append(alpha * w**2 / m.b)
+        kd.append(kd_j)
+    return np.array(kp), np.array(kd)
+
+
+class PDVoltageController(Diagram):
+    """Independent-joint PD voltage control, ``v = kp e_theta + kd e_theta'``.
+
+    .. pydrake_system::
+
+        name: PDVoltageController
+        input_ports:
+        - measured_state
+        - desired_state
+        - desired_jerk
+        output_ports:
+        - voltage
+
+    Ports as for the paper's compensator; only ``theta``, ``theta'`` and their
+    desired values are used. Errors are ``desired - measured``.
+
+    Args:
+        kp: per-joint position gains [V/rad].
+        kd: per-joint velocity gains [V s/rad].
+    """
+
+    def __init__(self, kp, kd):
+        super().__init__()
+        kp, kd = np.asarray(kp, float), np.asarray(kd, float)
+        n = kp.size
+        self.kp, self.kd = kp, kd
+        Z = np.zeros((n, n))
+        # Input [x (3n); x_d (3n); jerk (n)], the same stacking as the compensator.
+        D = np.hstack([-np.diag(kp), -np.diag(kd), Z, np.diag(kp), np.diag(kd), Z, Z])
+        b = DiagramBuilder()
+        mux = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
+        law = b.AddNamedSystem("law", MatrixGain(D))
+        b.Connect(mux.get_output_port(), law.get_input_port())
+        b.ExportInput(mux.get_input_port(0), "measured_state")
+        b.ExportInput(mux.get_input_port(1), "desired_state")
+        b.ExportInput(mux.get_input_port(2), "desired_jerk")
+        b.ExportOutput(law.get_output_port(), "voltage")
+        b.BuildInto(self)
+        self.set_name("pd_voltage")
+
+
+def feedforward_only(design: Design) -> RobustFeedforwardCompensator:
+    """The paper's feedforward branch and inner loop, without the mu loop."""
+    c = RobustFeedforwardCompensator(design, feedback=False)
+    c.set_name("feedforward_only")
+    return c
+
+
+def connect_current(controller):
+    """An ``extend`` hook that feeds the motors' currents to ``controller``."""
+
+    def extend(builder, plant, scene_graph):
+        motors = builder.GetSubsystemByName("dc_motors")
+        builder.Connect(motors.GetOutputPort("current"), controller.GetInputPort("current"))
+
+    return extend
+
+
+def needs_current(controller) -> bool:
+    """True when a controller declares a ``current`` input port."""
+    return controller.HasInputPort("current")
+
+
+def make_controller(name: str, design: Design, *, model_plant=None):
+    """A controller of :data:`CONTROLLERS` for the nominal ``design``.
+
+    Args:
+        name: one of :data:`CONTROLLERS`.
+        design: the nominal design (its motors are the controllers' model).
+        model_plant: computed torque's arm model; default the nominal
+            actuated plant.
+    """
+    if name == "robust_feedforward":
+        return RobustFeedforwardCompensator(design)
+    if name == "feedforward_only":
+        return feedforward_only(design)
+    motors = MotorSet(joints=[d.motor for d in design])
+    if name == "computed_torque":
+        if model_plant is None:
+            from drake_ff.robot import make_plant
+
+            model_plant = make_plant(motors, kind="actuated")
+        return ComputedTorqueController(model_plant, motors)
+    if name == "pd_voltage":
+        return PDVoltageController(*pd_gains(design))
+    raise DesignError(f"controller = {name!r}; allowed: {', '.join(CONTROLLERS)}")

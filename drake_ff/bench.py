@@ -1,0 +1,769 @@
+"""How fast the closed loop runs, against what a user would otherwise write.
+
+Three simulations of the same closed loop (the 2 s paper scenario, the
+continuous compensator, the configuration's integrator, accuracy and logging):
+
+- ``drake_ff``: the project's diagram, run by :func:`drake_ff.closed_loop.simulate`
+  exactly as a user runs it.
+- ``scipy``: the closed-loop equations written out in numpy and integrated by
+  ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-8), with the arm's
+  dynamics from the actuated MultibodyPlant's own functions
+  (``CalcMassMatrix``, ``CalcBiasTerm``, ``CalcGravityGeneralizedForces``):
+  what a control engineer writes by hand (:func:`scipy_closed_loop`).
+- ``floor``: the same equations assembled from Drake's C++ blocks in one flat
+  DiagramBuilder (MultibodyPlant, Sine, AffineSystem, LinearSystem,
+  Multiplexer) with no wrapper Diagrams and the same loggers
+  (:func:`build_native_floor`): the fastest a Drake diagram of this loop gets.
+
+Each figure is the median wall time of ``runs`` fresh simulations (a new
+Simulator and context each time, nothing cached between runs) after one
+warm-up run, the three interleaved so that a change of machine load hits them
+alike. Diagram construction is timed apart. All three trajectories are
+compared with a tight reference (DOP853 at rtol = atol = 1e-12 of the numpy
+equations, read through its dense output at each trajectory's own sample
+times, so no interpolation error of the coarse runs enters): the largest
+deviation of q shows that they are the same simulation.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import (
+    AffineSystem,
+    LinearSystem,
+    LogVectorOutput,
+    MatrixGain,
+    Multiplexer,
+    Sine,
+)
+
+from drake_ff.closed_loop import (
+    build_closed_loop,
+    design_for,
+    make_simulator,
+    motors_for,
+    simulate,
+)
+from drake_ff.config import Config, replace
+from drake_ff.errors import ConfigError
+from drake_ff.systems.compensator import compensator_matrices, holding_state
+
+#: The scipy baseline's settings: what a user would pick by hand.
+SCIPY_METHOD, SCIPY_RTOL, SCIPY_ATOL = "RK45", 1e-6, 1e-8
+#: The tight reference's settings.
+REFERENCE_METHOD, REFERENCE_TOL = "DOP853", 1e-12
+#: Simulated durations [s] of the scaling table.
+SCALING_DURATIONS = (2.0, 4.0, 8.0)
+#: Integrator accuracies of the scaling table.
+SCALING_ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5)
+#: The targets of the performance issue (checked and reported, not enforced).
+TARGETS = {
+    "ratio_to_floor_max": 1.3,
+    "speedup_vs_scipy_min": 6.0,
+    "realtime_factor_min": 15.0,
+    "max_deviation_rad_max": 1e-6,
+}
+
+
+def _plant_kind(cfg: Config) -> str:
+    return "actuated" if cfg.scenario == "paper" else "rotors_only"
+
+
+def _held_state(plant, motors, design, n: int):
+    """Initial currents [A] and compensator state of the "held" start at q = 0."""
+    ctx = plant.CreateDefaultContext()
+    G = np.array(motors.column("gear_ratio"))
+    Km = np.array(motors.column("torque_constant"))
+    R = np.array(motors.column("resistance"))
+    current = -plant.CalcGravityGeneralizedForces(ctx) / (G * Km)
+    return current, holding_state(design, R * current)
+
+
+def _initial_state(cfg: Config, plant, motors, design, n: int):
+    if cfg.simulation.initial_condition == "held":
+        return _held_state(plant, motors, design, n)
+    return np.zeros(n), np.zeros(design.p * n)
+
+
+# --------------------------------------------------------------------------
+# The hand-written baseline.
+
+
+@dataclass
+class ScipyClosedLoop:
+    """The closed loop's right-hand side in numpy, for ``solve_ivp``.
+
+    State ``[q (n), qdot (n), i (n), w (p n)]``; ``w`` is the compensator's
+    state in the order of :func:`drake_ff.systems.compensator.compensator_matrices`.
+    """
+
+    rhs: object
+    x0: np.ndarray
+    n: int
+    evaluations: list
+
+
+def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
+    """The closed loop written out per joint in numpy, as a user would.
+
+    The arm's ``M(q)`` (with the rotors' ``G^2 Jm``), ``C(q, v) v`` and
+    ``tau_g(q)`` come from the actuated plant; the joint damping ``G^2 Bm``,
+    the motors, the trajectory (eq. 32) and the compensator's law are written
+    out from the motor file and the design's gains.
+    """
+    from drake_ff.robot import make_plant
+
+    motors = motors_for(cfg)
+    design = design_for(cfg, motors)
+    plant = make_plant(motors, kind=_plant_kind(cfg))
+    ctx = plant.CreateDefaultContext()
+    n, p = len(motors), design.p
+    col = motors.column
+    R, L, Kb, Km, G = (
+        np.array(col(k))
+        for k in (
+            "resistance",
+            "inductance",
+            "back_emf_constant",
+            "torque_constant",
+            "gear_ratio",
+        )
+    )
+    damping = np.array([m.joint_damping for m in motors])
+    a = np.array(cfg.trajectory.amplitude, dtype=float)
+    om = np.pi / np.array(cfg.trajectory.period, dtype=float)
+    K = np.array([d.K for d in design])  # (n, 3) on [theta, theta', theta'']
+    k0 = np.array([d.k0 for d in design])
+    mu_y = np.array([d.mu_y for d in design])  # (n, p)
+    mu_z = np.array([d.mu_z for d in design])  # (n, 3)
+    bb = np.array([d.b_coeffs for d in design])  # (n, p)
+    al2, al1, al0 = np.array([d.inner_coeffs for d in design]).T
+    b = np.array([d.model.b for d in design])
+    calls = [0]
+
+    def rhs(t, x):
+        calls[0] += 1
+        q, v, i = x[:n], x[n : 2 * n], x[2 * n : 3 * n]
+        w = x[3 * n :].reshape(n, p)
+        plant.SetPositionsAndVelocities(ctx, x[: 2 * n])
+        M = plant.CalcMassMatrix(ctx)
+        force = G * Km * i - plant.CalcBiasTerm(ctx) - damping * v
+        qdd = np.linalg.solve(M, force + plant.CalcGravityGeneralizedForces(ctx))
+        s, c = np.sin(om * t), np.cos(om * t)
+        th, thd, thdd, thddd = a * (1 - c), a * om * s, a * om**2 * c, -a * om**3 * s
+        e = np.stack([q - th, v - thd, qdd - thdd], axis=1)  # (n, 3)
+        v_d = (thddd + al2 * thdd + al1 * thd + al0 * th) / (b * k0)
+        v_prime = w[:, 0] - np.sum(mu_z * e, axis=1)
+        u = -(K[:, 0] * q + K[:, 1] * v + K[:, 2] * qdd) + k0 * (v_d + v_prime)
+        di = (u - R * i - Kb * G * v) / L
+        # Companion form per joint: w = [w, w', ...]; the last derivative
+        # closes it with the disturbance model and the error drive.
+        last = -np.sum(mu_y * e[:, :p], axis=1)
+        for k in range(1, p + 1):
+            last = last + bb[:, k - 1] * w[:, p - k]
+        dw = np.concatenate([w[:, 1:], last[:, None]], axis=1)
+        return np.concatenate([v, qdd, di, dw.ravel()])
+
+    current, w0 = _initial_state(cfg, plant, motors, design, n)
+    x0 = np.concatenate([np.zeros(2 * n), current, w0])
+    return ScipyClosedLoop(rhs=rhs, x0=x0, n=n, evaluations=calls)
+
+
+def run_scipy(cfg: Config, *, method=SCIPY_METHOD, rtol=SCIPY_RTOL, atol=SCIPY_ATOL,
+              dense_output=False, model: ScipyClosedLoop | None = None):
+    """Integrates :func:`scipy_closed_loop` over ``cfg.simulation.duration``.
+
+    Returns:
+        ``(solution, wall_s, evaluations)``: scipy's OdeResult, the wall time
+        [s] of ``solve_ivp`` alone and the number of right-hand-side calls.
+    """
+    from scipy.integrate import solve_ivp
+
+    model = scipy_closed_loop(cfg) if model is None else model
+    model.evaluations[0] = 0
+    start = time.perf_counter()
+    sol = solve_ivp(
+        model.rhs,
+        (0.0, cfg.simulation.duration),
+        model.x0,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+        dense_output=dense_output,
+    )
+    wall = time.perf_counter() - start
+    if not sol.success:
+        raise ConfigError(f"solve_ivp ({method}) failed: {sol.message}")
+    return sol, wall, model.evaluations[0]
+
+
+# --------------------------------------------------------------------------
+# The native floor.
+
+
+@dataclass
+class NativeFloor:
+    """The flat C++-block diagram and the handles its initial state needs."""
+
+    diagram: object
+    plant: object
+    motors: object
+    compensator: object
+    loggers: dict
+    design: object
+    plant_motors: object
+
+
+def build_native_floor(cfg: Config) -> NativeFloor:
+    """The closed loop from Drake's C++ blocks in one flat DiagramBuilder.
+
+    The trajectory's constant offset and third derivative are folded into the
+    compensator's AffineSystem, and the motors take ``[q; qdot; u]`` directly,
+    so only the plant, one Sine, two Multiplexers, one AffineSystem and one
+    LinearSystem are in the derivative's path. Logging-only blocks (the
+    desired state, the current from the torque, the bare-arm inverse
+    dynamics) are evaluated only when the per-step loggers publish.
+    """
+    from pydrake.systems.controllers import InverseDynamics
+
+    from drake_ff.robot import add_puma560, make_plant
+
+    motors = motors_for(cfg)
+    design = design_for(cfg, motors)
+    n = len(motors)
+    a = np.array(cfg.trajectory.amplitude, dtype=float)
+    om = np.pi / np.array(cfg.trajectory.period, dtype=float)
+    kind = _plant_kind(cfg)
+    builder = DiagramBuilder()
+    plant, _ = add_puma560(builder, motors, kind=kind)
+
+    # s = [s0; s1; s2] = [-a cos; a w sin; a w^2 cos]; theta_d = a + s0.
+    sine = builder.AddSystem(Sine(-a, om, np.full(n, np.pi / 2)))
+    mux_c = builder.AddSystem(Multiplexer([2 * n, n, n, n, n]))
+    builder.Connect(plant.get_state_output_port(), mux_c.get_input_port(0))
+    builder.Connect(
+        plant.get_generalized_acceleration_output_port(), mux_c.get_input_port(1)
+    )
+    for k in range(3):
+        builder.Connect(sine.get_output_port(k), mux_c.get_input_port(2 + k))
+    A, B, C, D = compensator_matrices(design)
+    eye, zero = np.eye(n), np.zeros((n, n))
+    # [x; x_d; jerk] = T [x; s] + c0.
+    T = np.zeros((7 * n, 6 * n))
+    T[: 6 * n, : 6 * n] = np.eye(6 * n)
+    T[6 * n :, 3 * n :] = np.hstack([zero, -np.diag(om**2), zero])
+    c0 = np.concatenate([np.zeros(3 * n), a, np.zeros(3 * n)])
+    comp = builder.AddSystem(AffineSystem(A, B @ T, B @ c0, C, D @ T, D @ c0))
+
+    col = motors.column
+    R, L, Kb, Km, G = (
+        np.array(col(k))
+        for k in (
+            "resistance",
+            "inductance",
+            "back_emf_constant",
+            "torque_constant",
+            "gear_ratio",
+        )
+    )
+    mux_m = builder.AddSystem(Multiplexer([2 * n, n]))
+    builder.Connect(plant.get_state_output_port(), mux_m.get_input_port(0))
+    builder.Connect(mux_c.get_output_port(), comp.get_input_port())
+    builder.Connect(comp.get_output_port(), mux_m.get_input_port(1))
+    Bm = np.hstack([zero, np.diag(-Kb * G / L), np.diag(1.0 / L)])
+    mot = builder.AddSystem(
+        LinearSystem(np.diag(-R / L), Bm, np.diag(G * Km), np.zeros((n, 3 * n)))
+    )
+    builder.Connect(mux_m.get_output_port(), mot.get_input_port())
+    builder.Connect(mot.get_output_port(), plant.get_actuation_input_port())
+
+    desired = builder.AddSystem(
+        AffineSystem(
+            np.zeros((0, 0)),
+            np.zeros((0, 6 * n)),
+            np.zeros(0),
+            np.zeros((3 * n, 0)),
+            np.hstack([np.zeros((3 * n, 3 * n)), np.eye(3 * n)]),
+            np.concatenate([a, np.zeros(2 * n)]),
+        )
+    )
+    builder.Connect(mux_c.get_output_port(), desired.get_input_port())
+    current = builder.AddSystem(MatrixGain(np.diag(1.0 / (G * Km))))
+    builder.Connect(mot.get_output_port(), current.get_input_port())
+    period = cfg.simulation.log_period
+    loggers = {
+        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
+        "qdd": LogVectorOutput(
+            plant.get_generalized_acceleration_output_port(), builder, period
+        ),
+        "desired_state": LogVectorOutput(desired.get_output_port(), builder, period),
+        "voltage": LogVectorOutput(comp.get_output_port(), builder, period),
+        "current": LogVectorOutput(current.get_output_port(), builder, period),
+    }
+    if kind == "actuated":
+        inv = builder.AddSystem(
+            InverseDynamics(
+                make_plant(motors, kind="bare"),
+                InverseDynamics.InverseDynamicsMode.kInverseDynamics,
+            )
+        )
+        builder.Connect(
+            plant.get_state_output_port(), inv.get_input_port_estimated_state()
+        )
+        builder.Connect(
+            plant.get_generalized_acceleration_output_port(),
+            inv.get_input_port_desired_acceleration(),
+        )
+        loggers["load_torque"] = LogVectorOutput(
+            inv.get_output_port_generalized_force(), builder, period
+        )
+    diagram = builder.Build()
+    return NativeFloor(
+        diagram=diagram,
+        plant=plant,
+        motors=mot,
+        compensator=comp,
+        loggers=loggers,
+        design=design,
+        plant_motors=motors,
+    )
+
+
+def _drake_simulator(diagram, cfg: Config):
+    """A Simulator with the same settings drake_ff.closed_loop.make_simulator uses."""
+    from pydrake.systems.analysis import (
+        ApplySimulatorConfig,
+        Simulator,
+        SimulatorConfig,
+    )
+
+    s = cfg.simulation
+    simulator = Simulator(diagram)
+    ApplySimulatorConfig(
+        SimulatorConfig(
+            integration_scheme=s.integrator,
+            accuracy=s.accuracy,
+            max_step_size=s.max_step,
+            use_error_control=True,
+            target_realtime_rate=0.0,
+            publish_every_time_step=False,
+        ),
+        simulator,
+    )
+    return simulator
+
+
+def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
+    """One fresh simulation of the floor; returns t, q, wall time and counts."""
+    floor = build_native_floor(cfg) if floor is None else floor
+    simulator = _drake_simulator(floor.diagram, cfg)
+    root = simulator.get_mutable_context()
+    n = floor.plant.num_positions()
+    current, w0 = _initial_state(
+        cfg, floor.plant, floor.plant_motors, floor.design, n
+    )
+    floor.plant.SetPositionsAndVelocities(
+        floor.plant.GetMyMutableContextFromRoot(root), np.zeros(2 * n)
+    )
+    floor.motors.GetMyMutableContextFromRoot(root).SetContinuousState(current)
+    floor.compensator.GetMyMutableContextFromRoot(root).SetContinuousState(w0)
+    start = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(cfg.simulation.duration)
+    logs = {k: v.FindLog(simulator.get_context()) for k, v in floor.loggers.items()}
+    state = logs["state"]
+    out = {
+        "t": state.sample_times().copy(),
+        "q": state.data()[:n].T.copy(),
+        "arrays": {k: v.data().T.copy() for k, v in logs.items()},
+    }
+    out["wall_s"] = time.perf_counter() - start
+    out["steps"] = simulator.get_num_steps_taken()
+    out["derivative_evaluations"] = (
+        simulator.get_integrator().get_num_derivative_evaluations()
+    )
+    return out
+
+
+# --------------------------------------------------------------------------
+# The project's diagram, and its pure-Python compensator variant.
+
+
+def run_drake_ff(cfg: Config, loop=None) -> dict:
+    """One fresh run of the project's diagram through closed_loop.simulate.
+
+    The wall time covers everything ``simulate`` does for a built loop: a new
+    Simulator and context, the initial condition, the integration and reading
+    the loggers into a Results.
+    """
+    loop = build_closed_loop(cfg) if loop is None else loop
+    start = time.perf_counter()
+    res = simulate(cfg, loop=loop)
+    wall = time.perf_counter() - start
+    return {"t": res.t, "q": res.q, "wall_s": wall, "steps": res.steps, "results": res}
+
+
+def drake_ff_derivative_evaluations(cfg: Config, loop) -> int:
+    """Derivative evaluations of one run of the project's diagram (untimed)."""
+    simulator = make_simulator(loop, cfg)
+    simulator.Initialize()
+    simulator.AdvanceTo(cfg.simulation.duration)
+    return simulator.get_integrator().get_num_derivative_evaluations()
+
+
+def run_python_compensator(cfg: Config, loop=None) -> dict:
+    """The project's diagram with the pure-Python RobustFeedforwardCompensatorReference.
+
+    Same ports and equations, evaluated in Python at every derivative: the
+    cost a Python LeafSystem adds (the issue asks for its ratio).
+    """
+    from drake_ff.systems import RobustFeedforwardCompensatorReference
+
+    if loop is None:
+        design = design_for(cfg)
+        loop = build_closed_loop(
+            cfg, design=design, controller=RobustFeedforwardCompensatorReference(design)
+        )
+    simulator = make_simulator(loop, cfg)
+    root = simulator.get_mutable_context()
+    n = loop.plant.num_positions()
+    current, w0 = _initial_state(cfg, loop.plant, loop.plant_motors, loop.design, n)
+    # The reference system has no set_state helper; its state is its own.
+    loop.compensator.GetMyMutableContextFromRoot(root).SetContinuousState(w0)
+    start = time.perf_counter()
+    simulator.Initialize()
+    simulator.AdvanceTo(cfg.simulation.duration)
+    state = loop.loggers["state"].FindLog(simulator.get_context())
+    wall = time.perf_counter() - start
+    return {
+        "t": state.sample_times().copy(),
+        "q": state.data()[:n].T.copy(),
+        "wall_s": wall,
+        "steps": simulator.get_num_steps_taken(),
+    }
+
+
+# --------------------------------------------------------------------------
+# Profiling helpers.
+
+
+def derivative_cost_us(diagram, evaluations: int = 2000, seed: int = 0) -> float:
+    """Mean wall time [us] of one full derivative evaluation of a diagram.
+
+    The continuous state is changed before every call, so that no cached
+    value of the plant's dynamics is reused.
+    """
+    context = diagram.CreateDefaultContext()
+    derivatives = diagram.AllocateTimeDerivatives()
+    x = context.get_continuous_state_vector().CopyToVector()
+    rng = np.random.default_rng(seed)
+    states = x + 1e-3 * rng.standard_normal((evaluations, x.size))
+    start = time.perf_counter()
+    for k in range(evaluations):
+        context.SetContinuousState(states[k])
+        diagram.CalcTimeDerivatives(context, derivatives)
+    return (time.perf_counter() - start) / evaluations * 1e6
+
+
+def _dev(reference, t, q) -> float:
+    """Largest |q - q_ref| [rad] at a run's own sample times."""
+    n = q.shape[1]
+    q_ref = reference.sol(np.asarray(t))[:n].T
+    return float(np.max(np.abs(q - q_ref)))
+
+
+def _median(xs) -> float:
+    return float(statistics.median(xs))
+
+
+def paper_bench_config(cfg: Config | None = None) -> Config:
+    """The benchmark's scenario: the paper run, continuous compensator, defaults."""
+    cfg = Config() if cfg is None else cfg
+    cfg.validate()
+    return cfg
+
+
+def run_bench(
+    cfg: Config | None = None,
+    *,
+    runs: int = 5,
+    scaling: bool = True,
+    durations=SCALING_DURATIONS,
+    accuracies=SCALING_ACCURACIES,
+    python_variant: bool = True,
+    progress=None,
+) -> dict:
+    """Measures the three simulations and returns the figures (JSON-ready).
+
+    Args:
+        cfg: the scenario (default: the paper's, at the project's defaults).
+        runs: timed runs per figure (median), after one warm-up run; >= 1.
+        scaling: also measure wall time against duration and accuracy.
+        durations: simulated durations [s] of the scaling table.
+        accuracies: integrator accuracies of the scaling table.
+        python_variant: also time the pure-Python compensator variant.
+        progress: optional ``f(message)`` called before each stage.
+
+    Raises:
+        ConfigError: ``runs`` < 1.
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ConfigError(f"runs = {runs!r}; allowed: a whole number >= 1")
+    cfg = paper_bench_config(cfg)
+    say = progress or (lambda message: None)
+
+    say("building")
+    t0 = time.perf_counter()
+    loop = build_closed_loop(cfg)
+    build_s = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    floor = build_native_floor(cfg)
+    floor_build_s = time.perf_counter() - t0
+    model = scipy_closed_loop(cfg)
+
+    say("reference (DOP853, tol 1e-12)")
+    reference, reference_s, _ = run_scipy(
+        cfg,
+        method=REFERENCE_METHOD,
+        rtol=REFERENCE_TOL,
+        atol=REFERENCE_TOL,
+        dense_output=True,
+        model=model,
+    )
+
+    say("warm-up")
+    last = {
+        "drake_ff": run_drake_ff(cfg, loop),
+        "floor": run_native_floor(cfg, floor),
+    }
+    sp_sol, _, _ = run_scipy(cfg, model=model)
+    walls = {"drake_ff": [], "floor": [], "scipy": []}
+    for k in range(runs):
+        say(f"timed run {k + 1}/{runs}")
+        last["drake_ff"] = run_drake_ff(cfg, loop)
+        walls["drake_ff"].append(last["drake_ff"]["wall_s"])
+        last["floor"] = run_native_floor(cfg, floor)
+        walls["floor"].append(last["floor"]["wall_s"])
+        sp_sol, wall, sp_evals = run_scipy(cfg, model=model)
+        walls["scipy"].append(wall)
+
+    drake_ff_s = _median(walls["drake_ff"])
+    floor_s = _median(walls["floor"])
+    scipy_s = _median(walls["scipy"])
+    n = loop.plant.num_positions()
+    deviations = {
+        "drake_ff": _dev(reference, last["drake_ff"]["t"], last["drake_ff"]["q"]),
+        "native_floor": _dev(reference, last["floor"]["t"], last["floor"]["q"]),
+        "scipy_baseline": _dev(reference, sp_sol.t, sp_sol.y[:n].T),
+    }
+    duration = cfg.simulation.duration
+    out = {
+        "drake_ff_s": drake_ff_s,
+        "scipy_baseline_s": scipy_s,
+        "native_floor_s": floor_s,
+        "speedup_vs_scipy": scipy_s / drake_ff_s,
+        "ratio_to_floor": drake_ff_s / floor_s,
+        "realtime_factor": duration / drake_ff_s,
+        "max_deviation_rad": max(deviations.values()),
+        "deviation_rad": deviations,
+        "runs_s": walls,
+        "counts": {
+            "drake_ff_steps": last["drake_ff"]["steps"],
+            "drake_ff_derivative_evaluations": drake_ff_derivative_evaluations(
+                cfg, loop
+            ),
+            "native_floor_steps": last["floor"]["steps"],
+            "native_floor_derivative_evaluations": last["floor"][
+                "derivative_evaluations"
+            ],
+            "scipy_steps": int(sp_sol.t.size - 1),
+            "scipy_rhs_evaluations": int(sp_evals),
+            "reference_steps": int(reference.t.size - 1),
+        },
+        "build_s": {"drake_ff": build_s, "native_floor": floor_build_s},
+        "reference_s": reference_s,
+    }
+
+    say("profile")
+    out["profile"] = {
+        "drake_ff_derivative_us": derivative_cost_us(loop.diagram),
+        "native_floor_derivative_us": derivative_cost_us(floor.diagram),
+        "scipy_rhs_us": scipy_s / max(sp_evals, 1) * 1e6,
+        "note": (
+            "drake wall time per step = derivative evaluations per step times "
+            "the derivative cost, plus the per-step logging and integrator work"
+        ),
+    }
+
+    if python_variant:
+        say("pure-Python compensator variant")
+        design = design_for(cfg)
+        from drake_ff.systems import RobustFeedforwardCompensatorReference
+
+        ploop = build_closed_loop(
+            cfg, design=design, controller=RobustFeedforwardCompensatorReference(design)
+        )
+        run_python_compensator(cfg, ploop)
+        pw, pres = [], None
+        for _ in range(runs):
+            pres = run_python_compensator(cfg, ploop)
+            pw.append(pres["wall_s"])
+        out["python_compensator_s"] = _median(pw)
+        out["python_compensator_ratio"] = out["python_compensator_s"] / drake_ff_s
+        out["python_compensator_deviation_rad"] = float(
+            np.max(np.abs(pres["q"] - last["drake_ff"]["q"]))
+            if pres["q"].shape == last["drake_ff"]["q"].shape
+            else np.inf
+        )
+
+    if scaling:
+        out["scaling"] = scaling_tables(
+            cfg, runs=runs, durations=durations, accuracies=accuracies,
+            reference=reference, progress=say,
+        )
+    s = cfg.simulation
+    out["settings"] = {
+        "scenario": cfg.scenario,
+        "compensator": "continuous (RobustFeedforwardCompensator, p = %d)" % cfg.design.p,
+        "duration_s": duration,
+        "integrator": s.integrator,
+        "accuracy": s.accuracy,
+        "max_step_s": s.max_step,
+        "log_period_s": s.log_period,
+        "initial_condition": s.initial_condition,
+        "runs": runs,
+        "statistic": "median after one warm-up run, the three interleaved",
+        "scipy": {"method": SCIPY_METHOD, "rtol": SCIPY_RTOL, "atol": SCIPY_ATOL},
+        "reference": {
+            "method": REFERENCE_METHOD,
+            "rtol": REFERENCE_TOL,
+            "atol": REFERENCE_TOL,
+        },
+        "progress_bars_and_monitors": "off",
+    }
+    out["targets"] = TARGETS
+    out["meets_targets"] = {
+        "ratio_to_floor": out["ratio_to_floor"] <= TARGETS["ratio_to_floor_max"],
+        "speedup_vs_scipy": out["speedup_vs_scipy"] >= TARGETS["speedup_vs_scipy_min"],
+        "realtime_factor": out["realtime_factor"] >= TARGETS["realtime_factor_min"],
+        "max_deviation_rad": out["max_deviation_rad"]
+        <= TARGETS["max_deviation_rad_max"],
+    }
+    return out
+
+
+def scaling_tables(
+    cfg: Config,
+    *,
+    runs: int = 5,
+    durations=SCALING_DURATIONS,
+    accuracies=SCALING_ACCURACIES,
+    reference=None,
+    progress=None,
+) -> dict:
+    """Wall time of the project's diagram and the floor against duration and accuracy.
+
+    Returns:
+        ``{"duration": [...], "accuracy": [...]}``, one row per setting with
+        the median wall times [s], the steps and (for the accuracy rows, when
+        a ``reference`` covering the configured duration is given) the largest
+        deviation of q [rad] from it.
+    """
+    say = progress or (lambda message: None)
+
+    def measure(c):
+        loop, floor = build_closed_loop(c), build_native_floor(c)
+        run_drake_ff(c, loop)
+        run_native_floor(c, floor)
+        dw, fw = [], []
+        for _ in range(runs):
+            d = run_drake_ff(c, loop)
+            dw.append(d["wall_s"])
+            f = run_native_floor(c, floor)
+            fw.append(f["wall_s"])
+        return d, f, _median(dw), _median(fw)
+
+    table = {"duration": [], "accuracy": []}
+    for T in durations:
+        say(f"scaling: duration {T} s")
+        c = replace(cfg, **{"simulation.duration": float(T)})
+        d, f, dws, fws = measure(c)
+        table["duration"].append(
+            {
+                "duration_s": float(T),
+                "drake_ff_s": dws,
+                "native_floor_s": fws,
+                "steps": d["steps"],
+                "drake_ff_per_simulated_s": dws / T,
+            }
+        )
+    for acc in accuracies:
+        say(f"scaling: accuracy {acc:g}")
+        c = replace(cfg, **{"simulation.accuracy": float(acc)})
+        d, f, dws, fws = measure(c)
+        row = {
+            "accuracy": float(acc),
+            "drake_ff_s": dws,
+            "native_floor_s": fws,
+            "ratio_to_floor": dws / fws,
+            "steps": d["steps"],
+        }
+        if reference is not None:
+            row["max_deviation_rad"] = _dev(reference, d["t"], d["q"])
+        table["accuracy"].append(row)
+    return table
+
+
+def format_report(out: dict) -> str:
+    """A short human-readable table of :func:`run_bench`'s figures."""
+    ok = out["meets_targets"]
+
+    def mark(key):
+        return "ok" if ok[key] else "MISSED"
+
+    lines = [
+        f"paper scenario, {out['settings']['duration_s']:g} s simulated, "
+        f"{out['settings']['integrator']} at accuracy {out['settings']['accuracy']:g}, "
+        f"median of {out['settings']['runs']} runs",
+        f"  drake_ff        {out['drake_ff_s'] * 1e3:8.1f} ms  "
+        f"({out['counts']['drake_ff_steps']} steps, "
+        f"{out['realtime_factor']:.1f}x real time: {mark('realtime_factor')})",
+        f"  native floor    {out['native_floor_s'] * 1e3:8.1f} ms  "
+        f"ratio_to_floor {out['ratio_to_floor']:.3f} ({mark('ratio_to_floor')})",
+        f"  scipy RK45      {out['scipy_baseline_s'] * 1e3:8.1f} ms  "
+        f"speedup_vs_scipy {out['speedup_vs_scipy']:.1f} ({mark('speedup_vs_scipy')})",
+        f"  max deviation from the 1e-12 reference {out['max_deviation_rad']:.2e} rad "
+        f"({mark('max_deviation_rad')})",
+    ]
+    if "python_compensator_s" in out:
+        lines.append(
+            f"  pure-Python compensator variant {out['python_compensator_s'] * 1e3:.1f}"
+            f" ms, {out['python_compensator_ratio']:.2f}x drake_ff"
+        )
+    prof = out["profile"]
+    lines.append(
+        f"  derivative: drake_ff {prof['drake_ff_derivative_us']:.1f} us, floor "
+        f"{prof['native_floor_derivative_us']:.1f} us, scipy rhs "
+        f"{prof['scipy_rhs_us']:.1f} us"
+    )
+    if "scaling" in out:
+        lines.append("  duration [s]  drake_ff [ms]  floor [ms]  steps")
+        for r in out["scaling"]["duration"]:
+            lines.append(
+                f"  {r['duration_s']:12g}  {r['drake_ff_s'] * 1e3:13.1f}  "
+                f"{r['native_floor_s'] * 1e3:10.1f}  {r['steps']:5d}"
+            )
+        lines.append("  accuracy  drake_ff [ms]  floor [ms]  steps  max dev [rad]")
+        for r in out["scaling"]["accuracy"]:
+            dev = r.get("max_deviation_rad")
+            lines.append(
+                f"  {r['accuracy']:8g}  {r['drake_ff_s'] * 1e3:13.1f}  "
+                f"{r['native_floor_s'] * 1e3:10.1f}  {r['steps']:5d}  "
+                + (f"{dev:.2e}" if dev is not None else "-")
+            )
+    return "\n".join(lines)
