@@ -217,6 +217,9 @@ class NativeFloor:
     loggers: dict
     design: object
     plant_motors: object
+    # The bare plant the InverseDynamics block refers to; kept alive here
+    # because the block does not own it.
+    bare_plant: object = None
 
 
 def build_native_floor(cfg: Config) -> NativeFloor:
@@ -305,10 +308,12 @@ def build_native_floor(cfg: Config) -> NativeFloor:
         "voltage": LogVectorOutput(comp.get_output_port(), builder, period),
         "current": LogVectorOutput(current.get_output_port(), builder, period),
     }
+    bare = None
     if kind == "actuated":
+        bare = make_plant(motors, kind="bare")
         inv = builder.AddSystem(
             InverseDynamics(
-                make_plant(motors, kind="bare"),
+                bare,
                 InverseDynamics.InverseDynamicsMode.kInverseDynamics,
             )
         )
@@ -331,6 +336,7 @@ def build_native_floor(cfg: Config) -> NativeFloor:
         loggers=loggers,
         design=design,
         plant_motors=motors,
+        bare_plant=bare,
     )
 
 

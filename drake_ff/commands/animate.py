@@ -12,6 +12,8 @@ from __future__ import annotations
 import argparse
 import logging
 
+from drake_ff.commands._common import add_config_option
+
 log = logging.getLogger(__name__)
 
 EPILOG = """examples:
@@ -28,7 +30,7 @@ def register(sub) -> None:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--config", metavar="FILE", help="configuration YAML")
+    add_config_option(p)
     p.add_argument(
         "--scenario",
         choices=("paper",),

@@ -14,6 +14,11 @@ import shutil
 import subprocess
 from pathlib import Path
 
+from drake_ff.commands._common import (
+    add_config_option,
+    add_scenario_option,
+    config_from_args,
+)
 from drake_ff.errors import ConfigError
 
 log = logging.getLogger(__name__)
@@ -39,7 +44,8 @@ def register(sub) -> None:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--config", metavar="FILE", help="configuration YAML")
+    add_config_option(p)
+    add_scenario_option(p)
     p.add_argument(
         "--out",
         required=True,
@@ -98,8 +104,6 @@ def render(dot_text: str, fmt: str, dot: str | None = None) -> bytes:
 
 def run(args) -> int:
     from drake_ff import io
-    from drake_ff.config import load_config
-
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:
         raise ConfigError(
@@ -108,7 +112,7 @@ def run(args) -> int:
         )
     if args.depth < 0:
         raise ConfigError(f"--depth = {args.depth}; allowed: a whole number >= 0")
-    cfg = load_config(args.config)
+    cfg = config_from_args(args)
     text = graphviz_source(cfg, args.depth)
     if out.suffix.lower() == ".dot":
         io.atomic_write_text(out, text)

@@ -1,0 +1,316 @@
+"""The pre-run check: does the demanded motion stay within the robot's limits?
+
+A continuous-time MultibodyPlant does not enforce joint limits, and the DC
+motors in the diagram have no saturation, so a run whose trajectory leaves the
+robot's envelope goes on without complaint. This module says so before the
+run, from the configuration alone:
+
+- desired joint angles outside the model's joint limits (URDF, arm scenarios
+  only: the "no-load" scenario has no arm);
+- desired joint speeds beyond the motor file's ``speed_limit / |G|``;
+- the voltages and currents the motors would need to follow the desired
+  trajectory exactly, estimated from the motor equations with the bare arm's
+  inverse dynamics as the load, against ``voltage_limit`` and
+  ``current_limit``.
+
+After a run, :func:`check_results` compares the logged signals with the same
+limits. Every finding is a :class:`LimitViolation`; :func:`report` logs each
+as a warning, or raises one :class:`~drake_ff.errors.ConfigError` naming all of
+them with ``strict=True``.
+
+The paper's default trajectory (``a = 0.5`` rad on every joint) takes joint 3
+to 1 rad, beyond the PUMA560's +45 degree (0.785 rad) limit: the check reports
+it on every default run.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from drake_ff.config import Config
+from drake_ff.errors import ConfigError
+from drake_ff.motors import MotorSet
+
+log = logging.getLogger("drake_ff")
+
+#: Samples per second of the desired trajectory for the check [1/s]. The
+#: trajectory's period is of order 1 s, so 2000/s resolves every extremum to
+#: well below 1e-5 of its value; the extrema of angle and speed are also
+#: added analytically.
+SAMPLES_PER_SECOND = 2000
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """One limit the demanded motion exceeds, on one joint.
+
+    Attributes:
+        joint: the joint's name (``joint1``..``joint6``).
+        quantity: ``"angle"`` [rad], ``"speed"`` [rad/s], ``"voltage"`` [V]
+            or ``"current"`` [A].
+        value: the worst demanded value, signed, in the quantity's unit.
+        time: when it occurs [s].
+        lower: the allowed lower bound (``-limit`` for symmetric limits).
+        upper: the allowed upper bound.
+        field: the configuration or motor-file field that sets the value.
+        source: ``"trajectory"`` (exact), ``"estimate"`` (from the motor
+            equations before the run) or ``"run"`` (logged signals).
+    """
+
+    joint: str
+    quantity: str
+    value: float
+    time: float
+    lower: float
+    upper: float
+    field: str
+    source: str
+
+    _UNITS = {"angle": "rad", "speed": "rad/s", "voltage": "V", "current": "A"}
+
+    @property
+    def unit(self) -> str:
+        return self._UNITS[self.quantity]
+
+    def message(self) -> str:
+        """One line naming the joint, the field, the value and what is allowed."""
+        u = self.unit
+        what = {
+            "trajectory": "the desired trajectory reaches",
+            "estimate": "following the desired trajectory needs (estimate)",
+            "run": "the run reached",
+        }[self.source]
+        extra = ""
+        if self.quantity == "angle":
+            extra = (
+                f" ({math.degrees(self.value):.1f} deg); a continuous-time plant "
+                "does not enforce joint limits, so the run goes past it"
+            )
+        return (
+            f"{self.joint}: {what} {self.quantity} {self.value:.4g} {u} at "
+            f"t = {self.time:.3f} s{extra}; allowed by {self.field}: "
+            f"[{self.lower:.4g}, {self.upper:.4g}] {u}"
+        )
+
+
+def _times(cfg: Config) -> np.ndarray:
+    """Sample times of the check [s], including the angle and speed extrema."""
+    dur = cfg.simulation.duration
+    n = max(2, int(math.ceil(dur * SAMPLES_PER_SECOND)) + 1)
+    extra = []
+    for period in cfg.trajectory.period:
+        # theta_d peaks at odd multiples of T, theta_d' at odd multiples of T/2.
+        k = np.arange(0.0, math.floor(2 * dur / period) + 1) * period / 2
+        extra.append(k[k <= dur])
+    return np.unique(np.concatenate([np.linspace(0.0, dur, n), *extra]))
+
+
+def _worst(values: np.ndarray, t: np.ndarray, lower, upper):
+    """Per joint: (index of the worst excursion, or -1 when within)."""
+    excess = np.maximum(values - upper, lower - values)
+    idx = np.argmax(excess, axis=0)
+    out = []
+    for j in range(values.shape[1]):
+        out.append(int(idx[j]) if excess[idx[j], j] > 0 else -1)
+    return out
+
+
+def joint_limits(cfg: Config, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]:
+    """The model's joint position limits (lower, upper) [rad] of the scenario.
+
+    The "no-load" scenario has no arm, so its joints are unlimited.
+    """
+    from drake_ff.robot import joint_positions_limits, make_plant
+
+    if cfg.scenario != "paper":
+        inf = np.full(len(motors), np.inf)
+        return -inf, inf
+    return joint_positions_limits(make_plant(motors, kind="bare"))
+
+
+def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
+    """Voltages and currents that follow the desired trajectory exactly.
+
+    From the motor equations (joint side, ``|G|`` convention)::
+
+        G Km i = tau_l + G^2 Jm qdd + G^2 Bm qd
+        v      = R i + L di/dt + Kb G qd
+
+    with ``tau_l`` the bare arm's inverse dynamics along the desired
+    trajectory (zero for the "no-load" scenario). ``di/dt`` uses the desired
+    jerk and a central difference of the load torque. This is the feedforward
+    a perfect controller would apply; the real voltages differ by the
+    feedback's correction of the start transient.
+
+    Args:
+        cfg: the configuration (scenario, trajectory, duration).
+        motors: the simulated motors.
+        t: sample times [s]; default :func:`_times` of ``cfg``.
+
+    Returns:
+        ``(t, voltage, current)``: times (N,) [s], voltages [V] and currents
+        [A], each (N, n).
+    """
+    from drake_ff.robot import bare_arm_inverse_dynamics, make_plant
+    from drake_ff.systems.trajectory import trajectory_values
+
+    t = _times(cfg) if t is None else np.asarray(t, dtype=float)
+    th, thd, thdd, thddd = trajectory_values(
+        t, cfg.trajectory.amplitude, cfg.trajectory.period
+    )
+    col = motors.column
+    R, L = np.array(col("resistance")), np.array(col("inductance"))
+    Km, Kb = np.array(col("torque_constant")), np.array(col("back_emf_constant"))
+    G = np.array(col("gear_ratio"))
+    Jr = np.array([m.reflected_inertia for m in motors])
+    Br = np.array([m.joint_damping for m in motors])
+    tau = np.zeros_like(th)
+    if cfg.scenario == "paper":
+        plant = make_plant(motors, kind="bare")
+        ctx = plant.CreateDefaultContext()
+        for k in range(t.size):
+            tau[k] = bare_arm_inverse_dynamics(plant, ctx, th[k], thd[k], thdd[k])
+    current = (tau + Jr * thdd + Br * thd) / (G * Km)
+    dtau = np.gradient(tau, t, axis=0) if t.size > 1 else np.zeros_like(tau)
+    didt = (dtau + Jr * thddd + Br * thdd) / (G * Km)
+    voltage = R * current + L * didt + Kb * G * thd
+    return t, voltage, current
+
+
+def check_trajectory(
+    cfg: Config, motors: MotorSet, *, estimate: bool = True
+) -> list[LimitViolation]:
+    """The limits the configured trajectory exceeds, before any run.
+
+    Args:
+        cfg: the configuration.
+        motors: the simulated motors (their limits and parameters).
+        estimate: also estimate voltages and currents
+            (:func:`demanded_motor_signals`).
+
+    Returns:
+        One :class:`LimitViolation` per joint and quantity, the worst sample.
+    """
+    t = _times(cfg)
+    th, thd, _, _ = trajectory_values_for(cfg, t)
+    names = motors.names
+    out = []
+    lower, upper = joint_limits(cfg, motors)
+    for j, k in enumerate(_worst(th, t, lower, upper)):
+        if k >= 0:
+            out.append(
+                LimitViolation(
+                    names[j], "angle", float(th[k, j]), float(t[k]),
+                    float(lower[j]), float(upper[j]),
+                    f"the model's joint limits (trajectory.amplitude[{j}] = "
+                    f"{cfg.trajectory.amplitude[j]:g} rad gives up to "
+                    f"{2 * cfg.trajectory.amplitude[j]:g} rad)",
+                    "trajectory",
+                )
+            )
+    speed = np.array(motors.column("speed_limit")) / np.array(
+        motors.column("gear_ratio")
+    )
+    for j, k in enumerate(_worst(thd, t, -speed, speed)):
+        if k >= 0:
+            out.append(
+                LimitViolation(
+                    names[j], "speed", float(thd[k, j]), float(t[k]),
+                    float(-speed[j]), float(speed[j]),
+                    f"speed_limit / |G| of the motor file ({names[j]})",
+                    "trajectory",
+                )
+            )
+    if estimate:
+        te, v, i = demanded_motor_signals(cfg, motors, t)
+        out += _signal_violations(te, v, i, motors, "estimate")
+    return out
+
+
+def trajectory_values_for(cfg: Config, t):
+    """theta_d and its derivatives of ``cfg``'s trajectory at times ``t``."""
+    from drake_ff.systems.trajectory import trajectory_values
+
+    return trajectory_values(t, cfg.trajectory.amplitude, cfg.trajectory.period)
+
+
+def _signal_violations(t, voltage, current, motors, source):
+    names = motors.names
+    out = []
+    for quantity, values, name in (
+        ("voltage", voltage, "voltage_limit"),
+        ("current", current, "current_limit"),
+    ):
+        lim = np.array(motors.column(name))
+        for j, k in enumerate(_worst(values, t, -lim, lim)):
+            if k >= 0:
+                out.append(
+                    LimitViolation(
+                        names[j], quantity, float(values[k, j]), float(t[k]),
+                        float(-lim[j]), float(lim[j]),
+                        f"{name} of the motor file ({names[j]})", source,
+                    )
+                )
+    return out
+
+
+def check_results(results, motors: MotorSet) -> list[LimitViolation]:
+    """The limits a finished run's logged signals exceeded.
+
+    Args:
+        results: a :class:`drake_ff.closed_loop.Results`.
+        motors: the simulated motors.
+    """
+    t = np.asarray(results.t)
+    out = _signal_violations(t, results.voltage, results.current, motors, "run")
+    speed = np.array(motors.column("speed_limit")) / np.array(
+        motors.column("gear_ratio")
+    )
+    for j, k in enumerate(_worst(np.asarray(results.qd), t, -speed, speed)):
+        if k >= 0:
+            out.append(
+                LimitViolation(
+                    motors.names[j], "speed", float(results.qd[k, j]), float(t[k]),
+                    float(-speed[j]), float(speed[j]),
+                    f"speed_limit / |G| of the motor file ({motors.names[j]})", "run",
+                )
+            )
+    return out
+
+
+def report(violations, *, strict: bool = False, logger=None) -> list[str]:
+    """Logs each violation as a warning, or raises with ``strict``.
+
+    Args:
+        violations: from :func:`check_trajectory` or :func:`check_results`.
+        strict: raise instead of warning.
+        logger: where the warnings go (default the ``drake_ff`` logger).
+
+    Returns:
+        The one-line messages.
+
+    Raises:
+        ConfigError: with ``strict`` and at least one violation; the message
+            names the first violation and the count of the others.
+    """
+    messages = [v.message() for v in violations]
+    if strict and messages:
+        more = f" (and {len(messages) - 1} more)" if len(messages) > 1 else ""
+        raise ConfigError(f"--strict: {messages[0]}{more}")
+    logger = logger or log
+    for m in messages:
+        logger.warning("warning: %s", m)
+    return messages
+
+
+def check_before_run(
+    cfg: Config, motors: MotorSet, *, strict: bool = False, estimate: bool = True
+) -> list[LimitViolation]:
+    """:func:`check_trajectory` then :func:`report`; returns the violations."""
+    found = check_trajectory(cfg, motors, estimate=estimate)
+    report(found, strict=strict)
+    return found
