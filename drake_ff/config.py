@@ -55,9 +55,10 @@ class SimulationConfig:
     # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()).
     integrator: str = "runge_kutta3"
     # Integrator accuracy (relative, error-controlled schemes) (> 0). With RK3,
-    # 1e-2 keeps q within 3e-7 rad of a 1e-9 RK5 reference on the paper
-    # scenario, and 10x tighter moves the max tracking error by 0.2 %.
-    accuracy: float = 1e-2
+    # 3e-3 keeps q within 6e-8 rad of a 1e-10 RK5 reference on the paper
+    # scenario, the no-load error within 0.7 % of its exact linear response,
+    # and 10x tighter moves the max tracking error by less than 0.2 %.
+    accuracy: float = 3e-3
     # Largest integrator step [s] (> 0).
     max_step: float = 0.01
     # Logging period [s]; 0 logs every integrator step (the default: a fixed

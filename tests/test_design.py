@@ -186,9 +186,7 @@ def test_disturbance_model_coefficients(motors, joint, p):
     expected = np.polymul(np.concatenate([[1.0], -b]), D.charpoly(A - B @ d.K[None]))
     err_open = D.scaled_mismatch(open_poly, expected)
     assert err_open <= POLY_RTOL, f"joint {joint + 1}: Lambda charpoly off {err_open}"
-    err = D.scaled_mismatch(
-        D.charpoly(Lam - psi @ d.mu[None]), D.real_poly(outer)
-    )
+    err = D.scaled_mismatch(D.charpoly(Lam - psi @ d.mu[None]), D.real_poly(outer))
     assert err <= POLY_RTOL, f"joint {joint + 1}, p={p}, b={b}: mismatch {err:.3g}"
     mu_ack = balanced_gain(control.acker, Lam, psi, outer)
     assert rel_err(d.mu, mu_ack) <= CROSS_RTOL, f"mu {d.mu} vs acker {mu_ack}"
@@ -313,7 +311,11 @@ def test_uncontrollable_pair_is_detected(motors):
     model = D.MotorModel.from_parameters(motors[0])
     alpha = D.real_poly([0.0, -50.0, -60.0])
     K = np.array(
-        [alpha[3] / model.b, (alpha[2] - model.a1) / model.b, (alpha[1] - model.a2) / model.b]
+        [
+            alpha[3] / model.b,
+            (alpha[2] - model.a1) / model.b,
+            (alpha[1] - model.a2) / model.b,
+        ]
     )
     assert K[0] == 0.0, f"K1 = {K[0]} should be 0 for an inner pole at 0"
     Lam, psi = D.augmented_pair(model, K, K[0], np.zeros(1))

@@ -81,7 +81,10 @@ def ports(system):
 
 
 def test_ports(motors, designs, bare_plant):
-    motor_ports = ({"voltage": N, "joint_velocity": N}, {"joint_torque": N, "current": N})
+    motor_ports = (
+        {"voltage": N, "joint_velocity": N},
+        {"joint_torque": N, "current": N},
+    )
     comp_ports = (
         {"measured_state": 3 * N, "desired_state": 3 * N, "desired_jerk": N},
         {"voltage": N},
@@ -137,7 +140,10 @@ def test_dc_motors_equations(motors, motor_file, reference):
     else:
         system.set_current(ctx, CURRENT)
     R, L = column(motor_file, "resistance"), column(motor_file, "inductance")
-    Kb, Km = column(motor_file, "back_emf_constant"), column(motor_file, "torque_constant")
+    Kb, Km = (
+        column(motor_file, "back_emf_constant"),
+        column(motor_file, "torque_constant"),
+    )
     G = column(motor_file, "gear_ratio")
     # L di/dt = v - R i - Kb G qdot, torque G Km i (|G| convention).
     didt = (VOLTAGE - R * CURRENT - Kb * G * QDOT) / L
@@ -184,18 +190,26 @@ def test_trajectory_generator_eq32():
         th, thd, thdd, jerk = eq32(t)
         state = system.GetOutputPort("desired_state").Eval(ctx)
         np.testing.assert_allclose(
-            state, np.concatenate([th, thd, thdd]), rtol=1e-12, atol=1e-12,
+            state,
+            np.concatenate([th, thd, thdd]),
+            rtol=1e-12,
+            atol=1e-12,
             err_msg=f"desired_state at t = {t}",
         )
         np.testing.assert_allclose(
-            system.GetOutputPort("desired_jerk").Eval(ctx), jerk, rtol=1e-12,
-            atol=1e-12, err_msg=f"desired_jerk at t = {t}",
+            system.GetOutputPort("desired_jerk").Eval(ctx),
+            jerk,
+            rtol=1e-12,
+            atol=1e-12,
+            err_msg=f"desired_jerk at t = {t}",
         )
     # At T the joint is at 2a with zero speed: a check of the sign of cos.
     ctx.SetTime(1.5)
     np.testing.assert_allclose(
-        system.GetOutputPort("desired_state").Eval(ctx)[3], 2 * AMPLITUDE[3],
-        rtol=1e-12, err_msg="joint 4 at t = T",
+        system.GetOutputPort("desired_state").Eval(ctx)[3],
+        2 * AMPLITUDE[3],
+        rtol=1e-12,
+        err_msg="joint 4 at t = T",
     )
 
 
@@ -283,26 +297,26 @@ def test_compensator_matches_hand_law(designs, case):
 
 
 def test_compensator_feedforward_only(designs):
-    """feedback=False: v' = 0, no state; u = -K x + k0 v_d."""
+    """feedback=False: v' = 0, so u = -K x + k0 v_d (the Fig. 1 feedforward)."""
     d = designs["p1"]
     x, xd, jerk, _ = random_compensator_inputs(np.random.default_rng(SEED), 1)
     system = RobustFeedforwardCompensator(d, feedback=False)
     ctx = system.CreateDefaultContext()
-    for name, value in (("measured_state", x), ("desired_state", xd), ("desired_jerk", jerk)):
+    inputs = {"measured_state": x, "desired_state": xd, "desired_jerk": jerk}
+    for name, value in inputs.items():
         system.GetInputPort(name).FixValue(ctx, value)
-    # The hand law with w = 0 and mu_z = 0 (zero error removes mu_z's term).
-    u_hand, _ = hand_law(d, x, x, jerk + 0.0, np.zeros(N))
-    u_expected = u_hand.copy()
+    ctx.SetContinuousState(np.full(ctx.num_continuous_states(), 7.0))
+    u_expected = np.zeros(N)
     for j, dj in enumerate(d):
-        # hand_law used x as the desired state; redo v_d with the real x_d.
-        b, k0 = dj.model.b, dj.k0
-        al = dj.inner_coeffs
+        a1, a2, b = dj.model.a1, dj.model.a2, dj.model.b
+        K1, K2, K3 = dj.K
         xdj, xj = xd[[j, N + j, 2 * N + j]], x[[j, N + j, 2 * N + j]]
-        v_d = (jerk[j] + al[0] * xdj[2] + al[1] * xdj[1] + al[2] * xdj[0]) / (b * k0)
-        u_expected[j] = -dj.K @ xj + k0 * v_d
+        v_d = (
+            jerk[j] + (a2 + b * K3) * xdj[2] + (a1 + b * K2) * xdj[1] + b * K1 * xdj[0]
+        ) / (b * dj.k0)
+        u_expected[j] = -(K1 * xj[0] + K2 * xj[1] + K3 * xj[2]) + dj.k0 * v_d
     u = system.GetOutputPort("voltage").Eval(ctx)
     assert close(u, u_expected) <= 1e-12, f"feedforward-only u {u} vs {u_expected}"
-    assert ctx.num_continuous_states() in (0, N), "feedforward-only state count"
 
 
 def test_dc_motors_reference_matches_fast(motors):
@@ -396,10 +410,14 @@ def test_every_system_converts_to_autodiff(motors, designs, bare_plant):
     for name in ("p1", "p2_b"):
         w = w1 if designs[name].p == 1 else w2
         cases[f"Compensator[{name}]"] = (
-            RobustFeedforwardCompensator(designs[name]), comp_in, w
+            RobustFeedforwardCompensator(designs[name]),
+            comp_in,
+            w,
         )
         cases[f"CompensatorReference[{name}]"] = (
-            RobustFeedforwardCompensatorReference(designs[name]), comp_in, w
+            RobustFeedforwardCompensatorReference(designs[name]),
+            comp_in,
+            w,
         )
     for name, (system, inputs, state) in cases.items():
         converted = system.ToAutoDiffXd()
@@ -420,6 +438,8 @@ def test_autodiff_gradient_of_motors(motors, motor_file):
     ctx.SetContinuousState(ad(CURRENT))
     grad = ExtractGradient(system.EvalTimeDerivatives(ctx).CopyToVector())
     np.testing.assert_allclose(
-        grad, np.diag(1.0 / column(motor_file, "inductance")), rtol=1e-14,
+        grad,
+        np.diag(1.0 / column(motor_file, "inductance")),
+        rtol=1e-14,
         err_msg="d(di/dt)/dv",
     )

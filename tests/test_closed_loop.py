@@ -1,0 +1,363 @@
+"""Tests of drake_ff.closed_loop: what must hold of the paper's closed loop.
+
+The references here are computed independently of the Drake diagram: the
+linear error dynamics from the design's outer poles (no-load scenario), a
+scipy ``solve_ivp`` integration of the whole arm + motors + compensator with
+the toolbox's dynamics, and the motor equations checked sample by sample.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import InputPortSelection, OutputPortSelection
+from pydrake.systems.primitives import FirstOrderTaylorApproximation
+from scipy.integrate import solve_ivp
+from scipy.optimize import linear_sum_assignment
+
+from drake_ff import design as D
+from drake_ff.closed_loop import build_closed_loop, design_for, simulate
+from drake_ff.config import Config, replace
+
+N = 6
+#: The paper's reported tracking-error bound [rad] (Figs. 4-6).
+PAPER_ERROR_BOUND = 0.0014
+
+
+def motor_columns(motors, *names):
+    return [np.array(motors.column(n), dtype=float) for n in names]
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    """The default configuration: the paper scenario, 2 s, RK3 at 1e-2, held."""
+    cfg = Config()
+    return cfg, simulate(cfg)
+
+
+# --- a. the paper scenario ------------------------------------------------------
+
+
+def test_paper_scenario_bounds(paper_run, motors):
+    cfg, res = paper_run
+    assert not res.partial, f"run stopped early: {res.info.get('stop_message')}"
+    assert res.t[-1] == pytest.approx(cfg.simulation.duration), f"ends at {res.t[-1]}"
+    err = np.max(np.abs(res.tracking_error), axis=0)
+    assert np.all(err <= PAPER_ERROR_BOUND), f"max |theta - theta_d| per joint: {err}"
+    v_lim, i_lim, s_lim, G = motor_columns(
+        motors, "voltage_limit", "current_limit", "speed_limit", "gear_ratio"
+    )
+    v = np.max(np.abs(res.voltage), axis=0)
+    i = np.max(np.abs(res.current), axis=0)
+    s = np.max(np.abs(res.qd * G), axis=0)
+    assert np.all(v <= v_lim), f"max |voltage| {v} V vs limits {v_lim}"
+    assert np.all(i <= i_lim), f"max |current| {i} A vs limits {i_lim}"
+    assert np.all(s <= s_lim), f"max |motor speed| {s} rad/s vs limits {s_lim}"
+    # The trajectory was followed: theta reaches 2a = 1 rad at t = 1 s.
+    k = np.searchsorted(res.t, 1.0)
+    np.testing.assert_allclose(res.q[k], 1.0, atol=1e-3, err_msg="q at t = 1 s")
+
+
+# --- b. no-load: the loop is linear ---------------------------------------------
+
+
+def error_reference(design, amplitude, period, t) -> np.ndarray:
+    """The tracking error of the no-load loop, from the design's outer poles alone.
+
+    With the plant equal to the nominal model and the feedforward its exact
+    inverse, ``E = integral of e`` obeys ``P(d/dt) E = 0`` with ``P`` the outer
+    characteristic polynomial (p = 1). At t = 0 the motor is at rest while
+    ``theta_d'' = a w^2``, so ``[E, e, e', e''](0) = [0, 0, 0, -a w^2]``.
+    Integrated in the time unit ``1/w0`` (``w0`` the poles' geometric mean) so
+    that every coefficient and state component is of order one.
+
+    Returns:
+        e(t) [rad], shape (len(t), n_joints).
+    """
+    out = np.zeros((t.size, len(design)))
+    for j, d in enumerate(design):
+        P = D.real_poly(d.outer_poles)
+        n = P.size - 1
+        w0 = abs(P[-1]) ** (1.0 / n)
+        c = P[1:] / w0 ** np.arange(1, n + 1)  # monic P in s / w0
+        Ac = np.zeros((n, n))
+        Ac[:-1, 1:] = np.eye(n - 1)
+        Ac[-1, :] = -c[::-1]
+        w = np.pi / period[j]
+        y0 = np.zeros(n)
+        y0[-1] = -amplitude[j] * w**2 / w0 ** (n - 1)
+        scale = max(abs(y0[-1]), 1e-300)
+        sol = solve_ivp(
+            lambda _, y, Ac=Ac: Ac @ y,
+            (0.0, t[-1] * w0),
+            y0,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-15 * scale,
+            t_eval=t * w0,
+        )
+        assert sol.status == 0, sol.message
+        out[:, j] = sol.y[1] * w0  # e = dE/dt = w0 dE/dtau
+    return out
+
+
+NO_LOAD = {
+    # (integrator, accuracy): allowed |e_sim - e_ref| / peak |e_ref|.
+    "tight": (("runge_kutta5", 1e-8), 1e-4),
+    "rk3_1e-3": (("runge_kutta3", 1e-3), 1e-2),
+    "default": ((Config().simulation.integrator, Config().simulation.accuracy), 1e-2),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NO_LOAD))
+def test_no_load_error_is_the_linear_response(case):
+    (integrator, accuracy), tol = NO_LOAD[case]
+    cfg = replace(
+        Config(),
+        scenario="no-load",
+        **{"simulation.integrator": integrator, "simulation.accuracy": accuracy},
+    )
+    res = simulate(cfg)
+    ref = error_reference(
+        design_for(cfg), cfg.trajectory.amplitude, cfg.trajectory.period, res.t
+    )
+    peak = np.max(np.abs(ref), axis=0)
+    # The initial mismatch gives peaks of 7e-6 to 3e-5 rad (outer poles at
+    # 300 to 150 rad/s): a reference of the right size, not a trivially small one.
+    assert np.all(peak > 1e-6), f"reference peaks {peak}"
+    dev = np.max(np.abs(res.tracking_error - ref), axis=0) / peak
+    assert np.all(dev <= tol), (
+        f"{case}: |e_sim - e_ref| / peak per joint = {dev} (allowed {tol})"
+    )
+
+
+# --- c. integrator accuracy -----------------------------------------------------
+
+
+def test_tighter_accuracy_changes_error_little(paper_run):
+    cfg, res = paper_run
+    tight = simulate(
+        replace(cfg, **{"simulation.accuracy": cfg.simulation.accuracy / 10})
+    )
+    e1 = np.max(np.abs(res.tracking_error), axis=0)
+    e2 = np.max(np.abs(tight.tracking_error), axis=0)
+    change = np.abs(e1 - e2) / e2
+    assert np.all(change < 0.01), f"relative change of max |e| per joint: {change}"
+
+
+# --- d. independent integration -------------------------------------------------
+
+IVP_DURATION = 0.5  # [s]; the toolbox's rne is C, but 2 s would take ~9 s.
+
+
+def ivp_closed_loop(design, motors, toolbox, amplitude, period, duration):
+    """The closed loop written out and integrated by scipy (not via Drake).
+
+    State ``[q, qd, i, w]`` (6 each): arm ``(M(q) + G^2 Jm) qdd = G Km i -
+    G^2 Bm qd - C(q, qd) qd - g(q)`` with M, C, g from the toolbox; motors
+    ``L di/dt = u - R i - Kb G qd``; compensator (p = 1, b = 0)
+    ``u = -K x + k0 (v_d + w - mu_z . e)``, ``w' = -mu_1 e_theta``. Held start:
+    ``i = g(0) / (G Km)``, ``w = R i / k0``.
+    """
+    G, Jm, Bm, Km, Kb, R, L = motor_columns(
+        motors,
+        "gear_ratio",
+        "rotor_inertia",
+        "viscous_friction",
+        "torque_constant",
+        "back_emf_constant",
+        "resistance",
+        "inductance",
+    )
+    K = np.array([d.K for d in design])
+    k0 = np.array([d.k0 for d in design])
+    mu = np.array([d.mu for d in design])
+    a1 = np.array([d.model.a1 for d in design])
+    a2 = np.array([d.model.a2 for d in design])
+    b = np.array([d.model.b for d in design])
+    al2, al1, al0 = a2 + b * K[:, 2], a1 + b * K[:, 1], b * K[:, 0]
+    a, w = np.asarray(amplitude, dtype=float), np.pi / np.asarray(period, dtype=float)
+    rotor = np.diag(G**2 * Jm)
+
+    def f(t, X):
+        q, qd, i, ww = X[:6], X[6:12], X[12:18], X[18:]
+        M = toolbox.inertia(q) + rotor
+        h = toolbox.rne(q, qd, np.zeros(6))
+        qdd = np.linalg.solve(M, G * Km * i - G**2 * Bm * qd - h)
+        s, c = np.sin(w * t), np.cos(w * t)
+        th, thd, thdd, jerk = a * (1 - c), a * w * s, a * w**2 * c, -a * w**3 * s
+        e0, e1, e2 = q - th, qd - thd, qdd - thdd
+        v_d = (jerk + al2 * thdd + al1 * thd + al0 * th) / (b * k0)
+        u = -(K[:, 0] * q + K[:, 1] * qd + K[:, 2] * qdd) + k0 * (
+            v_d + ww - mu[:, 1] * e0 - mu[:, 2] * e1 - mu[:, 3] * e2
+        )
+        return np.concatenate([qd, qdd, (u - R * i - Kb * G * qd) / L, -mu[:, 0] * e0])
+
+    i0 = np.asarray(toolbox.gravload(np.zeros(6)), dtype=float) / (G * Km)
+    X0 = np.concatenate([np.zeros(12), i0, R * i0 / k0])
+    sol = solve_ivp(
+        f,
+        (0.0, duration),
+        X0,
+        method="DOP853",
+        rtol=1e-10,
+        atol=1e-12,
+        dense_output=True,
+    )
+    assert sol.status == 0, sol.message
+    return sol
+
+
+def test_independent_integration_agrees(motors, default_design, puma_toolbox):
+    cfg = replace(
+        Config(),
+        **{
+            "simulation.duration": IVP_DURATION,
+            "simulation.integrator": "runge_kutta5",
+            "simulation.accuracy": 1e-9,
+        },
+    )
+    res = simulate(cfg, design=default_design)
+    sol = ivp_closed_loop(
+        default_design,
+        motors,
+        puma_toolbox,
+        cfg.trajectory.amplitude,
+        cfg.trajectory.period,
+        IVP_DURATION,
+    )
+    X = sol.sol(res.t).T
+    dq = np.max(np.abs(X[:, :6] - res.q), axis=0)
+    assert np.all(dq <= 1e-6), f"max |q_drake - q_scipy| per joint: {dq} rad"
+    di = np.max(np.abs(X[:, 12:18] - res.current), axis=0)
+    assert np.all(di <= 1e-4), f"max |i_drake - i_scipy| per joint: {di} A"
+    # The comparison is sharper than the effect it checks: the tracking error.
+    assert np.max(dq) < 1e-2 * np.max(np.abs(res.tracking_error)), "resolution"
+
+
+# --- e. the logs satisfy the motor equations ------------------------------------
+
+
+def test_logs_satisfy_motor_equations(paper_run, motors, puma_toolbox):
+    _, res = paper_run
+    G, Jm, Bm, Km = motor_columns(
+        motors, "gear_ratio", "rotor_inertia", "viscous_friction", "torque_constant"
+    )
+    torque = G * Km * res.current
+    rhs = G**2 * Jm * res.qdd + G**2 * Bm * res.qd + res.load_torque
+    scale = np.max(np.abs(torque), axis=0)
+    dev = np.max(np.abs(torque - rhs), axis=0) / scale
+    assert np.all(dev <= 1e-9), f"G Km i vs G^2 Jm qdd + G^2 Bm qd + tau_l: {dev}"
+    rows = range(0, res.t.size, 10)
+    tau = np.array(
+        [puma_toolbox.rne(res.q[k], res.qd[k], res.qdd[k]) for k in rows], dtype=float
+    )
+    tau_scale = np.max(np.abs(tau))
+    dev_l = np.max(np.abs(tau - res.load_torque[list(rows)])) / tau_scale
+    assert dev_l <= 1e-9, f"logged tau_l vs toolbox rne: {dev_l:.3g} relative"
+    assert tau_scale > 40.0, f"joint-2 load should peak near 49 N m: {tau_scale}"
+
+
+# --- f. linearization: the designed outer poles -----------------------------------
+
+
+def state_blocks(loop, p):
+    """Per joint, the indices of (q, qd, i, w...) in the diagram's state vector."""
+    offsets, k = {}, 0
+    for system in loop.diagram.GetSystems():
+        offsets[system.get_name()] = k
+        k += system.CreateDefaultContext().num_continuous_states()
+    nq = loop.plant.num_positions()
+    blocks = []
+    for j in range(N):
+        joint = loop.plant.GetJointByName(f"joint{j + 1}")
+        q0, v0 = joint.position_start(), joint.velocity_start()
+        plant = offsets[loop.plant.get_name()]
+        idx = [plant + q0, plant + nq + v0, offsets[loop.motors.get_name()] + j]
+        comp = offsets[loop.compensator.get_name()]
+        idx += [comp + p * j + r for r in range(p)]
+        blocks.append(idx)
+    return blocks, k
+
+
+def linearize_no_load(cfg, design):
+    loop = build_closed_loop(cfg, design=design)
+    ctx = loop.diagram.CreateDefaultContext()
+    loop.set_initial_conditions(ctx)
+    lin = FirstOrderTaylorApproximation(
+        loop.diagram,
+        ctx,
+        input_port_index=InputPortSelection.kNoInput,
+        output_port_index=OutputPortSelection.kNoOutput,
+    )
+    return loop, np.asarray(lin.A())
+
+
+def zero_amplitude_no_load(p):
+    return replace(
+        Config(),
+        scenario="no-load",
+        **{"trajectory.amplitude": [0.0] * N, "design.p": p},
+    )
+
+
+@pytest.mark.parametrize("p", (1, 2))
+def test_linearization_has_the_outer_poles(motors, p):
+    """Distinct outer poles: A's eigenvalues are exactly them, 4 or 5 per joint."""
+    cfg = zero_amplitude_no_load(p)
+    rng = np.random.default_rng([42, p])
+    outer = []
+    for _ in range(N):
+        base = rng.uniform(120.0, 300.0)
+        pair = complex(-0.8 * base, 0.4 * base)
+        outer.append(
+            [pair, pair.conjugate()] + [-base * (1.2 + 0.3 * k) for k in range(p + 1)]
+        )
+    design = D.design_all(motors, p=p, outer_poles=outer)
+    loop, A = linearize_no_load(cfg, design)
+    assert A.shape == ((3 + p) * N, (3 + p) * N), f"A is {A.shape}"
+    eigs = np.linalg.eigvals(A)
+    wanted = np.concatenate([d.outer_poles for d in design])
+    cost = np.abs(eigs[:, None] - wanted[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    err = np.max(cost[rows, cols] / np.abs(wanted[cols]))
+    assert err <= 1e-6, f"p={p}: eigenvalues off the outer poles by {err:.3g}"
+
+
+@pytest.mark.parametrize("p", (1, 2))
+def test_linearization_default_design_charpoly(motors, p):
+    """Default (repeated) poles: each joint's block has the outer polynomial.
+
+    A repeated pole's eigenvalues scatter by ~eps^(1/m); the characteristic
+    polynomial of each joint's decoupled block is the well-conditioned check.
+    """
+    cfg = zero_amplitude_no_load(p)
+    design = D.design_all(motors, p=p)
+    loop, A = linearize_no_load(cfg, design)
+    blocks, n = state_blocks(loop, p)
+    assert n == A.shape[0] == (3 + p) * N, f"{n} states, A {A.shape}"
+    for j, idx in enumerate(blocks):
+        others = [k for k in range(n) if k not in idx]
+        coupling = np.max(np.abs(A[np.ix_(idx, others)]))
+        assert coupling == 0.0, f"joint {j + 1} coupled to others: {coupling}"
+        err = D.scaled_mismatch(
+            D.charpoly(A[np.ix_(idx, idx)]), D.real_poly(design[j].outer_poles)
+        )
+        assert err <= 1e-6, f"p={p}, joint {j + 1}: charpoly mismatch {err:.3g}"
+
+
+# --- g. cold start --------------------------------------------------------------
+
+
+def test_cold_start_has_larger_joint2_error(paper_run):
+    cfg, held = paper_run
+    cold = simulate(replace(cfg, **{"simulation.initial_condition": "cold"}))
+    e_held = np.max(np.abs(held.tracking_error[:, 1]))
+    e_cold = np.max(np.abs(cold.tracking_error[:, 1]))
+    assert e_cold > 2.0 * e_held, (
+        f"joint-2 max error: cold {e_cold:.3g} vs held {e_held:.3g} rad"
+    )
+    # Cold: no current at t = 0, so nothing holds the 37 N m gravity load on
+    # joint 2 until the loop builds the current up; held starts with it.
+    assert cold.current[0, 1] == 0.0, f"cold initial current {cold.current[0, 1]}"
+    assert held.current[0, 1] > 0.5, f"held initial current {held.current[0, 1]} A"
