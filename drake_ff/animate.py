@@ -167,9 +167,7 @@ def set_camera(meshcat: Meshcat, position=CAMERA_POSITION) -> None:
     three.js's y-up frame, hence the axis swap.
     """
     x, y, z = position
-    meshcat.SetProperty(
-        "/Cameras/default/rotated/<object>", "position", [x, z, -y]
-    )
+    meshcat.SetProperty("/Cameras/default/rotated/<object>", "position", [x, z, -y])
 
 
 @dataclass

@@ -18,9 +18,12 @@ import sys
 import time
 
 from tqdm import tqdm
+from tqdm.contrib.logging import logging_redirect_tqdm
 
 #: Least wall time [s] between two redraws of the bar.
 MIN_INTERVAL_S = 0.1
+#: Simulated time as "done/total s", then tqdm's wall-clock estimate.
+BAR_FORMAT = "{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]"
 
 
 class ProgressBar:
@@ -56,13 +59,14 @@ class ProgressBar:
         self.min_interval = float(min_interval)
         self.updates = 0
         self._last_draw = -float("inf")
+        self._redirect = None
         self._bar = (
             tqdm(
                 total=self.duration,
                 desc=desc,
                 unit="s sim",
                 file=self.stream,
-                bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} s [{elapsed}<{remaining}]",
+                bar_format=BAR_FORMAT,
                 leave=False,
             )
             if enabled
@@ -86,11 +90,19 @@ class ProgressBar:
 
     def close(self) -> None:
         """Removes the bar from the terminal (idempotent)."""
+        if self._redirect is not None:
+            self._redirect.__exit__(None, None, None)
+            self._redirect = None
         if self._bar is not None:
             self._bar.close()
             self._bar = None
 
     def __enter__(self):
+        if self._bar is not None:
+            # Log records written while the bar is up would land on the bar's
+            # line; tqdm's redirect prints them above it instead.
+            self._redirect = logging_redirect_tqdm()
+            self._redirect.__enter__()
         return self
 
     def __exit__(self, *exc) -> None:

@@ -20,7 +20,5 @@ design:
 simulation:
   # simulated time [s]
   duration: 2.0
-  integrator: runge_kutta3
-  accuracy: 0.01
   # at rest at q = 0, currents and integrator holding the arm against gravity
   initial_condition: held

@@ -104,6 +104,7 @@ def render(dot_text: str, fmt: str, dot: str | None = None) -> bytes:
 
 def run(args) -> int:
     from drake_ff import io
+
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:
         raise ConfigError(
