@@ -60,7 +60,12 @@ CURRENT_LOOP_BANDWIDTH = 2000.0
 PD_DAMPING = 0.7
 
 #: The controllers :func:`make_controller` knows, in the order compare reports.
-CONTROLLERS = ("robust_feedforward", "feedforward_only", "computed_torque", "pd_voltage")
+CONTROLLERS = (
+    "robust_feedforward",
+    "feedforward_only",
+    "computed_torque",
+    "pd_voltage",
+)
 
 
 def _motor_arrays(motors: MotorSet):
@@ -133,10 +138,14 @@ class ComputedTorqueController(Diagram):
         current_bandwidth: float = CURRENT_LOOP_BANDWIDTH,
     ):
         super().__init__()
-        for name, value in (("bandwidth", bandwidth), ("current_bandwidth", current_bandwidth)):
+        for name, value in (
+            ("bandwidth", bandwidth),
+            ("current_bandwidth", current_bandwidth),
+        ):
             if not (np.isfinite(value) and value > 0):
                 raise DesignError(
-                    f"computed torque: {name} = {value!r}; allowed: a number > 0 [rad/s]"
+                    f"computed torque: {name} = {value!r}; "
+                    "allowed: a number > 0 [rad/s]"
                 )
         n = len(motors)
         self.model_plant, self.motors = model_plant, motors
@@ -266,7 +275,9 @@ def connect_current(controller):
 
     def extend(builder, plant, scene_graph):
         motors = builder.GetSubsystemByName("dc_motors")
-        builder.Connect(motors.GetOutputPort("current"), controller.GetInputPort("current"))
+        builder.Connect(
+            motors.GetOutputPort("current"), controller.GetInputPort("current")
+        )
 
     return extend
 
@@ -299,3 +310,133 @@ def make_controller(name: str, design: Design, *, model_plant=None):
     if name == "pd_voltage":
         return PDVoltageController(*pd_gains(design))
     raise DesignError(f"controller = {name!r}; allowed: {', '.join(CONTROLLERS)}")
+
+
+# --- Cost of one control update -------------------------------------------------
+
+#: Luh, Walker & Paul (1980), "On-line computational scheme for mechanical
+#: manipulators", ASME J. Dyn. Syst. Meas. Control 102: the recursive
+#: Newton-Euler inverse dynamics of an n-joint arm costs 150 n - 48
+#: multiplications and 131 n - 48 additions (the figure quoted in Craig's and
+#: Featherstone's textbooks).
+RNEA_MULTIPLIES = (150, -48)
+RNEA_ADDS = (131, -48)
+
+
+def _linear_ops(A, B, C, D) -> tuple[int, int]:
+    """Multiplies and adds of one update of a linear law, from its nonzeros.
+
+    ``y = C x + D u`` and ``x += h (A x + B u)`` (explicit Euler: p more
+    multiplies and adds per state).
+    """
+    out = np.hstack([C, D]) if C.size else D
+    dyn = np.hstack([A, B]) if A.size else np.zeros((0, 1))
+    mul = int(np.count_nonzero(out) + np.count_nonzero(dyn))
+    add = int(
+        sum(max(int(np.count_nonzero(r)) - 1, 0) for r in out)
+        + sum(max(int(np.count_nonzero(r)) - 1, 0) for r in dyn)
+    )
+    live = int(np.count_nonzero(np.any(dyn != 0, axis=1))) if dyn.size else 0
+    return mul + live, add + live
+
+
+def operation_counts(name: str, design: Design) -> dict:
+    """Arithmetic operations of one control update, per joint and in total.
+
+    Worked out from the implemented law (nonzero entries of its matrices);
+    for computed torque the inverse dynamics are counted as the recursive
+    Newton-Euler algorithm (:data:`RNEA_MULTIPLIES`, :data:`RNEA_ADDS`).
+    """
+    from drake_ff.systems.compensator import compensator_matrices
+
+    n = len(design)
+    if name in ("robust_feedforward", "feedforward_only"):
+        mul, add = _linear_ops(
+            *compensator_matrices(design, feedback=name == "robust_feedforward")
+        )
+        how = "nonzeros of the compensator's (A, B, C, D) + Euler integration"
+    elif name == "pd_voltage":
+        mul, add = 2 * n, 3 * n
+        how = (
+            "v = kp (th_d - th) + kd (th_d' - th'): 2 subtractions, 2 multiplies, 1 add"
+        )
+    elif name == "computed_torque":
+        motors = MotorSet(joints=[d.motor for d in design])
+        cm, ca = _linear_ops(*current_loop_matrices(motors))
+        # Outer loop per joint: vd_ref = vd_d + kp e + kd e' (2 mul, 4 add);
+        # rotor inertia and damping terms added to the RNEA (2 mul, 2 add).
+        mul = RNEA_MULTIPLIES[0] * n + RNEA_MULTIPLIES[1] + 4 * n + cm
+        add = RNEA_ADDS[0] * n + RNEA_ADDS[1] + 6 * n + ca
+        how = (
+            "recursive Newton-Euler 150n-48 mul, 131n-48 add (Luh, Walker & Paul "
+            "1980) + PD outer loop + rotor/damping terms + PI current loop"
+        )
+    else:
+        raise DesignError(f"controller = {name!r}; allowed: {', '.join(CONTROLLERS)}")
+    return {
+        "multiplies": int(mul),
+        "adds": int(add),
+        "total": int(mul + add),
+        "per_joint": (mul + add) / n,
+        "how": how,
+    }
+
+
+def time_update(
+    controller, n_joints: int, *, repeats: int = 2000, seed: int = 0
+) -> dict:
+    """Measured wall time of one ``CalcOutput`` of a controller [s].
+
+    Each repetition fixes new random inputs (so the cache is invalidated) and
+    evaluates the voltage; the cost of fixing the inputs alone is measured
+    the same way and subtracted.
+    """
+    import time
+
+    rng = np.random.default_rng(seed)
+    ctx = controller.CreateDefaultContext()
+    ports = [
+        controller.GetInputPort(name)
+        for name in ("measured_state", "desired_state", "desired_jerk", "current")
+        if controller.HasInputPort(name)
+    ]
+    values = [rng.standard_normal((repeats, p.size())) * 0.1 for p in ports]
+    values = [[np.ascontiguousarray(row) for row in v] for v in values]
+    out = controller.GetOutputPort("voltage")
+
+    def run(evaluate: bool) -> float:
+        start = time.perf_counter()
+        for k in range(repeats):
+            for p, v in zip(ports, values, strict=True):
+                p.FixValue(ctx, v[k])
+            if evaluate:
+                out.Eval(ctx)
+        return (time.perf_counter() - start) / repeats
+
+    # The machine is shared: the minimum over batches is the least disturbed.
+    total = min(run(True) for _ in range(5))
+    fix = min(run(False) for _ in range(5))
+    return {"seconds": max(total - fix, 0.0), "with_input_fixing_s": total}
+
+
+def time_inverse_dynamics(plant, *, repeats: int = 2000, seed: int = 0) -> float:
+    """Measured wall time of one ``plant.CalcInverseDynamics`` (with forces) [s]."""
+    import time
+
+    from pydrake.multibody.tree import MultibodyForces
+
+    rng = np.random.default_rng(seed)
+    ctx = plant.CreateDefaultContext()
+    n = plant.num_velocities()
+    forces = MultibodyForces(plant)
+    x = rng.standard_normal((repeats, 3 * n)) * 0.1
+
+    def run() -> float:
+        start = time.perf_counter()
+        for k in range(repeats):
+            plant.SetPositionsAndVelocities(ctx, x[k, : 2 * n])
+            plant.CalcForceElementsContribution(ctx, forces)
+            plant.CalcInverseDynamics(ctx, x[k, 2 * n :], forces)
+        return (time.perf_counter() - start) / repeats
+
+    return min(run() for _ in range(5))

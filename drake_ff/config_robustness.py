@@ -89,15 +89,16 @@ class RobustnessConfig:
         for name in positive:
             value = getattr(self, name)
             if not value > 0:
-                raise ConfigError(
-                    f"{where}.{name} = {value!r}; allowed: a number > 0"
-                )
-        for name in ("payload_mass", "sample_rate", "angle_noise_std", "velocity_noise_std"):
+                raise ConfigError(f"{where}.{name} = {value!r}; allowed: a number > 0")
+        for name in (
+            "payload_mass",
+            "sample_rate",
+            "angle_noise_std",
+            "velocity_noise_std",
+        ):
             value = getattr(self, name)
             if not value >= 0:
-                raise ConfigError(
-                    f"{where}.{name} = {value!r}; allowed: a number >= 0"
-                )
+                raise ConfigError(f"{where}.{name} = {value!r}; allowed: a number >= 0")
         if self.acceleration_source not in ACCELERATION_SOURCES:
             raise ConfigError(
                 f"{where}.acceleration_source = {self.acceleration_source!r}; "

@@ -1,0 +1,266 @@
+"""drake-ff compare: the paper's compensator against three baselines, one harness.
+
+Runs the robust feedforward compensator, its feedforward branch alone (no mu
+loop), computed torque with a PI current loop, and independent-joint PD
+voltage control on the configuration's scenario (its ``robustness:`` section
+applies to all of them; the sample rate to the paper's compensator only).
+Writes ``DIR/comparison.json`` and plots. ``--cases`` adds the standard
+robustness matrix (each mismatch alone and all together, friction, saturation,
+sampling, noise, estimated acceleration); ``--study`` runs break-point
+searches: the worst value of a knob that still meets the paper's 0.0014 rad.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+def register(sub) -> None:
+    from drake_ff.robustness import STUDIES
+
+    p = sub.add_parser(
+        "compare",
+        help="compare the compensator with computed torque, PD and feedforward only",
+        description=__doc__,
+        epilog=(
+            "examples:\n  drake-ff compare --out results/compare\n"
+            "  drake-ff compare --out results/compare --cases --study all\n"
+            f"studies: {', '.join(STUDIES)}"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--config", default=None, help="YAML configuration (default: paper)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--cases", action="store_true", help="run the robustness matrix")
+    p.add_argument(
+        "--study",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="a break-point search (repeatable; 'all' for every one)",
+    )
+    p.add_argument(
+        "--repeats",
+        type=int,
+        default=2000,
+        help="control updates timed per controller (default 2000)",
+    )
+    p.set_defaults(func=run)
+
+
+def electrical_energy(res) -> list:
+    """Per joint, the energy the amplifier delivers, integral of v i dt [J]."""
+    power = res.voltage * res.current
+    return np.trapezoid(power, res.t, axis=0).tolist()
+
+
+def compare(cfg, *, repeats: int = 2000) -> dict:
+    """Runs every controller on ``cfg``; returns the comparison data."""
+    from drake_ff import baselines
+    from drake_ff.closed_loop import design_for, motors_for
+    from drake_ff.robot import make_plant
+    from drake_ff.robustness import PAPER_BOUND, run_case
+
+    design = design_for(cfg)
+    kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
+    ct_plant = make_plant(motors_for(cfg), kind=kind)
+    entries, runs = [], {}
+    for name in baselines.CONTROLLERS:
+        case = run_case(cfg, name, design=design, keep_results=True)
+        controller = baselines.make_controller(name, design, model_plant=ct_plant)
+        timing = baselines.time_update(controller, len(design), repeats=repeats)
+        s = dict(case.summary)
+        if case.results is not None:
+            s["electrical_energy_j"] = electrical_energy(case.results)
+            runs[name] = case.results
+        entries.append(
+            {
+                "name": name,
+                "max_error_rad": case.max_error,
+                "meets_paper_bound": case.meets_bound,
+                "diverged": case.diverged,
+                "metrics": s,
+                "operations_per_update": baselines.operation_counts(name, design),
+                "update_time_s": timing,
+                "notes": case.notes,
+            }
+        )
+    gains = {
+        "computed_torque": {
+            "outer_natural_frequency_rad_s": baselines.CT_BANDWIDTH,
+            "outer_damping": 1.0,
+            "current_loop_bandwidth_rad_s": baselines.CURRENT_LOOP_BANDWIDTH,
+        },
+        "pd_voltage": dict(
+            zip(
+                ("kp_v_per_rad", "kd_v_s_per_rad"),
+                (g.tolist() for g in baselines.pd_gains(design)),
+                strict=True,
+            )
+        ),
+    }
+    return {
+        "bound_rad": PAPER_BOUND,
+        "scenario": cfg.scenario,
+        "controllers": entries,
+        "baseline_gains": gains,
+        "inverse_dynamics_time_s": baselines.time_inverse_dynamics(
+            ct_plant, repeats=repeats
+        ),
+    }, runs
+
+
+def robustness_matrix(cfg) -> dict:
+    """Max tracking error [rad] of every controller in every standard case."""
+    from drake_ff import baselines
+    from drake_ff.closed_loop import design_for
+    from drake_ff.robustness import run_case, standard_cases, with_robustness
+
+    design = design_for(cfg)
+    out = {}
+    for case, fields in standard_cases().items():
+        c = with_robustness(cfg, **fields)
+        row = {}
+        for name in baselines.CONTROLLERS:
+            r = run_case(c, name, design=design)
+            row[name] = {
+                "max_error_rad": r.max_error,
+                "max_abs_voltage_v": (
+                    max(r.summary["max_abs_voltage"]) if r.summary else None
+                ),
+                "diverged": r.diverged,
+                "notes": r.notes,
+            }
+        out[case] = {"fields": fields, "controllers": row}
+        log.info("case %s done", case)
+    return out
+
+
+def _plots(data, runs, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_ff.io import atomic_savefig
+
+    names = [e["name"] for e in data["controllers"]]
+    metrics = [
+        ("max_abs_tracking_error", "max |error| [rad]", True),
+        ("rms_tracking_error", "RMS error [rad]", True),
+        ("max_abs_voltage", "max |v| [V]", False),
+        ("max_abs_current", "max |i| [A]", False),
+        ("electrical_energy_j", "energy [J]", False),
+    ]
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4 * len(metrics), 4))
+    width = 0.8 / len(names)
+    for ax, (key, label, logy) in zip(axes, metrics, strict=True):
+        for k, e in enumerate(data["controllers"]):
+            v = e["metrics"].get(key)
+            if v is None:
+                continue
+            ax.bar(np.arange(len(v)) + k * width, v, width, label=e["name"])
+        if logy:
+            ax.set_yscale("log")
+            ax.axhline(data["bound_rad"], color="k", ls="--", lw=1)
+        ax.set_title(label)
+        ax.set_xlabel("joint")
+        ax.set_xticks(np.arange(6) + 0.4, [str(j + 1) for j in range(6)])
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    atomic_savefig(fig, out / "comparison_metrics.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
+    for ax, (name, res) in zip(np.atleast_1d(axes), runs.items(), strict=True):
+        ax.plot(res.t, res.tracking_error)
+        ax.set_ylabel("error [rad]")
+        ax.set_title(name)
+        ax.grid(True)
+    np.atleast_1d(axes)[-1].set_xlabel("t [s]")
+    fig.tight_layout()
+    atomic_savefig(fig, out / "comparison_errors.png", dpi=110)
+    plt.close(fig)
+
+
+def _plot_study(result, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_ff.io import atomic_savefig
+    from drake_ff.robustness import STUDIES
+
+    pts = np.array(result["points"], dtype=float)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    finite = np.isfinite(pts[:, 1])
+    ax.plot(pts[finite, 0], pts[finite, 1], "o-")
+    if (~finite).any():
+        ax.plot(
+            pts[~finite, 0],
+            np.full((~finite).sum(), 10 * result["bound_rad"]),
+            "rx",
+            label="diverged",
+        )
+        ax.legend()
+    ax.axhline(result["bound_rad"], color="k", ls="--", label="0.0014 rad")
+    ax.set_yscale("log")
+    if STUDIES[result["study"]].log_scale:
+        ax.set_xscale("log")
+    ax.set_xlabel(result["label"])
+    ax.set_ylabel("max |tracking error| [rad]")
+    ax.set_title(f"{result['study']}: last passing {result['last_passing']}")
+    ax.grid(True, which="both")
+    atomic_savefig(fig, path, dpi=110)
+    plt.close(fig)
+
+
+def run(args) -> int:
+    from drake_ff.config import load_config
+    from drake_ff.errors import ConfigError
+    from drake_ff.io import atomic_write_json, ensure_dir, run_metadata
+    from drake_ff.robustness import STUDIES, find_breakpoint
+
+    cfg = load_config(args.config)
+    cfg.robustness.validate()
+    studies = []
+    for s in args.study:
+        if s == "all":
+            studies.extend(STUDIES)
+        elif s in STUDIES:
+            studies.append(s)
+        else:
+            raise ConfigError(f"--study {s!r}; allowed: all, {', '.join(STUDIES)}")
+    out = ensure_dir(args.out)
+    data, runs = compare(cfg, repeats=args.repeats)
+    if args.cases:
+        data["robustness_cases"] = robustness_matrix(cfg)
+    data["metadata"] = run_metadata(cfg)
+    atomic_write_json(out / "comparison.json", data)
+    _plots(data, runs, out)
+    for e in data["controllers"]:
+        print(
+            f"{e['name']:20s} max error {e['max_error_rad']:.3g} rad  "
+            f"ops/update {e['operations_per_update']['total']:5d}  "
+            f"update {e['update_time_s']['seconds'] * 1e6:.1f} us"
+        )
+    if studies:
+        results = []
+        for name in dict.fromkeys(studies):
+            r = find_breakpoint(cfg, name)
+            results.append(r)
+            _plot_study(r, out / f"study_{name}.png")
+            print(
+                f"study {name:24s} last passing {r['last_passing']}  "
+                f"first failing {r['first_failing']}"
+            )
+        atomic_write_json(
+            out / "breakpoints.json",
+            {"studies": results, "metadata": run_metadata(cfg)},
+        )
+    return 0

@@ -1,0 +1,189 @@
+"""drake-ff linearize: closed-loop eigenvalues, margins and disturbance rejection.
+
+Linearizes the whole Drake diagram (FirstOrderTaylorApproximation) in the
+rotors-only case and checks its eigenvalues against the designed outer poles
+of every joint; linearizes the full arm along the paper run; computes per-joint
+gain, phase and delay margins (continuous and sampled compensator) and the
+Bode magnitude from a load torque to the tracking error.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "linearize",
+        help="closed-loop eigenvalues vs the design, margins, disturbance Bode",
+        description=__doc__,
+        epilog=(
+            "examples:\n  drake-ff linearize --json\n"
+            "  drake-ff linearize --out results/lin"
+        ),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--config", default=None, help="YAML configuration (default: paper)")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--out", default=None, help="folder for linearize.json and plots")
+    p.set_defaults(func=run)
+
+
+def analyse(cfg) -> tuple[dict, dict]:
+    """All the analyses of the command; returns (JSON data, Bode data)."""
+    from drake_ff import analysis
+    from drake_ff.closed_loop import design_for, motors_for
+    from drake_ff.config import replace
+
+    design = design_for(cfg)
+    data = analysis.linearize_rotors_only(cfg, design)
+    other_p = 2 if design.p == 1 else 1
+    cfg_other = replace(
+        cfg,
+        **{
+            "design.p": other_p,
+            "design.outer_poles": None,
+            "design.inner_poles": None,
+            "design.b": None,
+        },
+    )
+    design_other = design_for(cfg_other)
+    data["other_p"] = analysis.linearize_rotors_only(cfg_other, design_other)
+    data["along_trajectory"] = analysis.eigenvalues_along_trajectory(cfg, design)
+    rate = cfg.robustness.sample_rate
+    rates = tuple(
+        sorted({1000.0, 500.0} | ({rate} if rate > 0 else set()), reverse=True)
+    )
+    data["margins_rotors_only"] = analysis.margins(design, sample_rates=rates)
+    data["margins_with_arm_inertia_at_rest"] = analysis.margins(
+        design,
+        sample_rates=rates,
+        extra_inertia=analysis.arm_inertia_at_rest(motors_for(cfg)),
+    )
+    d1 = design if design.p == 1 else design_other
+    d2 = design_other if design.p == 1 else design
+    bode = analysis.disturbance_bode(
+        {"p = 1": (d1, True), "p = 2": (d2, True), "feedforward only": (d1, False)}
+    )
+    return data, bode
+
+
+def _plot_trajectory(data, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_ff.io import atomic_savefig
+
+    fig, ax = plt.subplots(figsize=(7, 5))
+    rows = data["rows"]
+    cmap = plt.get_cmap("viridis")
+    for k, row in enumerate(rows):
+        z = np.array(row["eigenvalues"])
+        ax.scatter(
+            z[:, 0],
+            z[:, 1],
+            s=12,
+            color=cmap(k / max(len(rows) - 1, 1)),
+            label=f"t = {row['t']:.2f} s",
+        )
+    d = np.array(data["designed_poles"])
+    ax.scatter(d[:, 0], d[:, 1], marker="x", s=80, color="red", label="designed")
+    ax.set_xlabel("Re [1/s]")
+    ax.set_ylabel("Im [rad/s]")
+    ax.set_title("Full-arm closed-loop eigenvalues along the paper run")
+    ax.legend(fontsize=7, ncol=2)
+    ax.grid(True)
+    atomic_savefig(fig, path, dpi=120)
+    plt.close(fig)
+
+
+def _plot_bode(bode, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from drake_ff.io import atomic_savefig
+
+    w = np.array(bode["omega_rad_s"])
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    for label, rows in bode["controllers"].items():
+        for ax, row in zip(axes.flat, rows, strict=True):
+            ax.loglog(w, row["magnitude"], label=label)
+            ax.set_title(row["name"])
+    for ax in axes.flat:
+        ax.grid(True, which="both")
+    for ax in axes[1]:
+        ax.set_xlabel("frequency [rad/s]")
+    for ax in axes[:, 0]:
+        ax.set_ylabel("|error / load torque| [rad/(N m)]")
+    axes[0, 0].legend(fontsize=8)
+    fig.tight_layout()
+    atomic_savefig(fig, path, dpi=120)
+    plt.close(fig)
+
+
+def table(data) -> str:
+    """A short text report."""
+    lines = [
+        f"rotors-only linearization (p = {data['p']}): {data['num_eigenvalues']} "
+        f"eigenvalues, expected {data['expected_count']}",
+        "  joint   designed outer poles           max rel. mismatch  charpoly mismatch",
+    ]
+    for j in data["joints"]:
+        poles = ", ".join(
+            f"{re:g}{im:+g}j" if im else f"{re:g}" for re, im in j["designed_poles"]
+        )
+        lines.append(
+            f"  {j['name']}  [{poles}]  {j['max_relative_mismatch']:.2e}"
+            f"           {j['charpoly_mismatch']:.2e}"
+        )
+    lines.append(
+        "full arm along the paper run: t [s], max relative shift, slowest Re [1/s]"
+    )
+    for row in data["along_trajectory"]["rows"]:
+        lines.append(
+            f"  {row['t']:5.2f}  {row['max_relative_shift']:.3f}  "
+            f"{row['max_real_part']:9.2f}"
+        )
+    lines.append(
+        "margins (rotors only): joint, rate [Hz], PM [deg], delay margin [ms], "
+        "upper GM [dB]"
+    )
+    for m in data["margins_rotors_only"]:
+        for c in m["cases"]:
+            gm = c["upper_gain_margin_db"]
+            lines.append(
+                f"  {m['name']}  {c['sample_rate_hz'] or 'cont.':>6}  "
+                f"{c['phase_margin_deg'] or float('nan'):6.1f}  "
+                f"{(c['delay_margin_s'] or float('nan')) * 1e3:6.3f}  "
+                f"{'inf' if gm is None else f'{gm:.1f}'}"
+            )
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from drake_ff.config import load_config
+    from drake_ff.io import atomic_write_json, ensure_dir, run_metadata, to_json_text
+
+    cfg = load_config(args.config)
+    data, bode = analyse(cfg)
+    if args.out:
+        out = ensure_dir(args.out)
+        atomic_write_json(
+            out / "linearize.json", {**data, "metadata": run_metadata(cfg)}
+        )
+        atomic_write_json(out / "disturbance_bode.json", bode)
+        _plot_trajectory(
+            data["along_trajectory"], out / "eigenvalues_along_trajectory.png"
+        )
+        _plot_bode(bode, out / "disturbance_bode.png")
+    if args.json:
+        print(to_json_text(data), end="")
+    else:
+        print(table(data))
+    return 0

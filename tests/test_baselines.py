@@ -1,0 +1,130 @@
+"""Baselines in the common harness, and the comparison file's contents."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_ff import baselines
+from drake_ff.cli import main
+from drake_ff.closed_loop import design_for, motors_for, simulate
+from drake_ff.config import load_config
+from drake_ff.robot import make_plant
+from drake_ff.robustness import PAPER_BOUND
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+@pytest.fixture(scope="module")
+def comparison(tmp_path_factory, cfg):
+    out = tmp_path_factory.mktemp("compare")
+    assert main(["compare", "--out", str(out), "--repeats", "50"]) == 0
+    data = json.loads((out / "comparison.json").read_text())
+    return {e["name"]: e for e in data["controllers"]}, data, out
+
+
+def test_comparison_has_every_controller(comparison):
+    entries, data, out = comparison
+    assert list(entries) == list(baselines.CONTROLLERS), list(entries)
+    for name, e in entries.items():
+        assert not e["diverged"], f"{name} diverged"
+        assert len(e["metrics"]["max_abs_tracking_error"]) == 6, name
+        energy = e["metrics"]["electrical_energy_j"]
+        assert all(v > 0 for v in energy[:3]), f"{name}: energy {energy}"
+    assert (out / "comparison_metrics.png").stat().st_size > 1000
+
+
+def test_paper_compensator_meets_the_paper_bound(comparison):
+    e = comparison[0]["robust_feedforward"]
+    # The paper's claim (Figs. 4-6): within 0.0014 rad on every joint.
+    assert e["max_error_rad"] < PAPER_BOUND, e["max_error_rad"]
+
+
+def test_computed_torque_is_limited_by_its_current_loop(comparison, cfg):
+    e = comparison[0]["computed_torque"]
+    # Perfect model: the only error source is the current loop's lag
+    # (1 / w_c = 0.5 ms) on the torque demand; it stays far below the bound.
+    assert e["max_error_rad"] < 0.05 * PAPER_BOUND, e["max_error_rad"]
+    design = design_for(cfg)
+    slow = baselines.ComputedTorqueController(
+        make_plant(motors_for(cfg), kind="actuated"),
+        motors_for(cfg),
+        current_bandwidth=200.0,
+    )
+    r = simulate(
+        cfg, design=design, controller=slow, extend=baselines.connect_current(slow)
+    )
+    err = float(np.max(np.abs(r.tracking_error)))
+    assert err > 5 * e["max_error_rad"], (
+        f"a 10x slower current loop should track worse: {err:.2e} vs "
+        f"{e['max_error_rad']:.2e}"
+    )
+
+
+def test_outer_loop_is_what_meets_the_bound(comparison):
+    entries = comparison[0]
+    ff, rf = entries["feedforward_only"], entries["robust_feedforward"]
+    # Without the mu loop nothing rejects the arm's load (gravity on joint 2).
+    assert ff["max_error_rad"] > PAPER_BOUND, ff["max_error_rad"]
+    assert ff["max_error_rad"] > 10 * rf["max_error_rad"], (
+        ff["max_error_rad"],
+        rf["max_error_rad"],
+    )
+
+
+def test_pd_error_is_the_back_emf_ramp_error(comparison, cfg):
+    e = comparison[0]["pd_voltage"]
+    design = design_for(cfg)
+    kp, _ = baselines.pd_gains(design)
+    # Type-1 loop on a ramp: e = a1 / (b kp) * qdot; peak qdot = a pi / T.
+    for j in range(3):
+        d = design[j]
+        predicted = d.model.a1 / (d.model.b * kp[j]) * 0.5 * np.pi
+        got = e["metrics"]["max_abs_tracking_error"][j]
+        assert 0.7 * predicted < got < 1.3 * predicted, (j, got, predicted)
+
+
+def test_voltages_within_the_motor_file_limit(comparison, cfg):
+    limit = min(motors_for(cfg).column("voltage_limit"))
+    for name, e in comparison[0].items():
+        v = max(e["metrics"]["max_abs_voltage"])
+        assert v < limit, f"{name}: {v:.1f} V over the {limit} V limit"
+
+
+def test_operation_counts_back_the_low_burden_claim(comparison):
+    entries = comparison[0]
+    rf = entries["robust_feedforward"]["operations_per_update"]
+    ct = entries["computed_torque"]["operations_per_update"]
+    # 20 operations per joint for the paper's law (p = 1) vs ~1700 for RNEA.
+    assert rf["per_joint"] == 20.0, rf
+    assert ct["total"] > 10 * rf["total"], (ct, rf)
+    assert entries["computed_torque"]["update_time_s"]["seconds"] > 0, ct
+
+
+def test_current_loop_holds_steady_state(cfg):
+    motors = motors_for(cfg)
+    A, B, C, D = baselines.current_loop_matrices(motors)
+    R = np.array(motors.column("resistance"))
+    Km = np.array(motors.column("torque_constant"))
+    G = np.array(motors.column("gear_ratio"))
+    tau, qd = np.linspace(1, 6, 6), np.linspace(-1, 1, 6)
+    i = tau / (G * Km)
+    v = D @ np.concatenate([tau, i, qd])
+    expected = R * i + Km * G * qd
+    np.testing.assert_allclose(v, expected, rtol=1e-12, err_msg="v = R i + Kb G qdot")
+    np.testing.assert_allclose(B @ np.concatenate([tau, i, qd]), 0, atol=1e-12)
+
+
+def test_pd_gains_place_the_pole_pair(cfg):
+    design = design_for(cfg)
+    kp, kd = baselines.pd_gains(design)
+    for j, d in enumerate(design):
+        m = d.model
+        poles = np.roots([1, m.a2, m.a1 + m.b * kd[j], m.b * kp[j]])
+        pair = poles[np.abs(poles.imag) > 0]
+        zeta = -pair[0].real / abs(pair[0])
+        assert abs(zeta - baselines.PD_DAMPING) < 1e-6, f"{d.name}: zeta {zeta}"
+        assert kd[j] >= 0, f"{d.name}: kd {kd[j]}"

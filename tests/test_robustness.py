@@ -1,0 +1,173 @@
+"""Robustness knobs: each moves the result the expected way."""
+
+import numpy as np
+import pytest
+
+from drake_ff.closed_loop import build_closed_loop, design_for, motors_for, simulate
+from drake_ff.config import load_config, replace
+from drake_ff.config_robustness import RobustnessConfig
+from drake_ff.errors import ConfigError
+from drake_ff.robustness import (
+    PAPER_BOUND,
+    CompensatorVariant,
+    build_kwargs,
+    coulomb_friction_system,
+    coulomb_torques,
+    find_breakpoint,
+    run_case,
+    with_robustness,
+)
+from drake_ff.systems import RobustFeedforwardCompensator
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return load_config()
+
+
+@pytest.fixture(scope="module")
+def nominal(cfg):
+    return run_case(cfg)
+
+
+def err(cfg, **fields):
+    return run_case(with_robustness(cfg, **fields))
+
+
+def test_defaults_leave_the_run_unchanged(cfg, nominal):
+    assert RobustnessConfig().is_nominal(), "defaults must mean no deviation"
+    kw = build_kwargs(cfg)
+    assert isinstance(kw["controller"], RobustFeedforwardCompensator), kw["controller"]
+    assert kw["plant_kwargs"] == {} and kw["extend"] is None, kw
+    assert kw["plant_motors"] == motors_for(cfg), "plant motors must be nominal"
+    plain = simulate(cfg)
+    got = max(plain.summary()["max_abs_tracking_error"])
+    assert got == pytest.approx(nominal.max_error, rel=1e-12), (got, nominal.max_error)
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("resistance_scale", 0.0),
+        ("payload_mass", -1.0),
+        ("sample_rate", -5.0),
+        ("acceleration_source", "kalman"),
+        ("noise_rate", 0.0),
+    ],
+)
+def test_bad_values_are_refused(cfg, field, value):
+    with pytest.raises(ConfigError, match=field):
+        with_robustness(cfg, **{field: value})
+
+
+@pytest.mark.parametrize(
+    "fields",
+    [
+        {"payload_mass": 10.0},
+        {"mass_scale": 2.0},
+        {"resistance_scale": 1.5},
+        {"rotor_inertia_scale": 1.5},
+        {"coulomb_friction": True},
+        {"sample_rate": 500.0},
+        {"angle_noise_std": 1e-4},
+        {"acceleration_source": "filtered_derivative", "estimator_bandwidth": 1000.0},
+    ],
+    ids=lambda f: "-".join(f"{k}={v}" for k, v in f.items()),
+)
+def test_each_knob_increases_the_error(cfg, nominal, fields):
+    r = err(cfg, **fields)
+    assert not r.diverged, f"{fields}: diverged"
+    assert r.max_error > 1.2 * nominal.max_error, (
+        f"{fields}: max error {r.max_error:.3g} not above "
+        f"nominal {nominal.max_error:.3g}"
+    )
+
+
+def test_more_payload_more_error(cfg):
+    e = [err(cfg, payload_mass=m).max_error for m in (0.0, 2.5, 10.0)]
+    assert e[0] < e[1] < e[2], f"errors for 0, 2.5, 10 kg: {e}"
+    # The issue's 2.5 kg payload is within the paper's bound (measured ~1.7e-4).
+    assert e[1] < PAPER_BOUND, e[1]
+
+
+def test_slower_sampling_more_error(cfg, nominal):
+    e = [err(cfg, sample_rate=f).max_error for f in (20000.0, 1000.0, 500.0)]
+    assert e[0] < e[1] < e[2], f"errors at 20 kHz, 1 kHz, 500 Hz: {e}"
+    # At 20 kHz the sampled law is nearly the continuous one.
+    assert abs(e[0] - nominal.max_error) < 0.1 * nominal.max_error, (
+        e[0],
+        nominal.max_error,
+    )
+
+
+def test_saturation_never_exceeds_the_limit_and_antiwindup_helps(cfg):
+    limit = 0.5 * min(motors_for(cfg).column("voltage_limit"))
+    saturated = with_robustness(cfg, voltage_saturation=True, voltage_limit_scale=0.5)
+    for name in ("robust_feedforward", "computed_torque"):
+        r = run_case(saturated, name)
+        vmax = max(r.summary["max_abs_voltage"])
+        assert vmax <= limit + 1e-9, f"{name}: |v| = {vmax} over {limit} V"
+        assert vmax > 0.99 * limit, f"{name}: the limit should bind ({vmax} V)"
+    with_aw = err(cfg, voltage_saturation=True, voltage_limit_scale=0.6)
+    without = err(
+        cfg,
+        voltage_saturation=True,
+        voltage_limit_scale=0.6,
+        anti_windup_time_constant=1e3,
+    )
+    assert with_aw.max_error < 0.5 * without.max_error, (
+        with_aw.max_error,
+        without.max_error,
+    )
+
+
+def test_noise_is_seeded(cfg):
+    a = err(cfg, angle_noise_std=1e-4, noise_seed=3).max_error
+    b = err(cfg, angle_noise_std=1e-4, noise_seed=3).max_error
+    c = err(cfg, angle_noise_std=1e-4, noise_seed=4).max_error
+    assert a == b, f"same seed, different results: {a} vs {b}"
+    assert a != c, "different seeds should give different noise"
+
+
+def test_split_compensator_equals_the_plain_one(cfg):
+    design = design_for(cfg)
+    c = replace(cfg, **{"simulation.log_period": 1e-3, "simulation.duration": 0.5})
+    a = simulate(c, design=design)
+    b = simulate(c, design=design, controller=CompensatorVariant(design))
+    diff = float(np.max(np.abs(a.q - b.q)))
+    assert diff < 1e-8, f"split form differs by {diff} rad"
+
+
+def test_coulomb_sign_rule(cfg):
+    motors = motors_for(cfg)
+    up, down = coulomb_torques(motors)
+    m1, m2 = motors[0], motors[1]
+    # Joint 1 turns its motor backwards (motor_direction -1): Tc- opposes qdot > 0.
+    assert up[0] == pytest.approx(m1.gear_ratio * 0.435), up[0]
+    assert down[0] == pytest.approx(m1.gear_ratio * 0.395), down[0]
+    assert up[1] == pytest.approx(m2.gear_ratio * 0.126), up[1]
+    sys = coulomb_friction_system(motors, 0.01)
+    ctx = sys.CreateDefaultContext()
+    sys.get_input_port().FixValue(ctx, np.concatenate([np.zeros(6), np.full(6, 1.0)]))
+    tau = sys.get_output_port().Eval(ctx)
+    np.testing.assert_allclose(tau, -up, rtol=1e-6, err_msg="friction opposes qdot > 0")
+    sys.get_input_port().FixValue(ctx, np.concatenate([np.zeros(6), np.full(6, -1.0)]))
+    np.testing.assert_allclose(sys.get_output_port().Eval(ctx), down, rtol=1e-6)
+
+
+def test_mismatch_reaches_the_plant_only(cfg):
+    c = with_robustness(cfg, resistance_scale=1.3, payload_mass=2.5)
+    kw = build_kwargs(c)
+    kw.pop("notes")
+    loop = build_closed_loop(c, **kw)
+    R_plant = loop.plant_motors.column("resistance")
+    R_design = [d.motor.resistance for d in loop.design]
+    np.testing.assert_allclose(np.array(R_plant), 1.3 * np.array(R_design), rtol=1e-12)
+    assert loop.plant.HasBodyNamed("payload"), "payload body missing"
+
+
+@pytest.mark.slow
+def test_payload_breakpoint(cfg):
+    r = find_breakpoint(cfg, "payload", bisections=3)
+    assert r["last_passing"] is not None and r["last_passing"] >= 2.5, r
+    assert r["first_failing"] is not None, "a large enough payload must break it"
