@@ -136,6 +136,7 @@ class Config:
                 )
         parse_poles(self.design.outer_poles, "design.outer_poles")
         parse_poles(self.design.inner_poles, "design.inner_poles")
+        self.robustness.validate()
 
 
 def parse_poles(per_joint, where: str):
