@@ -25,7 +25,7 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplex
 
 from drake_ff import design as design_mod
 from drake_ff.config import Config, parse_poles
-from drake_ff.errors import DesignError
+from drake_ff.errors import ConfigError, DesignError
 from drake_ff.motors import MotorSet, load_motors
 from drake_ff.systems.compensator import holding_state
 from drake_ff.systems import (
@@ -40,8 +40,22 @@ AFTER_START = 0.1
 
 
 def motors_for(cfg: Config) -> MotorSet:
-    """The motor set a configuration names (the shipped file by default)."""
-    return load_motors(cfg.motor_file or None)
+    """The motor set a configuration names (the shipped file by default).
+
+    Raises:
+        ConfigError: the file is missing, unreadable or invalid; the message
+            names the ``motor_file`` field when the file itself is the problem.
+    """
+    try:
+        return load_motors(cfg.motor_file or None)
+    except ConfigError as e:
+        if cfg.motor_file and "motor file" not in str(e):
+            raise ConfigError(
+                f"motor_file = {cfg.motor_file!r}: {e}; allowed: the path of a "
+                "readable motor YAML file (as models/puma560_motors.yaml), or '' "
+                "for the shipped one"
+            ) from None
+        raise
 
 
 def design_for(cfg: Config, motors: MotorSet | None = None) -> design_mod.Design:
@@ -73,12 +87,37 @@ class ClosedLoop:
     loggers: dict = field(default_factory=dict)
     load_torque: object = None
 
-    def set_initial_conditions(self, context, initial_condition: str | None = None):
-        """Sets the state for "held" (at rest at q = 0, holding gravity) or "cold"."""
+    def set_initial_conditions(
+        self,
+        context,
+        initial_condition: str | None = None,
+        initial_positions=None,
+    ):
+        """Sets the state for "held" (at rest, holding gravity) or "cold".
+
+        Args:
+            context: the root diagram context.
+            initial_condition: "held" or "cold"; default the configuration's.
+            initial_positions: joint angles q(0) [rad], one per joint; default
+                zeros. The arm starts at rest there. With "held", the currents
+                hold it against gravity at q(0) and the compensator's state is
+                set so that, facing the error q(0) - theta_d(0) at rest with a
+                constant desired position, it outputs exactly that holding
+                voltage: the loop starts in balance and then removes the offset.
+        """
         ic = initial_condition or self.config.simulation.initial_condition
         plant_ctx = self.plant.GetMyMutableContextFromRoot(context)
         n = self.plant.num_positions()
-        self.plant.SetPositionsAndVelocities(plant_ctx, np.zeros(2 * n))
+        q0 = np.zeros(n)
+        if initial_positions is not None:
+            q0 = np.asarray(initial_positions, dtype=float).reshape(-1)
+            if q0.shape != (n,) or not np.all(np.isfinite(q0)):
+                raise ConfigError(
+                    f"initial_positions = {q0.tolist()}; allowed: {n} finite "
+                    "joint angles [rad]"
+                )
+        state = np.concatenate([q0, np.zeros(n)])
+        self.plant.SetPositionsAndVelocities(plant_ctx, state)
         current = np.zeros(n)
         if ic == "held":
             # Gravity torque that the motors must supply at rest: -tau_g.
@@ -89,7 +128,12 @@ class ClosedLoop:
         self.motors.set_current(context, current)
         R = np.array(self.plant_motors.column("resistance"))
         if hasattr(self.compensator, "set_state"):
-            self.compensator.set_state(context, holding_state(self.design, R * current))
+            voltage = R * current
+            if ic == "held" and np.any(q0 != 0.0):
+                # At rest, u = -K1 q0 + k0 (w - mu_z1 q0) must equal R i.
+                gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in self.design])
+                voltage = voltage + gain * q0
+            self.compensator.set_state(context, holding_state(self.design, voltage))
         return context
 
 

@@ -208,7 +208,17 @@ def replace(cfg: Config, **changes) -> Config:
     for key, value in changes.items():
         node = data
         parts = key.split(".")
-        for part in parts[:-1]:
+        for i, part in enumerate(parts[:-1]):
+            if not isinstance(node, dict) or part not in node:
+                from drake_ff.config_io import nearest
+
+                where = ".".join(parts[: i + 1])
+                choices = list(node) if isinstance(node, dict) else []
+                raise ConfigError(
+                    f"replace: {where} in '{key}' is not a section of the "
+                    f"configuration{nearest(part, choices)}; allowed: "
+                    f"{', '.join(k for k in choices if isinstance(node[k], dict))}"
+                )
             node = node[part]
         node[parts[-1]] = value
     return config_from_data(data)

@@ -77,7 +77,8 @@ def _convert(value, tp, where: str):
         raise ConfigError(errors[0])
     if dataclasses.is_dataclass(tp):
         return from_dict(tp, value, where=where)
-    if origin in (list, tuple):
+    # A bare ``list`` (e.g. ``list | None``) takes items of any type.
+    if origin in (list, tuple) or tp in (list, tuple):
         if not isinstance(value, list | tuple):
             raise ConfigError(f"{where}: expected a list, got {value!r}")
         item = args[0] if args else typing.Any
@@ -89,7 +90,14 @@ def _convert(value, tp, where: str):
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ConfigError(f"{where}: expected a number, got {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:
+            # A YAML integer with hundreds of digits does not fit a float.
+            raise ConfigError(
+                f"{where}: must be a finite number, got an integer too large "
+                "for a float (about 1.8e308 at most)"
+            ) from None
         if not math.isfinite(value):
             raise ConfigError(f"{where}: must be a finite number, got {value!r}")
         return value
@@ -134,7 +142,7 @@ def from_dict(cls, data, *, where: str = "", defaults=None):
     for key in data:
         if key not in fields:
             raise ConfigError(
-                f"{label}: unknown key '{key}'{nearest(key, fields)}; "
+                f"{label}: unknown key {key!r}{nearest(key, fields)}; "
                 f"allowed keys: {', '.join(fields)}"
             )
     values = {}

@@ -281,12 +281,17 @@ def design_joint(
     name = motor.name
     if p not in (1, 2):
         raise DesignError(f"joint '{name}': p = {p!r}; allowed: 1 or 2")
-    b_coeffs = np.zeros(p) if b_coeffs is None else np.asarray(b_coeffs, dtype=float)
-    if b_coeffs.shape != (p,) or not np.all(np.isfinite(b_coeffs)):
+    try:
+        coeffs = np.zeros(p) if b_coeffs is None else np.asarray(b_coeffs, dtype=float)
+    except (TypeError, ValueError):
+        coeffs = None  # not numbers at all (e.g. strings from a YAML file)
+    if coeffs is None or coeffs.shape != (p,) or not np.all(np.isfinite(coeffs)):
+        shown = b_coeffs.tolist() if isinstance(b_coeffs, np.ndarray) else b_coeffs
         raise DesignError(
-            f"joint '{name}': b_coeffs = {b_coeffs.tolist()}; allowed: {p} finite "
+            f"joint '{name}': b_coeffs = {shown!r}; allowed: {p} finite "
             f"number(s), one per order of the disturbance model (p = {p})"
         )
+    b_coeffs = coeffs
     inner = check_poles(inner_poles, 3, f"joint '{name}': inner_poles")
     outer = check_poles(outer_poles, p + 3, f"joint '{name}': outer_poles")
     model = MotorModel.from_parameters(motor)

@@ -24,6 +24,11 @@ from drake_ff.errors import ConfigError
 def ensure_dir(path) -> Path:
     """Creates an output folder (and parents) as needed."""
     path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ConfigError(
+            f"output path '{path}' exists and is not a folder; allowed: a new or "
+            "existing folder"
+        )
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as e:

@@ -204,8 +204,12 @@ def check_trajectory(
         if k >= 0:
             out.append(
                 LimitViolation(
-                    names[j], "angle", float(th[k, j]), float(t[k]),
-                    float(lower[j]), float(upper[j]),
+                    names[j],
+                    "angle",
+                    float(th[k, j]),
+                    float(t[k]),
+                    float(lower[j]),
+                    float(upper[j]),
                     f"the model's joint limits (trajectory.amplitude[{j}] = "
                     f"{cfg.trajectory.amplitude[j]:g} rad gives up to "
                     f"{2 * cfg.trajectory.amplitude[j]:g} rad)",
@@ -219,8 +223,12 @@ def check_trajectory(
         if k >= 0:
             out.append(
                 LimitViolation(
-                    names[j], "speed", float(thd[k, j]), float(t[k]),
-                    float(-speed[j]), float(speed[j]),
+                    names[j],
+                    "speed",
+                    float(thd[k, j]),
+                    float(t[k]),
+                    float(-speed[j]),
+                    float(speed[j]),
                     f"speed_limit / |G| of the motor file ({names[j]})",
                     "trajectory",
                 )
@@ -250,9 +258,14 @@ def _signal_violations(t, voltage, current, motors, source):
             if k >= 0:
                 out.append(
                     LimitViolation(
-                        names[j], quantity, float(values[k, j]), float(t[k]),
-                        float(-lim[j]), float(lim[j]),
-                        f"{name} of the motor file ({names[j]})", source,
+                        names[j],
+                        quantity,
+                        float(values[k, j]),
+                        float(t[k]),
+                        float(-lim[j]),
+                        float(lim[j]),
+                        f"{name} of the motor file ({names[j]})",
+                        source,
                     )
                 )
     return out
@@ -274,9 +287,14 @@ def check_results(results, motors: MotorSet) -> list[LimitViolation]:
         if k >= 0:
             out.append(
                 LimitViolation(
-                    motors.names[j], "speed", float(results.qd[k, j]), float(t[k]),
-                    float(-speed[j]), float(speed[j]),
-                    f"speed_limit / |G| of the motor file ({motors.names[j]})", "run",
+                    motors.names[j],
+                    "speed",
+                    float(results.qd[k, j]),
+                    float(t[k]),
+                    float(-speed[j]),
+                    float(speed[j]),
+                    f"speed_limit / |G| of the motor file ({motors.names[j]})",
+                    "run",
                 )
             )
     return out

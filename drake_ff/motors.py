@@ -217,7 +217,8 @@ def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
     unknown = set(data) - {"joints"}
     if unknown:
         raise ConfigError(
-            f"{source}: unknown key '{sorted(unknown)[0]}'; allowed keys: joints"
+            f"{source}: unknown key {sorted(map(repr, unknown))[0]}; "
+            "allowed keys: joints"
         )
     result = MotorSet(joints=motors)
     result.validate(source=source)

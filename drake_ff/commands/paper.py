@@ -4,6 +4,13 @@ Runs the "no-load" and "paper" scenarios with the default design (or the
 configuration's), writes Figs. 2-6 as PNG files, results.npz and summary.json
 of each scenario, and report.md, which sets the measured figures beside the
 paper's claims.
+
+Before the runs, each scenario's trajectory is checked against the joint,
+speed, voltage and current limits (warnings, or an error with --strict): the
+paper's trajectory takes joint 3 to 1 rad, beyond the PUMA560's +45 degree
+limit, and this is reported. A run the divergence guard stops is written as
+DIR/<scenario>/results_partial.npz with "partial": true in its summary.json;
+no figures, claims or report are written then, and the command exits non-zero.
 """
 
 from __future__ import annotations
@@ -11,8 +18,12 @@ from __future__ import annotations
 import logging
 
 from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+from drake_ff.commands.simulate import add_strict_option, guarded_run, write_run
 
 log = logging.getLogger("drake_ff")
+
+#: The scenarios the paper shows, in the order they are run.
+SCENARIOS = ("no-load", "paper")
 
 
 def register(sub) -> None:
@@ -25,24 +36,47 @@ def register(sub) -> None:
     )
     add_config_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    add_strict_option(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from drake_ff import paper
+    from drake_ff.closed_loop import design_for, motors_for
+    from drake_ff.config import replace
+    from drake_ff.errors import SimulationError
     from drake_ff.io import atomic_write_json, atomic_write_text, ensure_dir
-    from drake_ff.runs import write_results
+    from drake_ff.limits import check_before_run
 
     cfg = config_from_args(args)
-    out = ensure_dir(args.out)
-    design, motors, results = paper.run_scenarios(cfg)
-    for scenario, res in results.items():
-        from drake_ff.config import replace
-
-        write_results(out / scenario, res, replace(cfg, scenario=scenario), design)
+    motors = motors_for(cfg)
+    design = design_for(cfg, motors)
+    configs = {s: replace(cfg, scenario=s) for s in SCENARIOS}
+    # Both scenarios are checked before either runs, so that --strict refuses
+    # before anything is written.
+    checks = {
+        s: check_before_run(c, motors, strict=args.strict) for s, c in configs.items()
+    }
+    results = {}
+    out = None
+    for scenario, c in configs.items():
+        res, guard, violations = guarded_run(
+            c, design, motors, violations=checks[scenario]
+        )
+        out = ensure_dir(args.out) if out is None else out
+        write_run(out / scenario, res, c, design, guard, violations, motors)
+        if res.partial:
+            raise SimulationError(
+                f"{scenario} scenario: {guard.stop['message']}; partial results in "
+                f"{out / scenario}; no figures or report written",
+                partial_results=res,
+            )
+        results[scenario] = res
     figures = paper.write_figures(out, results, motors)
     atomic_write_json(out / "claims.json", paper.claims(design, motors, results))
-    atomic_write_text(out / "report.md", paper.report_markdown(design, motors, results, figures))
+    atomic_write_text(
+        out / "report.md", paper.report_markdown(design, motors, results, figures)
+    )
     worst = max(results["paper"].summary()["max_abs_tracking_error"])
     log.info(
         "paper scenario: max |theta - theta_d| = %.3e rad (paper: %.4f rad); "
