@@ -19,7 +19,7 @@ Each figure is the median wall time of ``runs`` fresh simulations (a new
 Simulator and context each time, nothing cached between runs) after one
 warm-up run, the three interleaved so that a change of machine load hits them
 alike. Diagram construction is timed apart. All three trajectories are
-compared with a tight reference (DOP853 at rtol = atol = 1e-12 of the numpy
+compared with a tight reference (DOP853 at rtol = atol = 1e-10 of the numpy
 equations, read through its dense output at each trajectory's own sample
 times, so no interpolation error of the coarse runs enters): the largest
 deviation of q shows that they are the same simulation.
@@ -56,7 +56,7 @@ from drake_ff.systems.compensator import compensator_matrices, holding_state
 #: The scipy baseline's settings: what a user would pick by hand.
 SCIPY_METHOD, SCIPY_RTOL, SCIPY_ATOL = "RK45", 1e-6, 1e-8
 #: The tight reference's settings.
-REFERENCE_METHOD, REFERENCE_TOL = "DOP853", 1e-12
+REFERENCE_METHOD, REFERENCE_TOL = "DOP853", 1e-10
 #: Simulated durations [s] of the scaling table.
 SCALING_DURATIONS = (2.0, 4.0, 8.0)
 #: Integrator accuracies of the scaling table.
@@ -74,7 +74,7 @@ def _plant_kind(cfg: Config) -> str:
     return "actuated" if cfg.scenario == "paper" else "rotors_only"
 
 
-def _held_state(plant, motors, design, n: int):
+def _held_state(plant, motors, design):
     """Initial currents [A] and compensator state of the "held" start at q = 0."""
     ctx = plant.CreateDefaultContext()
     G = np.array(motors.column("gear_ratio"))
@@ -86,7 +86,7 @@ def _held_state(plant, motors, design, n: int):
 
 def _initial_state(cfg: Config, plant, motors, design, n: int):
     if cfg.simulation.initial_condition == "held":
-        return _held_state(plant, motors, design, n)
+        return _held_state(plant, motors, design)
     return np.zeros(n), np.zeros(design.p * n)
 
 
@@ -174,8 +174,15 @@ def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
     return ScipyClosedLoop(rhs=rhs, x0=x0, n=n, evaluations=calls)
 
 
-def run_scipy(cfg: Config, *, method=SCIPY_METHOD, rtol=SCIPY_RTOL, atol=SCIPY_ATOL,
-              dense_output=False, model: ScipyClosedLoop | None = None):
+def run_scipy(
+    cfg: Config,
+    *,
+    method=SCIPY_METHOD,
+    rtol=SCIPY_RTOL,
+    atol=SCIPY_ATOL,
+    dense_output=False,
+    model: ScipyClosedLoop | None = None,
+):
     """Integrates :func:`scipy_closed_loop` over ``cfg.simulation.duration``.
 
     Returns:
@@ -222,8 +229,14 @@ class NativeFloor:
     bare_plant: object = None
 
 
-def build_native_floor(cfg: Config) -> NativeFloor:
+def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     """The closed loop from Drake's C++ blocks in one flat DiagramBuilder.
+
+    Args:
+        cfg: the scenario and simulation settings.
+        logging: "all" (the project's loggers: state, qdd, desired state,
+            voltage, current, load torque), "state" (the state only) or "none";
+            the last two only measure what logging costs.
 
     The trajectory's constant offset and third derivative are folded into the
     compensator's AffineSystem, and the motors take ``[q; qdot; u]`` directly,
@@ -232,9 +245,7 @@ def build_native_floor(cfg: Config) -> NativeFloor:
     desired state, the current from the torque, the bare-arm inverse
     dynamics) are evaluated only when the per-step loggers publish.
     """
-    from pydrake.systems.controllers import InverseDynamics
-
-    from drake_ff.robot import add_puma560, make_plant
+    from drake_ff.robot import add_puma560
 
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
@@ -255,7 +266,7 @@ def build_native_floor(cfg: Config) -> NativeFloor:
     for k in range(3):
         builder.Connect(sine.get_output_port(k), mux_c.get_input_port(2 + k))
     A, B, C, D = compensator_matrices(design)
-    eye, zero = np.eye(n), np.zeros((n, n))
+    zero = np.zeros((n, n))
     # [x; x_d; jerk] = T [x; s] + c0.
     T = np.zeros((7 * n, 6 * n))
     T[: 6 * n, : 6 * n] = np.eye(6 * n)
@@ -285,6 +296,44 @@ def build_native_floor(cfg: Config) -> NativeFloor:
     builder.Connect(mux_m.get_output_port(), mot.get_input_port())
     builder.Connect(mot.get_output_port(), plant.get_actuation_input_port())
 
+    if logging not in ("all", "state", "none"):
+        raise ConfigError(f"logging = {logging!r}; allowed: all, state, none")
+    loggers, bare = {}, None
+    if logging != "none":
+        loggers["state"] = LogVectorOutput(
+            plant.get_state_output_port(), builder, cfg.simulation.log_period
+        )
+    if logging == "all":
+        more, bare = _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors)
+        loggers |= more
+    diagram = builder.Build()
+    return NativeFloor(
+        diagram=diagram,
+        plant=plant,
+        motors=mot,
+        compensator=comp,
+        loggers=loggers,
+        design=design,
+        plant_motors=motors,
+        bare_plant=bare,
+    )
+
+
+def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
+    """The floor's loggers other than the state's, with the blocks they read.
+
+    Returns:
+        ``(loggers, bare_plant)``; the InverseDynamics block of the load
+        torque does not own its bare plant, so the caller keeps it alive.
+    """
+    from pydrake.systems.controllers import InverseDynamics
+
+    from drake_ff.robot import make_plant
+
+    n = len(motors)
+    a = np.array(cfg.trajectory.amplitude, dtype=float)
+    G = np.array(motors.column("gear_ratio"))
+    Km = np.array(motors.column("torque_constant"))
     desired = builder.AddSystem(
         AffineSystem(
             np.zeros((0, 0)),
@@ -300,7 +349,6 @@ def build_native_floor(cfg: Config) -> NativeFloor:
     builder.Connect(mot.get_output_port(), current.get_input_port())
     period = cfg.simulation.log_period
     loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
         "qdd": LogVectorOutput(
             plant.get_generalized_acceleration_output_port(), builder, period
         ),
@@ -309,7 +357,7 @@ def build_native_floor(cfg: Config) -> NativeFloor:
         "current": LogVectorOutput(current.get_output_port(), builder, period),
     }
     bare = None
-    if kind == "actuated":
+    if _plant_kind(cfg) == "actuated":
         bare = make_plant(motors, kind="bare")
         inv = builder.AddSystem(
             InverseDynamics(
@@ -327,17 +375,7 @@ def build_native_floor(cfg: Config) -> NativeFloor:
         loggers["load_torque"] = LogVectorOutput(
             inv.get_output_port_generalized_force(), builder, period
         )
-    diagram = builder.Build()
-    return NativeFloor(
-        diagram=diagram,
-        plant=plant,
-        motors=mot,
-        compensator=comp,
-        loggers=loggers,
-        design=design,
-        plant_motors=motors,
-        bare_plant=bare,
-    )
+    return loggers, bare
 
 
 def _drake_simulator(diagram, cfg: Config):
@@ -370,9 +408,7 @@ def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
     simulator = _drake_simulator(floor.diagram, cfg)
     root = simulator.get_mutable_context()
     n = floor.plant.num_positions()
-    current, w0 = _initial_state(
-        cfg, floor.plant, floor.plant_motors, floor.design, n
-    )
+    current, w0 = _initial_state(cfg, floor.plant, floor.plant_motors, floor.design, n)
     floor.plant.SetPositionsAndVelocities(
         floor.plant.GetMyMutableContextFromRoot(root), np.zeros(2 * n)
     )
@@ -381,13 +417,16 @@ def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
     start = time.perf_counter()
     simulator.Initialize()
     simulator.AdvanceTo(cfg.simulation.duration)
-    logs = {k: v.FindLog(simulator.get_context()) for k, v in floor.loggers.items()}
-    state = logs["state"]
-    out = {
-        "t": state.sample_times().copy(),
-        "q": state.data()[:n].T.copy(),
-        "arrays": {k: v.data().T.copy() for k, v in logs.items()},
-    }
+    context = simulator.get_context()
+    logs = {k: v.FindLog(context) for k, v in floor.loggers.items()}
+    out = {"arrays": {k: v.data().T.copy() for k, v in logs.items()}}
+    if "state" in logs:
+        out["t"] = logs["state"].sample_times().copy()
+        out["q"] = logs["state"].data()[:n].T.copy()
+    else:
+        plant_ctx = floor.plant.GetMyContextFromRoot(context)
+        out["t"] = np.array([context.get_time()])
+        out["q"] = floor.plant.GetPositions(plant_ctx).reshape(1, n).copy()
     out["wall_s"] = time.perf_counter() - start
     out["steps"] = simulator.get_num_steps_taken()
     out["derivative_evaluations"] = (
@@ -499,6 +538,7 @@ def run_bench(
     *,
     runs: int = 5,
     scaling: bool = True,
+    scaling_runs: int = 3,
     durations=SCALING_DURATIONS,
     accuracies=SCALING_ACCURACIES,
     python_variant: bool = True,
@@ -510,6 +550,7 @@ def run_bench(
         cfg: the scenario (default: the paper's, at the project's defaults).
         runs: timed runs per figure (median), after one warm-up run; >= 1.
         scaling: also measure wall time against duration and accuracy.
+        scaling_runs: timed runs per row of the scaling tables (median).
         durations: simulated durations [s] of the scaling table.
         accuracies: integrator accuracies of the scaling table.
         python_variant: also time the pure-Python compensator variant.
@@ -532,7 +573,7 @@ def run_bench(
     floor_build_s = time.perf_counter() - t0
     model = scipy_closed_loop(cfg)
 
-    say("reference (DOP853, tol 1e-12)")
+    say(f"reference ({REFERENCE_METHOD}, tol {REFERENCE_TOL:g})")
     reference, reference_s, _ = run_scipy(
         cfg,
         method=REFERENCE_METHOD,
@@ -596,7 +637,21 @@ def run_bench(
     }
 
     say("profile")
+    logging_s = {}
+    for level in ("none", "state"):
+        lean = build_native_floor(cfg, logging=level)
+        run_native_floor(cfg, lean)
+        logging_s[level] = _median(
+            [run_native_floor(cfg, lean)["wall_s"] for _ in range(runs)]
+        )
     out["profile"] = {
+        "native_floor_no_logging_s": logging_s["none"],
+        "native_floor_state_logging_only_s": logging_s["state"],
+        "per_step_us": {
+            "drake_ff": drake_ff_s / last["drake_ff"]["steps"] * 1e6,
+            "native_floor": floor_s / last["floor"]["steps"] * 1e6,
+            "native_floor_no_logging": logging_s["none"] / last["floor"]["steps"] * 1e6,
+        },
         "drake_ff_derivative_us": derivative_cost_us(loop.diagram),
         "native_floor_derivative_us": derivative_cost_us(floor.diagram),
         "scipy_rhs_us": scipy_s / max(sp_evals, 1) * 1e6,
@@ -611,9 +666,14 @@ def run_bench(
         design = design_for(cfg)
         from drake_ff.systems import RobustFeedforwardCompensatorReference
 
-        ploop = build_closed_loop(
-            cfg, design=design, controller=RobustFeedforwardCompensatorReference(design)
-        )
+        # Build() probes the Python system's outputs with NaN inputs (its
+        # feedthrough analysis), which numpy reports as invalid arithmetic.
+        with np.errstate(invalid="ignore"):
+            ploop = build_closed_loop(
+                cfg,
+                design=design,
+                controller=RobustFeedforwardCompensatorReference(design),
+            )
         run_python_compensator(cfg, ploop)
         pw, pres = [], None
         for _ in range(runs):
@@ -629,13 +689,19 @@ def run_bench(
 
     if scaling:
         out["scaling"] = scaling_tables(
-            cfg, runs=runs, durations=durations, accuracies=accuracies,
-            reference=reference, progress=say,
+            cfg,
+            runs=scaling_runs,
+            durations=durations,
+            accuracies=accuracies,
+            reference=reference,
+            progress=say,
         )
     s = cfg.simulation
     out["settings"] = {
         "scenario": cfg.scenario,
-        "compensator": "continuous (RobustFeedforwardCompensator, p = %d)" % cfg.design.p,
+        "compensator": (
+            f"continuous (RobustFeedforwardCompensator, p = {cfg.design.p})"
+        ),
         "duration_s": duration,
         "integrator": s.integrator,
         "accuracy": s.accuracy,
@@ -643,6 +709,7 @@ def run_bench(
         "log_period_s": s.log_period,
         "initial_condition": s.initial_condition,
         "runs": runs,
+        "scaling_runs": scaling_runs if scaling else 0,
         "statistic": "median after one warm-up run, the three interleaved",
         "scipy": {"method": SCIPY_METHOD, "rtol": SCIPY_RTOL, "atol": SCIPY_ATOL},
         "reference": {
@@ -743,7 +810,7 @@ def format_report(out: dict) -> str:
         f"ratio_to_floor {out['ratio_to_floor']:.3f} ({mark('ratio_to_floor')})",
         f"  scipy RK45      {out['scipy_baseline_s'] * 1e3:8.1f} ms  "
         f"speedup_vs_scipy {out['speedup_vs_scipy']:.1f} ({mark('speedup_vs_scipy')})",
-        f"  max deviation from the 1e-12 reference {out['max_deviation_rad']:.2e} rad "
+        f"  max deviation from the tight reference {out['max_deviation_rad']:.2e} rad "
         f"({mark('max_deviation_rad')})",
     ]
     if "python_compensator_s" in out:
@@ -756,6 +823,14 @@ def format_report(out: dict) -> str:
         f"  derivative: drake_ff {prof['drake_ff_derivative_us']:.1f} us, floor "
         f"{prof['native_floor_derivative_us']:.1f} us, scipy rhs "
         f"{prof['scipy_rhs_us']:.1f} us"
+    )
+    per = prof["per_step_us"]
+    bare_s = prof["native_floor_no_logging_s"] * 1e3
+    state_s = prof["native_floor_state_logging_only_s"] * 1e3
+    lines.append(
+        f"  floor without loggers {bare_s:.1f} ms, with the state logger only "
+        f"{state_s:.1f} ms; per step: drake_ff {per['drake_ff']:.1f} us, floor "
+        f"{per['native_floor']:.1f} us"
     )
     if "scaling" in out:
         lines.append("  duration [s]  drake_ff [ms]  floor [ms]  steps")

@@ -1,0 +1,67 @@
+"""drake-ff bench: how fast the closed loop runs, against a scipy loop and the floor.
+
+Times, in one run (median of --runs fresh simulations each after a warm-up,
+interleaved), the 2 s paper scenario with the continuous compensator at the
+configuration's integrator, accuracy and per-step logging, progress bars and
+monitors off:
+
+  drake_ff_s        the project's diagram, run by closed_loop.simulate
+  scipy_baseline_s  the same equations in numpy under solve_ivp (RK45,
+                    rtol 1e-6, atol 1e-8), arm dynamics from the plant
+  native_floor_s    the same equations from Drake's C++ blocks, one flat diagram
+
+and reports speedup_vs_scipy, ratio_to_floor, the real-time factor,
+max_deviation_rad (of all three from a DOP853 1e-10 reference), the pure-Python
+compensator variant's ratio, a derivative-cost profile, and how the wall time
+grows with the simulated duration (2, 4, 8 s) and the integrator accuracy.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+
+
+def register(sub) -> None:
+    p = add_parser(
+        sub,
+        "bench",
+        "benchmark the closed loop against a scipy loop and Drake's native floor",
+        __doc__,
+        "drake-ff bench --json > bench.json",
+    )
+    add_config_option(p)
+    p.add_argument("--json", action="store_true", help="print the figures as JSON")
+    p.add_argument(
+        "--runs",
+        type=int,
+        default=5,
+        metavar="N",
+        help="timed runs per figure, median taken (default 5)",
+    )
+    p.add_argument(
+        "--no-scaling",
+        action="store_true",
+        help="skip the duration and accuracy scaling tables",
+    )
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from drake_ff.bench import format_report, run_bench
+    from drake_ff.io import package_versions, to_json_text
+
+    cfg = config_from_args(args)
+
+    def say(message):
+        if sys.stderr.isatty():
+            print(f"bench: {message}", file=sys.stderr, flush=True)
+
+    out = run_bench(cfg, runs=args.runs, scaling=not args.no_scaling, progress=say)
+    if args.json:
+        out["package_versions"] = package_versions()
+        sys.stdout.write(to_json_text(out))
+    else:
+        print(format_report(out))
+    return 0

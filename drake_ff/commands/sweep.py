@@ -1,0 +1,90 @@
+"""drake-ff sweep: a Monte Carlo sweep of the closed loop.
+
+Draws N samples of the perturbed system (motor parameters, link masses,
+payload, initial offsets; distributions in the configuration's sweep:
+section, see examples/sweep.yaml), simulates each with the controller
+designed for the nominal motors, and writes DIR/samples.csv (one row per
+sample, written as each finishes), DIR/summary.json (statistics, fraction
+within the error bound) and DIR/histograms.png.
+
+Samples run on the local cores (--workers, default all) or, with
+--scheduler, on a Dask cluster. Re-running with the same DIR, configuration
+and seed completes only the missing samples; another configuration or seed
+is refused unless --force. The same seed gives the same rows whatever the
+workers or the scheduler.
+"""
+
+from __future__ import annotations
+
+import logging
+
+from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+
+log = logging.getLogger("drake_ff")
+
+
+def register(sub) -> None:
+    p = add_parser(
+        sub,
+        "sweep",
+        "Monte Carlo sweep: samples.csv, summary.json, histograms",
+        __doc__,
+        "drake-ff sweep --samples 1000 --seed 1 --out results/sweep "
+        "--config examples/sweep.yaml",
+    )
+    add_config_option(p)
+    p.add_argument("--samples", type=int, required=True, metavar="N", help="samples")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="seed (default 0)")
+    p.add_argument("--out", metavar="DIR", required=True, help="output folder")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="K",
+        help="local worker processes (default: the number of cores; 1 = serial)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="run on the Dask cluster of this scheduler (e.g. tcp://10.0.0.5:8786)",
+    )
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="start over when DIR holds another configuration's or seed's samples",
+    )
+    p.add_argument("--no-plots", action="store_true", help="skip the histograms")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from drake_ff.sweep import run_sweep
+
+    cfg = config_from_args(args)
+    s = run_sweep(
+        cfg,
+        samples=args.samples,
+        seed=args.seed,
+        out=args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        force=args.force,
+        plots=not args.no_plots,
+    )
+    frac = s["fraction_within_bound"]["after_start"]
+    counts = s["status_counts"]
+    log.info(
+        "%d samples (%d computed now in %.1f s): %d ok, %d diverged, %d failed; "
+        "%.1f %% within %.4g rad after the start -> %s",
+        s["samples"],
+        s["wall"]["computed_now"],
+        s["wall"]["wall_total_s"],
+        counts["ok"],
+        counts["diverged"],
+        counts["failed"],
+        100.0 * (frac or 0.0),
+        s["error_bound_rad"],
+        args.out,
+    )
+    return 0

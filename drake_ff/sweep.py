@@ -1,0 +1,642 @@
+"""Monte Carlo sweeps of the closed loop, on the local cores or a Dask cluster.
+
+Each sample ``k`` of a sweep with seed ``S`` draws its parameters from
+``numpy.random.default_rng([S, k])`` (the distributions of the configuration's
+``sweep:`` section, :mod:`drake_ff.config_sweep`), keeps the controller
+designed for the nominal motors, and simulates the perturbed system. A
+sample's parameters and results therefore depend only on ``(configuration, S,
+k)``: the same sweep gives the same rows serially, on several local worker
+processes or on a Dask cluster, in any order of completion.
+
+Files in the output folder:
+
+- ``samples.csv``: a first line ``# drake-ff sweep ...; seed=S;
+  config_sha256=H`` (``H`` hashes the configuration, the motor file's contents
+  and the seed), the column names, then one row per finished sample. Rows are
+  appended, flushed and fsynced as samples finish, so an interrupted sweep
+  loses nothing but the samples in flight; a partly written last line is
+  discarded on resume. A re-run with the same configuration and seed computes
+  only the missing indices; a different configuration or seed is refused
+  (unless ``force``). When the sweep completes, the file is rewritten in index
+  order (atomically). Timing columns, and only they, start with ``wall_``.
+- ``summary.json``: statistics of every metric (mean, std, percentiles), the
+  fraction of samples within the error bound, counts, timing and metadata.
+- ``histograms.png``: histograms of the main metrics.
+
+The one exception to "every file is written atomically" is ``samples.csv``
+while a sweep runs: it is appended to row by row on purpose, and each row is
+one ``write`` ended by its newline, which is how a partial row is recognised.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import hashlib
+import io
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from drake_ff.config import Config, config_from_data, config_to_data
+from drake_ff.config_sweep import MOTOR_PARAMETERS, NORMAL_TRUNCATION, Distribution
+from drake_ff.errors import ConfigError, DrakeFFError
+from drake_ff.io import atomic_savefig, atomic_write_json, atomic_write_text, ensure_dir
+
+#: Version of the samples.csv layout (part of the hash).
+FORMAT = 1
+#: Number of joints (and links).
+N = 6
+#: Pieces each sample's run is advanced in; the divergence envelope is checked
+#: between pieces (a check per integrator step would cost a Python call each).
+CHECKS_PER_RUN = 20
+#: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+SAMPLES_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
+    "samples.csv",
+    "summary.json",
+    "histograms.png",
+)
+
+
+def _joint_cols(prefix: str, suffix: str = "") -> list[str]:
+    return [f"{prefix}_j{j + 1}{suffix}" for j in range(N)]
+
+
+#: Parameter columns, in the order the random numbers are drawn.
+PARAMETER_COLUMNS = (
+    [c for name in MOTOR_PARAMETERS for c in _joint_cols(f"{name}_factor")]
+    + [f"link_mass_factor_{k + 1}" for k in range(N)]
+    + ["payload_mass_kg"]
+    + _joint_cols("initial_offset", "_rad")
+)
+#: Result columns (SI units in the names).
+METRIC_COLUMNS = (
+    ["max_error_rad", "max_error_after_start_rad", "rms_error_rad"]
+    + _joint_cols("max_error_after_start", "_rad")
+    + ["max_voltage_V", "max_current_A", "steps", "status", "message"]
+)
+#: Timing columns: the only ones that differ between identical runs.
+WALL_COLUMNS = ["wall_sim_s", "wall_sample_s"]
+COLUMNS = ["index", *PARAMETER_COLUMNS, *METRIC_COLUMNS, *WALL_COLUMNS]
+#: Metrics summarised in summary.json and drawn in the histograms.
+SUMMARY_METRICS = (
+    "max_error_rad",
+    "max_error_after_start_rad",
+    "rms_error_rad",
+    "max_voltage_V",
+    "max_current_A",
+    "steps",
+)
+PERCENTILES = (5, 25, 50, 75, 95, 99)
+
+
+# --------------------------------------------------------------------------
+# Sampling.
+
+
+def _deviation(rng: np.random.Generator, dist: Distribution, size: int) -> np.ndarray:
+    if dist.kind == "uniform":
+        return dist.spread * rng.uniform(-1.0, 1.0, size)
+    z = rng.standard_normal(size)
+    # Truncation by redrawing keeps the shape normal inside +-3 sigma and the
+    # stream deterministic (the redraws come from the same generator).
+    bad = np.abs(z) > NORMAL_TRUNCATION
+    while bad.any():
+        z[bad] = rng.standard_normal(int(bad.sum()))
+        bad = np.abs(z) > NORMAL_TRUNCATION
+    return dist.spread * z
+
+
+def sample_parameters(cfg: Config, seed: int, index: int) -> dict:
+    """The parameters of sample ``index`` of a sweep with ``seed``.
+
+    Every distribution is drawn for every sample, in the order of
+    ``PARAMETER_COLUMNS``, even with zero spread, so that changing one spread
+    leaves the random numbers of the others unchanged.
+
+    Returns:
+        A dict of column name to value: relative factors [-], the payload
+        [kg] and the initial offsets [rad].
+    """
+    sw = cfg.sweep
+    rng = np.random.default_rng([int(seed), int(index)])
+    out = {}
+    for name in MOTOR_PARAMETERS:
+        dist = getattr(sw, name)
+        dev = _deviation(rng, dist, N if sw.per_joint else 1)
+        factors = 1.0 + (dev if sw.per_joint else np.repeat(dev, N))
+        out.update(zip(_joint_cols(f"{name}_factor"), factors.tolist(), strict=True))
+    links = 1.0 + _deviation(rng, sw.link_mass, N)
+    out.update({f"link_mass_factor_{k + 1}": float(v) for k, v in enumerate(links)})
+    lo, hi = sw.payload_mass
+    out["payload_mass_kg"] = float(rng.uniform(lo, hi))
+    offsets = _deviation(rng, sw.initial_offset, N)
+    out.update(
+        zip(_joint_cols("initial_offset", "_rad"), offsets.tolist(), strict=True)
+    )
+    return out
+
+
+# --------------------------------------------------------------------------
+# One sample.
+
+_NOMINAL: dict = {}
+
+
+def _nominal(cfg: Config, key: str):
+    """The nominal motors and design, computed once per worker process."""
+    if key not in _NOMINAL:
+        from drake_ff.closed_loop import design_for, motors_for
+
+        motors = motors_for(cfg)
+        _NOMINAL.clear()
+        _NOMINAL[key] = (motors, design_for(cfg, motors))
+    return _NOMINAL[key]
+
+
+def _perturbed_motors(motors, params: dict):
+    scales = {}
+    for name in MOTOR_PARAMETERS:
+        scales[name] = [params[c] for c in _joint_cols(f"{name}_factor")]
+    # Kb = Km in SI units: the back-emf constant follows the torque constant.
+    scales["back_emf_constant"] = scales["torque_constant"]
+    return motors.replace(**scales)
+
+
+def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
+    """Simulates sample ``index`` of a sweep; returns its row (column -> value).
+
+    A top-level function of plain arguments, so that worker processes and
+    Dask workers can import and call it. A sample that diverges (leaves the
+    envelope of :class:`drake_ff.guard.DivergenceGuard`, checked
+    ``CHECKS_PER_RUN`` times per run) or whose simulation fails is recorded
+    with its status and message, not raised.
+    """
+    from drake_ff.closed_loop import build_closed_loop, collect, make_simulator
+    from drake_ff.guard import DivergenceGuard
+
+    start = time.perf_counter()
+    cfg = config_from_data(cfg_data, source="sweep configuration")
+    key = config_hash(cfg, seed)
+    motors, design = _nominal(cfg, key)
+    params = sample_parameters(cfg, seed, index)
+    row = {"index": int(index), **params}
+    plant_kwargs = {}
+    if cfg.scenario == "paper":
+        plant_kwargs = {
+            "mass_scale": [params[f"link_mass_factor_{k + 1}"] for k in range(N)],
+            "payload_mass": params["payload_mass_kg"],
+        }
+    offsets = [params[c] for c in _joint_cols("initial_offset", "_rad")]
+    status, message, sim_s, res = "ok", "", math.nan, None
+    try:
+        loop = build_closed_loop(
+            cfg,
+            design=design,
+            plant_motors=_perturbed_motors(motors, params),
+            plant_kwargs=plant_kwargs,
+            with_load_torque=False,
+        )
+        simulator = make_simulator(loop, cfg)
+        loop.set_initial_conditions(
+            simulator.get_mutable_context(), initial_positions=offsets
+        )
+        guard = DivergenceGuard(loop)
+        t0 = time.perf_counter()
+        simulator.Initialize()
+        duration = cfg.simulation.duration
+        for k in range(1, CHECKS_PER_RUN + 1):
+            simulator.AdvanceTo(duration * k / CHECKS_PER_RUN)
+            breach = guard.check(simulator.get_context())
+            if breach is not None:
+                status, message = "diverged", breach["message"]
+                break
+        sim_s = time.perf_counter() - t0
+        res = collect(loop, simulator.get_context())
+        res.steps = simulator.get_num_steps_taken()
+    except (RuntimeError, ValueError, DrakeFFError) as e:
+        status, message = "failed", f"{type(e).__name__}: {e}".splitlines()[0]
+    row.update(_metrics(res))
+    row.update({"status": status, "message": message})
+    row["wall_sim_s"] = sim_s
+    row["wall_sample_s"] = time.perf_counter() - start
+    return row
+
+
+def _metrics(res) -> dict:
+    nan = math.nan
+    if res is None or res.t.size == 0:
+        out = {c: nan for c in METRIC_COLUMNS if c not in ("status", "message")}
+        out["steps"] = 0
+        return out
+    s = res.summary()
+    late = s["max_abs_tracking_error_after_start"] or [nan] * N
+    out = {
+        "max_error_rad": max(s["max_abs_tracking_error"]),
+        "max_error_after_start_rad": max(late),
+        "rms_error_rad": max(s["rms_tracking_error"]),
+        "max_voltage_V": max(s["max_abs_voltage"]),
+        "max_current_A": max(s["max_abs_current"]),
+        "steps": int(res.steps),
+    }
+    out.update(zip(_joint_cols("max_error_after_start", "_rad"), late, strict=True))
+    return {k: (float(v) if k != "steps" else v) for k, v in out.items()}
+
+
+# --------------------------------------------------------------------------
+# The samples file.
+
+
+def config_hash(cfg: Config, seed: int) -> str:
+    """sha256 of the configuration, the motor file's bytes, the seed and FORMAT."""
+    from drake_ff.paths import MOTOR_FILE, model_file
+
+    motor_path = Path(cfg.motor_file) if cfg.motor_file else model_file(MOTOR_FILE)
+    try:
+        motor_bytes = motor_path.read_bytes()
+    except OSError as e:
+        raise ConfigError(f"motor file '{motor_path}' cannot be read: {e}") from None
+    text = json.dumps(
+        {
+            "format": FORMAT,
+            "seed": int(seed),
+            "config": config_to_data(cfg),
+            "motor_file_sha256": hashlib.sha256(motor_bytes).hexdigest(),
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def header_line(cfg: Config, seed: int) -> str:
+    return (
+        f"# drake-ff sweep samples; format={FORMAT}; seed={int(seed)}; "
+        f"config_sha256={config_hash(cfg, seed)}\n"
+    )
+
+
+def _cell(value) -> str:
+    if isinstance(value, bool):
+        return str(value)
+    if isinstance(value, float):
+        # repr round-trips a float exactly, so a resumed sweep reads back the
+        # very numbers an uninterrupted one holds.
+        return repr(value)
+    return str(value)
+
+
+def format_row(row: dict) -> str:
+    """One CSV line (with its newline) of a row dict, in COLUMNS order."""
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow([_cell(row[c]) for c in COLUMNS])
+    return buf.getvalue()
+
+
+def _parse(fields: list[str]) -> dict:
+    row = {}
+    for c, v in zip(COLUMNS, fields, strict=True):
+        if c in ("index", "steps"):
+            row[c] = int(v)
+        elif c in ("status", "message"):
+            row[c] = v
+        else:
+            row[c] = float(v)
+    return row
+
+
+def read_samples(path, header: str | None = None) -> tuple[dict, int]:
+    """The complete rows of a samples file and the length of its valid prefix.
+
+    Args:
+        path: the samples.csv.
+        header: the expected first line; None accepts any.
+
+    Returns:
+        ``(rows, valid_bytes)``: rows by index (the first occurrence wins), and
+        the byte length up to the end of the last complete, parseable row.
+
+    Raises:
+        ConfigError: the file's first line differs from ``header`` (another
+            configuration or seed), or its columns are not this version's.
+    """
+    data = Path(path).read_bytes()
+    lines = data.split(b"\n")
+    if header is not None and (lines[0] + b"\n").decode(errors="replace") != header:
+        found = lines[0].decode(errors="replace")
+        raise ConfigError(
+            f"'{path}' belongs to another sweep (its first line is {found!r}; this "
+            f"configuration and seed give {header.strip()!r}); allowed: the same "
+            "configuration and seed to resume, --force to start over, or another --out"
+        )
+    expected = ",".join(COLUMNS)
+    if len(lines) < 2 or lines[1].decode(errors="replace") != expected:
+        raise ConfigError(
+            f"'{path}' does not have this version's columns; allowed: a samples "
+            "file written by this drake-ff version (or --force to start over)"
+        )
+    rows, valid = {}, len(lines[0]) + len(lines[1]) + 2
+    # The element after the last newline is a partly written row (or empty).
+    for raw in lines[2:-1]:
+        try:
+            (fields,) = list(csv.reader([raw.decode()]))
+            row = _parse(fields)
+        except (ValueError, UnicodeDecodeError):
+            break
+        rows.setdefault(row["index"], row)
+        valid += len(raw) + 1
+    return rows, valid
+
+
+def _open_samples(out: Path, header: str, force: bool) -> dict:
+    """Prepares samples.csv for appending; returns the rows already done."""
+    path = out / SAMPLES_FILE
+    if force or not path.exists():
+        atomic_write_text(path, header + ",".join(COLUMNS) + "\n")
+        return {}
+    rows, valid = read_samples(path, header)
+    if valid < path.stat().st_size:
+        # Drop a row cut short by an interruption; it is computed again.
+        os.truncate(path, valid)
+    return rows
+
+
+# --------------------------------------------------------------------------
+# Running a sweep.
+
+
+def _local_results(cfg_data, seed, indices, workers: int):
+    """Yields rows as local worker processes finish them (any order)."""
+    if workers <= 1:
+        for k in indices:
+            yield run_sample(cfg_data, seed, k)
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    # spawn: a fresh interpreter per worker; forking a process that holds
+    # Drake's threads and caches is not safe.
+    pool = ProcessPoolExecutor(
+        max_workers=workers, mp_context=multiprocessing.get_context("spawn")
+    )
+    try:
+        # The workers are spawned during the submissions, and inherit this
+        # environment.
+        with _single_threaded_libraries():
+            futures = [pool.submit(run_sample, cfg_data, seed, k) for k in indices]
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def _single_threaded_libraries():
+    """Sets the BLAS/OpenMP thread counts to 1 (unless the user set them).
+
+    Each sample is a small serial computation and the parallelism is one
+    process per core, so a BLAS thread pool per worker could only compete
+    with the other workers for the same cores. Dask's nanny sets the same
+    variables for its workers.
+    """
+    saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
+    for k in THREAD_VARIABLES:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _dask_results(cfg_data, seed, indices, address: str):
+    """Yields rows as the Dask cluster at ``address`` finishes them."""
+    try:
+        from dask.distributed import Client, as_completed
+    except ImportError:
+        raise ConfigError(
+            "--scheduler needs dask.distributed; allowed: install it "
+            "(pip install 'dask[distributed]') or run without --scheduler"
+        ) from None
+    try:
+        client = Client(address, timeout=10)
+    except (OSError, TimeoutError) as e:
+        raise ConfigError(
+            f"scheduler = {address!r} cannot be reached ({e}); allowed: the address "
+            "of a running dask scheduler, e.g. tcp://127.0.0.1:8786"
+        ) from None
+    try:
+        futures = client.map(
+            run_sample,
+            [cfg_data] * len(indices),
+            [seed] * len(indices),
+            list(indices),
+            pure=False,
+        )
+        for fut in as_completed(futures):
+            yield fut.result()
+    finally:
+        client.close()
+
+
+def run_sweep(
+    cfg: Config,
+    *,
+    samples: int,
+    seed: int,
+    out,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    progress: bool | None = None,
+    plots: bool = True,
+) -> dict:
+    """Runs (or completes) a sweep and writes samples.csv and summary.json.
+
+    Args:
+        cfg: the configuration (its ``sweep:`` section gives the distributions).
+        samples: number of samples N (indices 0..N-1), >= 1.
+        seed: the sweep's seed (>= 0).
+        out: the output folder.
+        workers: local worker processes (default: the machine's cores); 1
+            runs in this process. Ignored with ``scheduler``.
+        scheduler: address of a Dask scheduler; the samples then run there.
+        force: start over even when ``out`` holds another sweep's samples.
+        progress: draw a tqdm bar on stderr; default only when stderr is a
+            terminal.
+        plots: write the histograms.
+
+    Returns:
+        The summary (also written to ``out/summary.json``).
+
+    Raises:
+        ConfigError: bad arguments, a bad ``sweep:`` section, or ``out``
+            holding another configuration's or seed's samples (without force).
+    """
+    for name, value, low in (("samples", samples, 1), ("seed", seed, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ConfigError(f"{name} = {value!r}; allowed: a whole number >= {low}")
+    if workers is None:
+        workers = os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers = {workers!r}; allowed: a whole number >= 1")
+    cfg.sweep.validate(scenario=cfg.scenario)
+    out = ensure_dir(out)
+    header = header_line(cfg, seed)
+    rows = _open_samples(out, header, force)
+    missing = [k for k in range(samples) if k not in rows]
+    cfg_data = config_to_data(cfg)
+    if progress is None:
+        progress = sys.stderr.isatty()
+    from tqdm import tqdm
+
+    bar = tqdm(
+        total=samples,
+        initial=samples - len(missing),
+        desc="sweep",
+        unit="sample",
+        file=sys.stderr,
+        disable=not progress,
+    )
+    start = time.perf_counter()
+    if scheduler:
+        results = _dask_results(cfg_data, seed, missing, scheduler)
+    else:
+        results = _local_results(
+            cfg_data, seed, missing, min(workers, max(len(missing), 1))
+        )
+    try:
+        with open(out / SAMPLES_FILE, "a", encoding="utf-8", newline="") as f:
+            for row in results:
+                f.write(format_row(row))
+                f.flush()
+                os.fsync(f.fileno())
+                rows[row["index"]] = row
+                bar.update(1)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - start
+    ordered = [rows[k] for k in sorted(rows)]
+    atomic_write_text(
+        out / SAMPLES_FILE,
+        header + ",".join(COLUMNS) + "\n" + "".join(format_row(r) for r in ordered),
+    )
+    summary = summarize(
+        [rows[k] for k in range(samples)],
+        cfg,
+        seed=seed,
+        extra={
+            "computed_now": len(missing),
+            "wall_total_s": wall,
+            "workers": None if scheduler else workers,
+            "scheduler": scheduler,
+        },
+    )
+    if plots:
+        summary["plots"] = [HISTOGRAM_FILE] if _histograms(rows, samples, out) else []
+    atomic_write_json(out / SUMMARY_FILE, summary)
+    return summary
+
+
+def _stats(values: np.ndarray) -> dict:
+    if values.size == 0:
+        return {"count": 0}
+    out = {
+        "count": int(values.size),
+        "mean": float(np.mean(values)),
+        "std": float(np.std(values)),
+        "min": float(np.min(values)),
+        "max": float(np.max(values)),
+    }
+    for p in PERCENTILES:
+        out[f"p{p}"] = float(np.percentile(values, p))
+    return out
+
+
+def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
+    """Statistics of a sweep's rows (the summary.json content)."""
+    from drake_ff.io import run_metadata
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    bound = cfg.sweep.error_bound
+    metrics = {
+        m: _stats(np.array([r[m] for r in ok], dtype=float)) for m in SUMMARY_METRICS
+    }
+
+    def fraction(key):
+        if not rows:
+            return None
+        return sum(1 for r in ok if r[key] <= bound) / len(rows)
+
+    walls = np.array([r["wall_sample_s"] for r in rows], dtype=float)
+    return {
+        "samples": len(rows),
+        "seed": int(seed),
+        "config_sha256": config_hash(cfg, seed),
+        "status_counts": {
+            s: sum(1 for r in rows if r["status"] == s)
+            for s in ("ok", "diverged", "failed")
+        },
+        "error_bound_rad": bound,
+        "fraction_within_bound": {
+            "after_start": fraction("max_error_after_start_rad"),
+            "whole_run": fraction("max_error_rad"),
+            "note": "fraction of all samples (diverged and failed ones count as "
+            "outside) whose largest tracking error over all joints is <= the bound",
+        },
+        "metrics": metrics,
+        "wall": {
+            **{k: v for k, v in (extra or {}).items()},
+            "per_sample_s": _stats(walls[np.isfinite(walls)]),
+        },
+        "metadata": run_metadata(cfg),
+    }
+
+
+def _histograms(rows: dict, samples: int, out: Path) -> bool:
+    ok = [rows[k] for k in range(samples) if rows[k]["status"] == "ok"]
+    if not ok:
+        return False
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = (
+        ("max_error_rad", "max |tracking error| [rad]"),
+        ("max_error_after_start_rad", "max |tracking error|, t >= 0.1 s [rad]"),
+        ("max_voltage_V", "max |voltage| [V]"),
+        ("max_current_A", "max |current| [A]"),
+    )
+    fig, axes = plt.subplots(2, 2, figsize=(9, 6.5))
+    for ax, (key, label) in zip(axes.ravel(), names, strict=True):
+        ax.hist([r[key] for r in ok], bins=min(40, max(5, len(ok) // 5)))
+        ax.set_xlabel(label)
+        ax.set_ylabel("samples")
+    fig.suptitle(f"{len(ok)} samples")
+    fig.tight_layout()
+    atomic_savefig(fig, out / HISTOGRAM_FILE, dpi=100)
+    plt.close(fig)
+    return True
+
+
+def comparable(rows) -> list[tuple]:
+    """Rows as exact strings without their wall_ columns, sorted by index.
+
+    For determinism checks: the cells are the file's own text (floats by
+    repr), so NaN of a failed sample compares equal to itself.
+    """
+    items = rows.values() if isinstance(rows, dict) else rows
+    keep = [c for c in COLUMNS if not c.startswith("wall_")]
+    return [
+        tuple(_cell(r[c]) for c in keep)
+        for r in sorted(items, key=lambda r: r["index"])
+    ]

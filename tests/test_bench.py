@@ -1,0 +1,148 @@
+"""The benchmark: its three simulations are one simulation, and its report is sound."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_ff import bench
+from drake_ff.cli import main
+from drake_ff.config import Config, load_config, replace
+from drake_ff.errors import ConfigError
+
+
+@pytest.fixture(scope="module")
+def short_cfg():
+    return replace(load_config(), **{"simulation.duration": 0.5})
+
+
+def test_scipy_rhs_equals_the_native_floor_derivatives(short_cfg):
+    """At random states and times the numpy equations equal the C++ diagram's."""
+    model = bench.scipy_closed_loop(short_cfg)
+    floor = bench.build_native_floor(short_cfg)
+    n = model.n
+    ctx = floor.diagram.CreateDefaultContext()
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        t = rng.uniform(0.0, 2.0)
+        x = np.concatenate(
+            [
+                rng.uniform(-1, 1, n),
+                rng.uniform(-2, 2, n),
+                rng.uniform(-3, 3, n),
+                rng.uniform(-0.5, 0.5, n),
+            ]
+        )
+        ctx.SetTime(t)
+        floor.plant.SetPositionsAndVelocities(
+            floor.plant.GetMyMutableContextFromRoot(ctx), x[: 2 * n]
+        )
+        floor.motors.GetMyMutableContextFromRoot(ctx).SetContinuousState(
+            x[2 * n : 3 * n]
+        )
+        floor.compensator.GetMyMutableContextFromRoot(ctx).SetContinuousState(
+            x[3 * n :]
+        )
+        # Each block's derivatives, its inputs evaluated through the diagram.
+        drake = np.concatenate(
+            [
+                system.EvalTimeDerivatives(
+                    system.GetMyContextFromRoot(ctx)
+                ).CopyToVector()
+                for system in (floor.plant, floor.motors, floor.compensator)
+            ]
+        )
+        numpy = model.rhs(t, x)
+        scale = np.maximum(np.abs(drake), 1.0)
+        err = np.max(np.abs(numpy - drake) / scale)
+        assert err < 1e-9, f"scipy rhs differs from the Drake floor by {err:.2e}"
+
+
+def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
+    out = bench.run_bench(
+        short_cfg,
+        runs=1,
+        scaling=True,
+        scaling_runs=1,
+        durations=(0.25, 0.5),
+        accuracies=(1e-2, 1e-3),
+    )
+    for key in (
+        "drake_ff_s",
+        "scipy_baseline_s",
+        "native_floor_s",
+        "speedup_vs_scipy",
+        "ratio_to_floor",
+        "max_deviation_rad",
+        "settings",
+        "scaling",
+    ):
+        assert key in out, f"bench output lacks {key}"
+    assert out["max_deviation_rad"] <= 1e-6, (
+        f"the three runs must be the same simulation: {out['deviation_rad']}"
+    )
+    assert out["speedup_vs_scipy"] == pytest.approx(
+        out["scipy_baseline_s"] / out["drake_ff_s"], rel=1e-12
+    )
+    assert out["ratio_to_floor"] == pytest.approx(
+        out["drake_ff_s"] / out["native_floor_s"], rel=1e-12
+    )
+    c = out["counts"]
+    assert c["drake_ff_steps"] == c["native_floor_steps"], (
+        "the same equations under the same integrator take the same steps"
+    )
+    assert (
+        c["drake_ff_derivative_evaluations"] == c["native_floor_derivative_evaluations"]
+    )
+    assert c["scipy_rhs_evaluations"] > c["scipy_steps"] > 10
+    # A generous bound that still catches a Python callback per step (~3x).
+    assert out["ratio_to_floor"] < 2.0, f"ratio_to_floor {out['ratio_to_floor']:.2f}"
+    assert out["python_compensator_deviation_rad"] < 1e-8, (
+        "the pure-Python compensator must give the same trajectory"
+    )
+    assert out["python_compensator_ratio"] > 1.0, "Python per step costs time"
+    s = out["settings"]
+    default = Config().simulation
+    assert (s["integrator"], s["accuracy"], s["log_period_s"]) == (
+        default.integrator,
+        default.accuracy,
+        default.log_period,
+    ), "the bench runs at the project's defaults"
+    dur = out["scaling"]["duration"]
+    assert [r["duration_s"] for r in dur] == [0.25, 0.5]
+    assert dur[1]["steps"] > 1.5 * dur[0]["steps"], "twice the time, ~twice the steps"
+    acc = out["scaling"]["accuracy"]
+    assert acc[1]["steps"] > acc[0]["steps"], "a tighter accuracy takes more steps"
+    assert acc[1]["max_deviation_rad"] < acc[0]["max_deviation_rad"], (
+        "a tighter accuracy is closer to the reference"
+    )
+    text = bench.format_report(out)
+    assert "ratio_to_floor" in text and "speedup_vs_scipy" in text
+
+
+def test_bench_json_command(tmp_path, capsys):
+    cfg = tmp_path / "short.yaml"
+    cfg.write_text("simulation:\n  duration: 0.3\n")
+    code = main(
+        ["bench", "--json", "--runs", "1", "--no-scaling", "--config", str(cfg)]
+    )
+    out = capsys.readouterr().out
+    assert code == 0, "bench must succeed"
+    data = json.loads(out)
+    assert data["settings"]["duration_s"] == 0.3 and data["settings"]["runs"] == 1
+    assert data["max_deviation_rad"] <= 1e-6, data["deviation_rad"]
+    assert data["drake_ff_s"] > 0 and data["native_floor_s"] > 0
+    assert set(data["meets_targets"]) == {
+        "ratio_to_floor",
+        "speedup_vs_scipy",
+        "realtime_factor",
+        "max_deviation_rad",
+    }
+
+
+@pytest.mark.parametrize("runs", [0, -1, 2.5, True])
+def test_bad_runs_are_refused(runs):
+    with pytest.raises(ConfigError, match="runs = .*allowed: a whole number >= 1"):
+        bench.run_bench(runs=runs)
