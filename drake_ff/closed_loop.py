@@ -372,7 +372,12 @@ def combine_monitors(monitors):
 
 
 def simulate(
-    cfg: Config, *, loop: ClosedLoop | None = None, monitors=(), **build
+    cfg: Config,
+    *,
+    loop: ClosedLoop | None = None,
+    monitors=(),
+    realtime_rate: float = 0.0,
+    **build,
 ) -> Results:
     """Builds (unless given) and runs the closed loop; returns the logs.
 
@@ -384,10 +389,13 @@ def simulate(
             :func:`combine_monitors`. A monitor that returns
             ``EventStatus.ReachedTermination`` ends the run early; the result
             is then marked ``partial``.
+        realtime_rate: 0 runs as fast as possible; 1.0 paces the run at real
+            time (for a live view).
         **build: passed to :func:`build_closed_loop`.
     """
     loop = build_closed_loop(cfg, **build) if loop is None else loop
     simulator = make_simulator(loop, cfg)
+    simulator.set_target_realtime_rate(realtime_rate)
     monitor = combine_monitors(monitors)
     if monitor is not None:
         simulator.set_monitor(monitor)

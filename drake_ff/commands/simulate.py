@@ -48,6 +48,12 @@ def register(sub) -> None:
         "--design", metavar="FILE", help="a design saved by 'drake-ff design --json'"
     )
     p.add_argument("--plots", action="store_true", help="also write PNG figures")
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="serve a live Meshcat view on localhost during the run (prints the "
+        "URL; the run is slowed to real time so it can be watched)",
+    )
     add_strict_option(p)
     p.set_defaults(func=run)
 
@@ -61,7 +67,9 @@ def add_strict_option(p) -> None:
     )
 
 
-def guarded_run(cfg, design, motors, *, strict: bool = False, violations=None):
+def guarded_run(
+    cfg, design, motors, *, strict: bool = False, violations=None, meshcat=False
+):
     """Checks the limits, then simulates with the divergence guard.
 
     Args:
@@ -69,6 +77,7 @@ def guarded_run(cfg, design, motors, *, strict: bool = False, violations=None):
         strict: a trajectory beyond a limit is an error, not a warning.
         violations: the limit check's result when the caller has already
             made it (then it is not repeated).
+        meshcat: serve a live Meshcat view (localhost) and run at real time.
 
     Returns:
         ``(results, guard, violations)``: the Results (``partial`` after a
@@ -84,9 +93,24 @@ def guarded_run(cfg, design, motors, *, strict: bool = False, violations=None):
 
     if violations is None:
         violations = check_before_run(cfg, motors, strict=strict)
-    loop = build_closed_loop(cfg, design=design, plant_motors=motors)
+    from drake_ff.progress import ProgressBar
+
+    extend, viewer = None, None
+    if meshcat:
+        from drake_ff.animate import live_meshcat_extend
+
+        viewer, extend = live_meshcat_extend()
+        logging.getLogger("drake_ff").warning("Meshcat live view: %s", viewer.web_url())
+    loop = build_closed_loop(cfg, design=design, plant_motors=motors, extend=extend)
     guard = DivergenceGuard(loop)
-    results = simulate(cfg, loop=loop, monitors=[guard])
+    with ProgressBar(cfg.simulation.duration, desc=cfg.scenario) as bar:
+        results = simulate(
+            cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
+        )
+    if viewer is not None:
+        from drake_ff.animate import draw_paths
+
+        draw_paths(viewer, loop, results)
     if results.partial and guard.stop is None:
         # Something else ended the run early; keep its reason.
         guard.stop = {"message": results.info.get("stop_message", "stopped early")}
@@ -140,7 +164,9 @@ def run(args) -> int:
     )
     # Everything the user gave is checked before the output folder is made, so
     # bad input leaves nothing behind.
-    results, guard, violations = guarded_run(cfg, design, motors, strict=args.strict)
+    results, guard, violations = guarded_run(
+        cfg, design, motors, strict=args.strict, meshcat=args.meshcat
+    )
     out = ensure_dir(args.out)
     summary = write_run(out, results, cfg, design, guard, violations, motors)
     if results.partial:
