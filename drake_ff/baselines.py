@@ -51,6 +51,8 @@ from drake_ff.design import Design
 from drake_ff.errors import DesignError
 from drake_ff.motors import MotorSet
 from drake_ff.systems import RobustFeedforwardCompensator
+from drake_ff.systems.compensator import export_controller_ports
+from drake_ff.systems.dc_motors import motor_arrays
 
 #: Natural frequency w_n [rad/s] of computed torque's outer error dynamics.
 CT_BANDWIDTH = 100.0
@@ -68,17 +70,6 @@ CONTROLLERS = (
 )
 
 
-def _motor_arrays(motors: MotorSet):
-    col = motors.column
-    return (
-        np.array(col("resistance")),
-        np.array(col("inductance")),
-        np.array(col("back_emf_constant")),
-        np.array(col("torque_constant")),
-        np.array(col("gear_ratio")),
-    )
-
-
 def current_loop_matrices(motors: MotorSet, bandwidth: float = CURRENT_LOOP_BANDWIDTH):
     """(A, B, C, D) of the PI current loop with back-emf feedforward.
 
@@ -86,7 +77,7 @@ def current_loop_matrices(motors: MotorSet, bandwidth: float = CURRENT_LOOP_BAND
     of the current error ``\\int (i_d - i)`` [A s], output the voltages [V],
     with ``i_d = tau / (G Km)``.
     """
-    R, L, Kb, Km, G = _motor_arrays(motors)
+    R, L, Kb, Km, G = motor_arrays(motors)
     n = len(motors)
     to_current = np.diag(1.0 / (G * Km))
     kp, ki = L * bandwidth, R * bandwidth
@@ -252,13 +243,8 @@ class PDVoltageController(Diagram):
         # Input [x (3n); x_d (3n); jerk (n)], the same stacking as the compensator.
         D = np.hstack([-np.diag(kp), -np.diag(kd), Z, np.diag(kp), np.diag(kd), Z, Z])
         b = DiagramBuilder()
-        mux = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
         law = b.AddNamedSystem("law", MatrixGain(D))
-        b.Connect(mux.get_output_port(), law.get_input_port())
-        b.ExportInput(mux.get_input_port(0), "measured_state")
-        b.ExportInput(mux.get_input_port(1), "desired_state")
-        b.ExportInput(mux.get_input_port(2), "desired_jerk")
-        b.ExportOutput(law.get_output_port(), "voltage")
+        export_controller_ports(b, law, n)
         b.BuildInto(self)
         self.set_name("pd_voltage")
 

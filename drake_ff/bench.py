@@ -52,6 +52,7 @@ from drake_ff.closed_loop import (
 from drake_ff.config import Config, replace
 from drake_ff.errors import ConfigError
 from drake_ff.systems.compensator import compensator_matrices, holding_state
+from drake_ff.systems.dc_motors import motor_arrays
 
 #: The scipy baseline's settings: what a user would pick by hand.
 SCIPY_METHOD, SCIPY_RTOL, SCIPY_ATOL = "RK45", 1e-6, 1e-8
@@ -123,17 +124,7 @@ def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
     plant = make_plant(motors, kind=_plant_kind(cfg))
     ctx = plant.CreateDefaultContext()
     n, p = len(motors), design.p
-    col = motors.column
-    R, L, Kb, Km, G = (
-        np.array(col(k))
-        for k in (
-            "resistance",
-            "inductance",
-            "back_emf_constant",
-            "torque_constant",
-            "gear_ratio",
-        )
-    )
+    R, L, Kb, Km, G = motor_arrays(motors)
     damping = np.array([m.joint_damping for m in motors])
     a = np.array(cfg.trajectory.amplitude, dtype=float)
     om = np.pi / np.array(cfg.trajectory.period, dtype=float)
@@ -274,17 +265,7 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     c0 = np.concatenate([np.zeros(3 * n), a, np.zeros(3 * n)])
     comp = builder.AddSystem(AffineSystem(A, B @ T, B @ c0, C, D @ T, D @ c0))
 
-    col = motors.column
-    R, L, Kb, Km, G = (
-        np.array(col(k))
-        for k in (
-            "resistance",
-            "inductance",
-            "back_emf_constant",
-            "torque_constant",
-            "gear_ratio",
-        )
-    )
+    R, L, Kb, Km, G = motor_arrays(motors)
     mux_m = builder.AddSystem(Multiplexer([2 * n, n]))
     builder.Connect(plant.get_state_output_port(), mux_m.get_input_port(0))
     builder.Connect(mux_c.get_output_port(), comp.get_input_port())
@@ -380,26 +361,9 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
 
 def _drake_simulator(diagram, cfg: Config):
     """A Simulator with the same settings drake_ff.closed_loop.make_simulator uses."""
-    from pydrake.systems.analysis import (
-        ApplySimulatorConfig,
-        Simulator,
-        SimulatorConfig,
-    )
+    from drake_ff.closed_loop import simulator_for
 
-    s = cfg.simulation
-    simulator = Simulator(diagram)
-    ApplySimulatorConfig(
-        SimulatorConfig(
-            integration_scheme=s.integrator,
-            accuracy=s.accuracy,
-            max_step_size=s.max_step,
-            use_error_control=True,
-            target_realtime_rate=0.0,
-            publish_every_time_step=False,
-        ),
-        simulator,
-    )
-    return simulator
+    return simulator_for(diagram, cfg)
 
 
 def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:

@@ -43,7 +43,9 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EXAMPLES,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--version", action="version", version=f"drake-ff {drake_ff.__version__}")
+    parser.add_argument(
+        "--version", action="version", version=f"drake-ff {drake_ff.__version__}"
+    )
     verbosity = parser.add_mutually_exclusive_group()
     verbosity.add_argument("-q", "--quiet", action="store_true", help="only errors")
     verbosity.add_argument("-v", "--verbose", action="store_true", help="debug logging")
@@ -67,7 +69,13 @@ def main(argv=None) -> int:
         return 2
     except SystemExit as e:  # --help and --version
         return int(e.code or 0)
-    level = logging.WARNING if args.quiet else logging.DEBUG if args.verbose else logging.INFO
+    level = (
+        logging.WARNING
+        if args.quiet
+        else logging.DEBUG
+        if args.verbose
+        else logging.INFO
+    )
     logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
     if not getattr(args, "func", None):
         parser.print_help()

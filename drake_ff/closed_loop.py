@@ -27,13 +27,13 @@ from drake_ff import design as design_mod
 from drake_ff.config import Config, parse_poles
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.motors import MotorSet, load_motors
-from drake_ff.systems.compensator import holding_state
 from drake_ff.systems import (
     DCMotors,
     LoadTorque,
     RobustFeedforwardCompensator,
     TrajectoryGenerator,
 )
+from drake_ff.systems.compensator import holding_state
 
 #: Where the tracking error counts as "after the start transient" [s].
 AFTER_START = 0.1
@@ -196,10 +196,16 @@ def build_closed_loop(
         plant.get_generalized_acceleration_output_port(), measured.get_input_port(1)
     )
     builder.Connect(measured.get_output_port(), comp.GetInputPort("measured_state"))
-    builder.Connect(traj.GetOutputPort("desired_state"), comp.GetInputPort("desired_state"))
-    builder.Connect(traj.GetOutputPort("desired_jerk"), comp.GetInputPort("desired_jerk"))
+    builder.Connect(
+        traj.GetOutputPort("desired_state"), comp.GetInputPort("desired_state")
+    )
+    builder.Connect(
+        traj.GetOutputPort("desired_jerk"), comp.GetInputPort("desired_jerk")
+    )
     builder.Connect(comp.GetOutputPort("voltage"), motors.GetInputPort("voltage"))
-    builder.Connect(motors.GetOutputPort("joint_torque"), plant.get_actuation_input_port())
+    builder.Connect(
+        motors.GetOutputPort("joint_torque"), plant.get_actuation_input_port()
+    )
 
     period = cfg.simulation.log_period
     loggers = {
@@ -304,10 +310,10 @@ class Results:
         }
 
 
-def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
-    """A Simulator of the loop with the configuration's integrator settings."""
-    s = (cfg or loop.config).simulation
-    simulator = Simulator(loop.diagram)
+def simulator_for(diagram, cfg: Config) -> Simulator:
+    """A Simulator of any diagram with the configuration's integrator settings."""
+    s = cfg.simulation
+    simulator = Simulator(diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
             integration_scheme=s.integrator,
@@ -319,6 +325,12 @@ def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
         ),
         simulator,
     )
+    return simulator
+
+
+def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
+    """A Simulator of the loop, its initial conditions set."""
+    simulator = simulator_for(loop.diagram, cfg or loop.config)
     loop.set_initial_conditions(simulator.get_mutable_context())
     return simulator
 
@@ -335,7 +347,9 @@ def collect(loop: ClosedLoop, context) -> Results:
     x = state.data().T
     xd = log("desired_state").data().T
     load = (
-        log("load_torque").data().T if "load_torque" in loop.loggers else np.zeros((t.size, n))
+        log("load_torque").data().T
+        if "load_torque" in loop.loggers
+        else np.zeros((t.size, n))
     )
     return Results(
         t=t,
@@ -364,7 +378,10 @@ def combine_monitors(monitors):
     def monitor(context):
         for m in monitors:
             status = m(context)
-            if status is not None and status.severity() != EventStatus.Severity.kDidNothing:
+            if (
+                status is not None
+                and status.severity() != EventStatus.Severity.kDidNothing
+            ):
                 return status
         return EventStatus.DidNothing()
 

@@ -98,7 +98,8 @@ class Config:
                 )
         if any(t <= 0 for t in self.trajectory.period):
             raise ConfigError(
-                f"trajectory.period = {self.trajectory.period}; allowed: numbers > 0 [s]"
+                f"trajectory.period = {self.trajectory.period}; "
+                "allowed: numbers > 0 [s]"
             )
         s = self.simulation
         for name in ("duration", "accuracy", "max_step"):
@@ -108,7 +109,8 @@ class Config:
                 )
         if s.log_period < 0:
             raise ConfigError(
-                f"simulation.log_period = {s.log_period!r}; allowed: >= 0 (0 = every step)"
+                f"simulation.log_period = {s.log_period!r}; "
+                "allowed: >= 0 (0 = every step)"
             )
         from pydrake.systems.analysis import GetIntegrationSchemes
 
@@ -117,7 +119,8 @@ class Config:
             from drake_ff.config_io import nearest
 
             raise ConfigError(
-                f"simulation.integrator = {s.integrator!r}{nearest(s.integrator, schemes)}"
+                f"simulation.integrator = {s.integrator!r}"
+                f"{nearest(s.integrator, schemes)}"
                 f"; allowed: {', '.join(schemes)}"
             )
         if s.initial_condition not in INITIAL_CONDITIONS:
@@ -157,7 +160,9 @@ def parse_poles(per_joint, where: str):
             elif (
                 isinstance(z, list)
                 and len(z) == 2
-                and all(isinstance(c, int | float) and not isinstance(c, bool) for c in z)
+                and all(
+                    isinstance(c, int | float) and not isinstance(c, bool) for c in z
+                )
             ):
                 row.append(complex(z[0], z[1]))
             else:
@@ -222,5 +227,3 @@ def replace(cfg: Config, **changes) -> Config:
             node = node[part]
         node[parts[-1]] = value
     return config_from_data(data)
-
-

@@ -152,7 +152,9 @@ def from_dict(cls, data, *, where: str = "", defaults=None):
             default_sub = getattr(defaults, name) if defaults is not None else None
             tp = hints[name]
             if dataclasses.is_dataclass(tp) and default_sub is not None:
-                values[name] = from_dict(tp, data[name], where=path, defaults=default_sub)
+                values[name] = from_dict(
+                    tp, data[name], where=path, defaults=default_sub
+                )
             else:
                 values[name] = _convert(data[name], tp, path)
         elif defaults is not None:

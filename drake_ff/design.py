@@ -112,7 +112,11 @@ def check_poles(poles, count: int, what: str) -> np.ndarray:
         z = remaining.pop(0)
         if abs(z.imag) <= 1e-12 * scale:
             continue
-        j = int(np.argmin([abs(w - np.conj(z)) for w in remaining])) if remaining else -1
+        j = (
+            int(np.argmin([abs(w - np.conj(z)) for w in remaining]))
+            if remaining
+            else -1
+        )
         if j < 0 or abs(remaining[j] - np.conj(z)) > 1e-9 * scale:
             raise DesignError(
                 f"{what}: complex pole {_fmt([z])} has no conjugate partner; "
@@ -298,7 +302,11 @@ def design_joint(
 
     alpha = real_poly(inner)  # [1, alpha2, alpha1, alpha0]
     K = np.array(
-        [alpha[3] / model.b, (alpha[2] - model.a1) / model.b, (alpha[1] - model.a2) / model.b]
+        [
+            alpha[3] / model.b,
+            (alpha[2] - model.a1) / model.b,
+            (alpha[1] - model.a2) / model.b,
+        ]
     )
     k0 = float(K[0])
     g = model.b * k0
@@ -555,9 +563,13 @@ def design_all(
         elif outer_poles is None:
             inner = default.inner
         else:
-            inner = inner_poles_for(check_poles(outer, p + 3, f"joint '{m.name}': outer_poles"))
+            inner = inner_poles_for(
+                check_poles(outer, p + 3, f"joint '{m.name}': outer_poles")
+            )
         bj = None if b_coeffs is None else b_coeffs[j]
-        joints.append(design_joint(m, outer_poles=outer, inner_poles=inner, p=p, b_coeffs=bj))
+        joints.append(
+            design_joint(m, outer_poles=outer, inner_poles=inner, p=p, b_coeffs=bj)
+        )
     return Design(joints=joints)
 
 

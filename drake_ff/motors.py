@@ -111,8 +111,7 @@ class MotorParameters:
             )
         if self.motor_direction not in (1, -1):
             raise ConfigError(
-                f"{label}: motor_direction = {self.motor_direction!r}; "
-                "allowed: 1 or -1"
+                f"{label}: motor_direction = {self.motor_direction!r}; allowed: 1 or -1"
             )
         km, kb = self.torque_constant, self.back_emf_constant
         if abs(km - kb) > 1e-9 * max(abs(km), abs(kb)):
@@ -203,7 +202,9 @@ class MotorSet:
 def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
     """Builds and validates a MotorSet from plain data (as read from YAML)."""
     if not isinstance(data, dict):
-        raise ConfigError(f"{source}: expected a mapping with key 'joints', got {data!r}")
+        raise ConfigError(
+            f"{source}: expected a mapping with key 'joints', got {data!r}"
+        )
     if "joints" not in data:
         raise ConfigError(f"{source}: missing required key 'joints'")
     if not isinstance(data["joints"], list):

@@ -44,16 +44,32 @@ def write_figures(out: Path, results: dict, motors) -> dict:
     no_load, paper = results["no-load"], results["paper"]
     made = {}
     specs = [
-        ("fig2_tracking_error_no_load.png", no_load, plots.plot_tracking_errors,
-         {"title": "Fig. 2: tracking errors, joints 1-3, no disturbance"}),
+        (
+            "fig2_tracking_error_no_load.png",
+            no_load,
+            plots.plot_tracking_errors,
+            {"title": "Fig. 2: tracking errors, joints 1-3, no disturbance"},
+        ),
         ("fig3_load_torques.png", paper, plots.plot_load_torques, {}),
-        ("fig4_tracking_error_with_load.png", paper, plots.plot_tracking_errors,
-         {"title": "Fig. 4: tracking errors, joints 1-3, with load torques"}),
-        ("fig5_voltages.png", paper, plots.plot_voltages,
-         {"limits": motors.column("voltage_limit")}),
+        (
+            "fig4_tracking_error_with_load.png",
+            paper,
+            plots.plot_tracking_errors,
+            {"title": "Fig. 4: tracking errors, joints 1-3, with load torques"},
+        ),
+        (
+            "fig5_voltages.png",
+            paper,
+            plots.plot_voltages,
+            {"limits": motors.column("voltage_limit")},
+        ),
         ("fig6_output_trajectory.png", paper, plots.plot_trajectory, {}),
-        ("all_joints_tracking_error_with_load.png", paper,
-         plots.plot_all_joints_errors, {"joints": None}),
+        (
+            "all_joints_tracking_error_with_load.png",
+            paper,
+            plots.plot_all_joints_errors,
+            {"joints": None},
+        ),
     ]
     for name, res, fn, kwargs in specs:
         fig, _ = plots.figure_grid(res, fn, **kwargs)

@@ -85,5 +85,3 @@ def figure_grid(results, plotter, joints=DEFAULT_JOINTS, **kwargs):
 
 def close(fig) -> None:
     plt.close(fig)
-
-

@@ -49,7 +49,8 @@ def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
         try:
             if entry["name"] != m.name:
                 raise ConfigError(
-                    f"{where}.name = {entry['name']!r}; allowed: {m.name!r} (model order)"
+                    f"{where}.name = {entry['name']!r}; "
+                    f"allowed: {m.name!r} (model order)"
                 )
             motor = dataclasses.replace(
                 m, **{f: float(entry["motor"][k]) for k, f in names.items()}
@@ -80,7 +81,9 @@ def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
         joints.append(d)
     ps = {d.p for d in joints}
     if len(ps) != 1:
-        raise ConfigError(f"{source}: joints have different p {sorted(ps)}; allowed: one p")
+        raise ConfigError(
+            f"{source}: joints have different p {sorted(ps)}; allowed: one p"
+        )
     return design_mod.Design(joints=joints)
 
 

@@ -37,14 +37,20 @@ def simulate(*, duration: float = 2.0, scenario: str = "paper"):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=2.0, help="simulated time [s]")
+    parser.add_argument(
+        "--duration", type=float, default=2.0, help="simulated time [s]"
+    )
     parser.add_argument("--scenario", default="paper", choices=["paper", "no-load"])
     parser.add_argument("--out", type=Path, default=Path("results/example"))
     args = parser.parse_args()
     design, results = simulate(duration=args.duration, scenario=args.scenario)
-    for d, err in zip(design, np.max(np.abs(results.tracking_error), axis=0), strict=True):
-        print(f"{d.name}: outer poles at {d.outer_poles[0].real:g} 1/s, "
-              f"max |theta - theta_d| = {err:.3e} rad")
+    for d, err in zip(
+        design, np.max(np.abs(results.tracking_error), axis=0), strict=True
+    ):
+        print(
+            f"{d.name}: outer poles at {d.outer_poles[0].real:g} 1/s, "
+            f"max |theta - theta_d| = {err:.3e} rad"
+        )
     args.out.mkdir(parents=True, exist_ok=True)
     fig, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     plots.plot_all_joints_errors(results, ax=axes[0])

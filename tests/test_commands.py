@@ -42,23 +42,51 @@ def test_saved_design_reproduces_default_run(tmp_path, capsys):
     code, out, _ = run_cli(["design", "--json"], capsys)
     (tmp_path / "d.json").write_text(out)
     assert run_cli(["simulate", "--out", str(tmp_path / "a")], capsys)[0] == 0
-    args = ["simulate", "--design", str(tmp_path / "d.json"), "--out", str(tmp_path / "b")]
+    args = [
+        "simulate",
+        "--design",
+        str(tmp_path / "d.json"),
+        "--out",
+        str(tmp_path / "b"),
+    ]
     assert run_cli(args, capsys)[0] == 0
     a = np.load(tmp_path / "a" / "results.npz")
     b = np.load(tmp_path / "b" / "results.npz")
     assert a["q"].shape == b["q"].shape, "saved design gave a different run length"
     np.testing.assert_allclose(b["q"], a["q"], rtol=0, atol=1e-12)
     summary = json.loads((tmp_path / "a" / "summary.json").read_text())
-    for key in ("max_abs_tracking_error", "max_abs_tracking_error_after_start",
-                "rms_tracking_error", "max_abs_voltage", "max_abs_current"):
+    for key in (
+        "max_abs_tracking_error",
+        "max_abs_tracking_error_after_start",
+        "rms_tracking_error",
+        "max_abs_voltage",
+        "max_abs_current",
+    ):
         assert len(summary[key]) == 6, f"summary {key} should have 6 joints"
-    for key in ("integrator", "accuracy", "steps", "wall_time_s", "initial_condition",
-                "package_versions"):
+    for key in (
+        "integrator",
+        "accuracy",
+        "steps",
+        "wall_time_s",
+        "initial_condition",
+        "package_versions",
+    ):
         assert key in summary, f"summary.json lacks {key}"
-    for name in ("t", "q", "qd", "qdd", "q_desired", "voltage", "current", "load_torque"):
+    for name in (
+        "t",
+        "q",
+        "qd",
+        "qdd",
+        "q_desired",
+        "voltage",
+        "current",
+        "load_torque",
+    ):
         assert name in a.files, f"results.npz lacks {name}"
         if name != "t":
-            assert a[name].shape == (a["t"].size, 6), f"{name} has shape {a[name].shape}"
+            assert a[name].shape == (a["t"].size, 6), (
+                f"{name} has shape {a[name].shape}"
+            )
     assert max(summary["max_abs_tracking_error"]) <= 0.0014
 
 
@@ -67,7 +95,13 @@ def test_tampered_design_file_is_refused(tmp_path, capsys):
     data = json.loads(out)
     data["joints"][1]["mu"][0] *= 1.5
     (tmp_path / "d.json").write_text(json.dumps(data))
-    args = ["simulate", "--design", str(tmp_path / "d.json"), "--out", str(tmp_path / "o")]
+    args = [
+        "simulate",
+        "--design",
+        str(tmp_path / "d.json"),
+        "--out",
+        str(tmp_path / "o"),
+    ]
     code, _, err = run_cli(args, capsys)
     assert code == 2 and "joints[1]" in err and "outer_poles" in err, err
     assert not (tmp_path / "o" / "results.npz").exists()
@@ -75,9 +109,13 @@ def test_tampered_design_file_is_refused(tmp_path, capsys):
 
 def test_paper_command_report_and_figures(tmp_path, capsys):
     assert run_cli(["paper", "--out", str(tmp_path)], capsys)[0] == 0
-    for fig in ("fig2_tracking_error_no_load.png", "fig3_load_torques.png",
-                "fig4_tracking_error_with_load.png", "fig5_voltages.png",
-                "fig6_output_trajectory.png"):
+    for fig in (
+        "fig2_tracking_error_no_load.png",
+        "fig3_load_torques.png",
+        "fig4_tracking_error_with_load.png",
+        "fig5_voltages.png",
+        "fig6_output_trajectory.png",
+    ):
         assert (tmp_path / fig).stat().st_size > 10_000, f"{fig} missing or empty"
     claims = json.loads((tmp_path / "claims.json").read_text())
     bound = claims[0]
@@ -96,11 +134,15 @@ def test_paper_gains_joint5_misprint_handled():
     literal = paper.paper_gains_analysis(motors, literal_joint5=True)
     assert corrected["joint5_mu4_used"] == 0.0105
     assert literal["joint5_mu4_used"] == 10.5
-    assert corrected["all_stable"], "paper gains should be stable with the shipped motors"
+    assert corrected["all_stable"], (
+        "paper gains should be stable with the shipped motors"
+    )
     j5 = literal["joints"][4]
     assert not j5["outer_stable"], "the literal 10.5 should destabilise joint 5"
     worst = max(re for re, _ in j5["outer_poles"])
-    assert worst > 0, f"literal joint-5 outer poles should reach the RHP, max re {worst}"
+    assert worst > 0, (
+        f"literal joint-5 outer poles should reach the RHP, max re {worst}"
+    )
 
 
 def test_paper_gains_command_simulates_or_refuses(capsys):

@@ -28,7 +28,9 @@ def register(sub) -> None:
 def _poles(poles) -> str:
     parts = []
     for z in np.asarray(poles, complex):
-        parts.append(f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.4g}j")
+        parts.append(
+            f"{z.real:.4g}" if abs(z.imag) < 1e-12 else f"{z.real:.4g}{z.imag:+.4g}j"
+        )
     return "[" + ", ".join(parts) + "]"
 
 
@@ -51,6 +53,10 @@ def run(args) -> int:
         )
         print(f"  K  = {np.array2string(d.K, precision=6)}   k0 = {d.k0:.6g}")
         print(f"  mu = {np.array2string(d.mu, precision=6)}")
-        print(f"  inner poles {_poles(d.inner_poles)}  (mismatch {d.inner_mismatch:.1e})")
-        print(f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})")
+        print(
+            f"  inner poles {_poles(d.inner_poles)}  (mismatch {d.inner_mismatch:.1e})"
+        )
+        print(
+            f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
+        )
     return 0

@@ -23,7 +23,9 @@ def register(sub) -> None:
     )
     add_config_option(p)
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.add_argument("--literal", action="store_true", help="use joint 5's mu4 = 10.5 as printed")
+    p.add_argument(
+        "--literal", action="store_true", help="use joint 5's mu4 = 10.5 as printed"
+    )
     p.add_argument("--no-simulate", action="store_true", help="only the pole analysis")
     p.set_defaults(func=run)
 
@@ -59,7 +61,9 @@ def run(args) -> int:
             refusal = str(e)
     if args.json:
         data = {k: v for k, v in analysis.items() if k != "joints"}
-        data["joints"] = [{k: v for k, v in j.items() if k != "design"} for j in analysis["joints"]]
+        data["joints"] = [
+            {k: v for k, v in j.items() if k != "design"} for j in analysis["joints"]
+        ]
         data["simulation"] = sim
         data["refused"] = refusal
         print(to_json_text(data), end="")
@@ -69,7 +73,8 @@ def run(args) -> int:
             print(
                 f"{j['name']}: inner [{_fmt(j['inner_poles'])}] "
                 f"{'stable' if j['inner_stable'] else 'UNSTABLE'}; outer "
-                f"[{_fmt(j['outer_poles'])}] {'stable' if j['outer_stable'] else 'UNSTABLE'}"
+                f"[{_fmt(j['outer_poles'])}] "
+                f"{'stable' if j['outer_stable'] else 'UNSTABLE'}"
             )
         if sim:
             errs = np.array(sim["max_abs_tracking_error"])

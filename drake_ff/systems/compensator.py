@@ -98,6 +98,21 @@ def holding_state(design: Design, voltage) -> np.ndarray:
     return out
 
 
+def export_controller_ports(builder, law, n: int) -> None:
+    """Gives a law on ``[x; x_d; jerk]`` the compensator's named ports.
+
+    ``law`` has one input of size 7n and one output (the voltages); the
+    exported ports are measured_state, desired_state, desired_jerk -> voltage,
+    so any controller built this way drops into ``build_closed_loop``.
+    """
+    mux = builder.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
+    builder.Connect(mux.get_output_port(), law.get_input_port())
+    builder.ExportInput(mux.get_input_port(0), "measured_state")
+    builder.ExportInput(mux.get_input_port(1), "desired_state")
+    builder.ExportInput(mux.get_input_port(2), "desired_jerk")
+    builder.ExportOutput(law.get_output_port(), "voltage")
+
+
 class RobustFeedforwardCompensator(Diagram):
     """The paper's controller (Fig. 1) as one C++ LinearSystem.
 
@@ -126,15 +141,10 @@ class RobustFeedforwardCompensator(Diagram):
         n = len(design)
         self.design, self.feedback = design, feedback
         b = DiagramBuilder()
-        mux = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
         law = b.AddNamedSystem(
             "law", LinearSystem(*compensator_matrices(design, feedback=feedback))
         )
-        b.Connect(mux.get_output_port(), law.get_input_port())
-        b.ExportInput(mux.get_input_port(0), "measured_state")
-        b.ExportInput(mux.get_input_port(1), "desired_state")
-        b.ExportInput(mux.get_input_port(2), "desired_jerk")
-        b.ExportOutput(law.get_output_port(), "voltage")
+        export_controller_ports(b, law, n)
         b.BuildInto(self)
         self.set_name("compensator")
         self._law = law
@@ -200,7 +210,8 @@ def RobustFeedforwardCompensatorReference_(T):
                 states = w[s : s + self._p]
                 # Companion form: states = [w, w', ...]; last derivative closes it.
                 last = drive + sum(
-                    d.b_coeffs[k - 1] * states[self._p - k] for k in range(1, self._p + 1)
+                    d.b_coeffs[k - 1] * states[self._p - k]
+                    for k in range(1, self._p + 1)
                 )
                 dw.extend(list(states[1:]) + [last])
             derivatives.get_mutable_vector().SetFromVector(np.array(dw))

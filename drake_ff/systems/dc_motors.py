@@ -20,7 +20,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_ff.motors import MotorSet
 
 
-def _arrays(motors: MotorSet):
+def motor_arrays(motors: MotorSet):
+    """Per-joint arrays (R, L, Kb, Km, |G|) of a motor set, SI units."""
     col = motors.column
     return (
         np.array(col("resistance")),
@@ -33,7 +34,7 @@ def _arrays(motors: MotorSet):
 
 def motor_state_space(motors: MotorSet):
     """(A, B, C, D) of the motors: state i, input [v; qdot], output [tau; i]."""
-    R, L, Kb, Km, G = _arrays(motors)
+    R, L, Kb, Km, G = motor_arrays(motors)
     n = len(motors)
     A = np.diag(-R / L)
     B = np.hstack([np.diag(1.0 / L), np.diag(-Kb * G / L)])
@@ -70,7 +71,9 @@ class DCMotors(Diagram):
         n = len(motors)
         b = DiagramBuilder()
         mux = b.AddNamedSystem("inputs", Multiplexer([n, n]))
-        circuits = b.AddNamedSystem("circuits", LinearSystem(*motor_state_space(motors)))
+        circuits = b.AddNamedSystem(
+            "circuits", LinearSystem(*motor_state_space(motors))
+        )
         demux = b.AddNamedSystem("outputs", Demultiplexer([n, n]))
         b.Connect(mux.get_output_port(), circuits.get_input_port())
         b.Connect(circuits.get_output_port(), demux.get_input_port())
@@ -110,14 +113,17 @@ def DCMotorsReference_(T):
         def _construct(self, motors, converter=None):
             LeafSystem_[T].__init__(self, converter)
             self._motors = motors
-            self._R, self._L, self._Kb, self._Km, self._G = _arrays(motors)
+            self._R, self._L, self._Kb, self._Km, self._G = motor_arrays(motors)
             n = len(motors)
             self._state = self.DeclareContinuousState(n)
             self._voltage = self.DeclareVectorInputPort("voltage", n)
             self._joint_velocity = self.DeclareVectorInputPort("joint_velocity", n)
             state_only = {self.all_state_ticket()}
             self.DeclareVectorOutputPort(
-                "joint_torque", n, self._calc_joint_torque, prerequisites_of_calc=state_only
+                "joint_torque",
+                n,
+                self._calc_joint_torque,
+                prerequisites_of_calc=state_only,
             )
             self.DeclareVectorOutputPort(
                 "current", n, self._calc_current, prerequisites_of_calc=state_only

@@ -40,7 +40,9 @@ class LoadTorque(Diagram):
         b = DiagramBuilder()
         inv = b.AddNamedSystem(
             "inverse_dynamics",
-            InverseDynamics(bare_plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics),
+            InverseDynamics(
+                bare_plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics
+            ),
         )
         b.ExportInput(inv.get_input_port_estimated_state(), "state")
         b.ExportInput(inv.get_input_port_desired_acceleration(), "acceleration")

@@ -70,12 +70,16 @@ class TrajectoryGenerator(Diagram):
         mux = b.AddNamedSystem("mux", Multiplexer([n, n, n]))
         for k in range(3):
             b.Connect(sine.get_output_port(k), mux.get_input_port(k))
-        I, Z = np.eye(n), np.zeros((n, n))
-        D = np.block([[I, Z, Z], [Z, I, Z], [Z, Z, I], [Z, -np.diag(w**2), Z]])
+        eye, Z = np.eye(n), np.zeros((n, n))
+        D = np.block([[eye, Z, Z], [Z, eye, Z], [Z, Z, eye], [Z, -np.diag(w**2), Z]])
         y0 = np.concatenate([a, np.zeros(3 * n)])
         shape = AffineSystem(
-            np.zeros((0, 0)), np.zeros((0, 3 * n)), np.zeros(0),
-            np.zeros((4 * n, 0)), D, y0,
+            np.zeros((0, 0)),
+            np.zeros((0, 3 * n)),
+            np.zeros(0),
+            np.zeros((4 * n, 0)),
+            D,
+            y0,
         )
         affine = b.AddNamedSystem("offset_and_jerk", shape)
         demux = b.AddNamedSystem("demux", Demultiplexer([3 * n, n]))
