@@ -45,6 +45,7 @@ from pydrake.systems.primitives import (
 from drake_ff.closed_loop import (
     build_closed_loop,
     design_for,
+    logged,
     make_simulator,
     motors_for,
     simulate,
@@ -212,6 +213,7 @@ class NativeFloor:
     plant: object
     motors: object
     compensator: object
+    # Signal name -> rows in the one log, and "sink" -> the VectorLogSink.
     loggers: dict
     design: object
     plant_motors: object
@@ -280,13 +282,24 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     if logging not in ("all", "state", "none"):
         raise ConfigError(f"logging = {logging!r}; allowed: all, state, none")
     loggers, bare = {}, None
+    signals = {}
     if logging != "none":
-        loggers["state"] = LogVectorOutput(
-            plant.get_state_output_port(), builder, cfg.simulation.log_period
-        )
+        signals["state"] = plant.get_state_output_port()
     if logging == "all":
         more, bare = _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors)
-        loggers |= more
+        signals |= more
+    if signals:
+        # One sink through a Multiplexer, as drake_ff.closed_loop logs.
+        sizes = [port.size() for port in signals.values()]
+        log_mux = builder.AddSystem(Multiplexer(sizes))
+        start = 0
+        for k, (name, port) in enumerate(signals.items()):
+            builder.Connect(port, log_mux.get_input_port(k))
+            loggers[name] = slice(start, start + sizes[k])
+            start += sizes[k]
+        loggers["sink"] = LogVectorOutput(
+            log_mux.get_output_port(), builder, cfg.simulation.log_period
+        )
     diagram = builder.Build()
     return NativeFloor(
         diagram=diagram,
@@ -301,11 +314,12 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
 
 
 def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
-    """The floor's loggers other than the state's, with the blocks they read.
+    """The floor's logged signals other than the state, and the blocks they read.
 
     Returns:
-        ``(loggers, bare_plant)``; the InverseDynamics block of the load
-        torque does not own its bare plant, so the caller keeps it alive.
+        ``(ports, bare_plant)``: output ports by signal name, and the bare
+        plant, which the load torque's InverseDynamics block does not own, so
+        the caller keeps it alive.
     """
     from pydrake.systems.controllers import InverseDynamics
 
@@ -328,14 +342,11 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
     builder.Connect(mux_c.get_output_port(), desired.get_input_port())
     current = builder.AddSystem(MatrixGain(np.diag(1.0 / (G * Km))))
     builder.Connect(mot.get_output_port(), current.get_input_port())
-    period = cfg.simulation.log_period
-    loggers = {
-        "qdd": LogVectorOutput(
-            plant.get_generalized_acceleration_output_port(), builder, period
-        ),
-        "desired_state": LogVectorOutput(desired.get_output_port(), builder, period),
-        "voltage": LogVectorOutput(comp.get_output_port(), builder, period),
-        "current": LogVectorOutput(current.get_output_port(), builder, period),
+    ports = {
+        "qdd": plant.get_generalized_acceleration_output_port(),
+        "desired_state": desired.get_output_port(),
+        "voltage": comp.get_output_port(),
+        "current": current.get_output_port(),
     }
     bare = None
     if _plant_kind(cfg) == "actuated":
@@ -353,10 +364,8 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
             plant.get_generalized_acceleration_output_port(),
             inv.get_input_port_desired_acceleration(),
         )
-        loggers["load_torque"] = LogVectorOutput(
-            inv.get_output_port_generalized_force(), builder, period
-        )
-    return loggers, bare
+        ports["load_torque"] = inv.get_output_port_generalized_force()
+    return ports, bare
 
 
 def _drake_simulator(diagram, cfg: Config):
@@ -382,11 +391,16 @@ def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
     simulator.Initialize()
     simulator.AdvanceTo(cfg.simulation.duration)
     context = simulator.get_context()
-    logs = {k: v.FindLog(context) for k, v in floor.loggers.items()}
-    out = {"arrays": {k: v.data().T.copy() for k, v in logs.items()}}
-    if "state" in logs:
-        out["t"] = logs["state"].sample_times().copy()
-        out["q"] = logs["state"].data()[:n].T.copy()
+    out = {"arrays": {}}
+    if "sink" in floor.loggers:
+        log = floor.loggers["sink"].FindLog(context)
+        out["arrays"] = {
+            k: log.data()[rows].T.copy()
+            for k, rows in floor.loggers.items()
+            if k != "sink"
+        }
+        out["t"] = log.sample_times().copy()
+        out["q"] = out["arrays"]["state"][:, :n].copy()
     else:
         plant_ctx = floor.plant.GetMyContextFromRoot(context)
         out["t"] = np.array([context.get_time()])
@@ -447,11 +461,11 @@ def run_python_compensator(cfg: Config, loop=None) -> dict:
     start = time.perf_counter()
     simulator.Initialize()
     simulator.AdvanceTo(cfg.simulation.duration)
-    state = loop.loggers["state"].FindLog(simulator.get_context())
     wall = time.perf_counter() - start
+    log = loop.logger.FindLog(simulator.get_context())
     return {
-        "t": state.sample_times().copy(),
-        "q": state.data()[:n].T.copy(),
+        "t": log.sample_times().copy(),
+        "q": logged(loop, simulator.get_context(), "state")[:, :n],
         "wall_s": wall,
         "steps": simulator.get_num_steps_taken(),
     }

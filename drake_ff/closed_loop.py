@@ -84,7 +84,9 @@ class ClosedLoop:
     design: design_mod.Design
     plant_motors: MotorSet
     config: Config
-    loggers: dict = field(default_factory=dict)
+    # The one VectorLogSink and, per signal name, its rows in the log.
+    logger: object = None
+    log_layout: dict = field(default_factory=dict)
     load_torque: object = None
 
     def set_initial_conditions(
@@ -207,17 +209,12 @@ def build_closed_loop(
         motors.GetOutputPort("joint_torque"), plant.get_actuation_input_port()
     )
 
-    period = cfg.simulation.log_period
-    loggers = {
-        "state": LogVectorOutput(plant.get_state_output_port(), builder, period),
-        "qdd": LogVectorOutput(
-            plant.get_generalized_acceleration_output_port(), builder, period
-        ),
-        "desired_state": LogVectorOutput(
-            traj.GetOutputPort("desired_state"), builder, period
-        ),
-        "voltage": LogVectorOutput(comp.GetOutputPort("voltage"), builder, period),
-        "current": LogVectorOutput(motors.GetOutputPort("current"), builder, period),
+    signals = {
+        "state": plant.get_state_output_port(),
+        "qdd": plant.get_generalized_acceleration_output_port(),
+        "desired_state": traj.GetOutputPort("desired_state"),
+        "voltage": comp.GetOutputPort("voltage"),
+        "current": motors.GetOutputPort("current"),
     }
     load = None
     if with_load_torque and kind == "actuated":
@@ -228,11 +225,21 @@ def build_closed_loop(
             plant.get_generalized_acceleration_output_port(),
             load.GetInputPort("acceleration"),
         )
-        loggers["load_torque"] = LogVectorOutput(
-            load.GetOutputPort("load_torque"), builder, period
-        )
-    for name, logger in loggers.items():
-        logger.set_name(f"log_{name}")
+        signals["load_torque"] = load.GetOutputPort("load_torque")
+    # One sink for all logged signals, through a Multiplexer: a per-step
+    # publish event costs about as much as a derivative evaluation, so six
+    # separate loggers cost a third of the run; one costs a sixth of that.
+    sizes = [port.size() for port in signals.values()]
+    log_mux = builder.AddNamedSystem("log_signals", Multiplexer(sizes))
+    layout, start = {}, 0
+    for k, (name, port) in enumerate(signals.items()):
+        builder.Connect(port, log_mux.get_input_port(k))
+        layout[name] = slice(start, start + sizes[k])
+        start += sizes[k]
+    sink = LogVectorOutput(
+        log_mux.get_output_port(), builder, cfg.simulation.log_period
+    )
+    sink.set_name("log")
     if extend is not None:
         extend(builder, plant, scene_graph)
     diagram = builder.Build()
@@ -247,7 +254,8 @@ def build_closed_loop(
         design=design,
         plant_motors=plant_motors,
         config=cfg,
-        loggers=loggers,
+        logger=sink,
+        log_layout=layout,
         load_torque=load,
     )
 
@@ -335,33 +343,37 @@ def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
     return simulator
 
 
+def logged(loop: ClosedLoop, context, name: str) -> np.ndarray:
+    """One logged signal, N x size (rows of the combined log)."""
+    return loop.logger.FindLog(context).data()[loop.log_layout[name]].T.copy()
+
+
 def collect(loop: ClosedLoop, context) -> Results:
-    """Reads the loggers into a Results."""
+    """Reads the log into a Results."""
     n = loop.plant.num_positions()
+    log = loop.logger.FindLog(context)
+    t = log.sample_times().copy()
 
-    def log(name):
-        return loop.loggers[name].FindLog(context)
+    def get(name):
+        return log.data()[loop.log_layout[name]].T.copy()
 
-    state = log("state")
-    t = state.sample_times().copy()
-    x = state.data().T
-    xd = log("desired_state").data().T
+    x, xd = get("state"), get("desired_state")
     load = (
-        log("load_torque").data().T
-        if "load_torque" in loop.loggers
+        get("load_torque")
+        if "load_torque" in loop.log_layout
         else np.zeros((t.size, n))
     )
     return Results(
         t=t,
-        q=x[:, :n].copy(),
-        qd=x[:, n:].copy(),
-        qdd=log("qdd").data().T.copy(),
-        q_desired=xd[:, :n].copy(),
-        qd_desired=xd[:, n : 2 * n].copy(),
-        qdd_desired=xd[:, 2 * n :].copy(),
-        voltage=log("voltage").data().T.copy(),
-        current=log("current").data().T.copy(),
-        load_torque=load.copy(),
+        q=x[:, :n],
+        qd=x[:, n:],
+        qdd=get("qdd"),
+        q_desired=xd[:, :n],
+        qd_desired=xd[:, n : 2 * n],
+        qdd_desired=xd[:, 2 * n :],
+        voltage=get("voltage"),
+        current=get("current"),
+        load_torque=load,
     )
 
 

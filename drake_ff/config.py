@@ -54,13 +54,17 @@ class SimulationConfig:
     duration: float = 2.0
     # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()).
     integrator: str = "runge_kutta3"
-    # Integrator accuracy (relative, error-controlled schemes) (> 0). With RK3,
-    # 3e-3 keeps q within 6e-8 rad of a 1e-10 RK5 reference on the paper
-    # scenario, the no-load error within 0.7 % of its exact linear response,
-    # and 10x tighter moves the max tracking error by less than 0.2 %.
-    accuracy: float = 3e-3
-    # Largest integrator step [s] (> 0).
-    max_step: float = 0.01
+    # Integrator accuracy (relative, error-controlled schemes) (> 0). With RK3
+    # and max_step 2 ms, 5e-3 keeps q within 1e-7 rad of a 1e-10 RK5 reference
+    # on the paper scenario, the no-load error within 0.6 % of its exact linear
+    # response, and 10x tighter moves the max tracking error by under 0.3 %.
+    accuracy: float = 5e-3
+    # Largest integrator step [s] (> 0). 2 ms: without it the error control
+    # lets RK3 stretch to 4 ms where the error is smallest (t = 0.5 s, 1.5 s),
+    # which costs the no-load error 6 % of its peak; with it, fewer steps are
+    # needed in all than at a tighter accuracy. Per-step logs are then at
+    # least every 2 ms.
+    max_step: float = 0.002
     # Logging period [s]; 0 logs every integrator step (the default: a fixed
     # period forces the integrator to stop at every sample and costs steps).
     log_period: float = 0.0

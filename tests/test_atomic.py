@@ -121,19 +121,19 @@ def _check_folder(out, what):
 def test_sigkill_of_a_real_run_at_random_moments(tmp_path):
     """drake-ff simulate killed at random times: never a truncated results file."""
     rng = np.random.default_rng(7)
-    # One complete run gives the duration to spread the kills over.
-    start = time.perf_counter()
+    # One complete run gives the duration to spread the kills over; it is the
+    # second, so that a cold start (imports from disk) does not inflate it and
+    # leave every later run finished before its kill.
     ref = tmp_path / "ref"
-    subprocess.run(
-        [sys.executable, "-m", "drake_ff", "-q", "simulate", "--out", str(ref)],
-        check=True,
-        timeout=120,
-    )
+    command = [sys.executable, "-m", "drake_ff", "-q", "simulate", "--out", str(ref)]
+    subprocess.run(command, check=True, timeout=120)
+    start = time.perf_counter()
+    subprocess.run(command, check=True, timeout=120)
     duration = time.perf_counter() - start
     _check_folder(ref, "uninterrupted run")
     assert (ref / "results.npz").exists(), "the uninterrupted run wrote no results"
     kills = 0
-    for k, delay in enumerate(rng.uniform(0.8, 1.02, size=6) * duration):
+    for k, delay in enumerate(rng.uniform(0.6, 1.0, size=6) * duration):
         out = tmp_path / f"run{k}"
         proc = subprocess.Popen(
             [sys.executable, "-m", "drake_ff", "-q", "simulate", "--out", str(out)],
