@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_ff.errors import DesignError
-from drake_ff.motors import MotorParameters, MotorSet
+from drake_ff.robots.motors import MotorParameters, MotorSet
 
 #: Relative tolerance of the characteristic-polynomial verification.
 VERIFY_RTOL = 1e-9

@@ -19,8 +19,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_ff import closed_loop, plots  # noqa: E402
 from drake_ff.config import Config, replace  # noqa: E402
+from drake_ff.output import plots  # noqa: E402
+from drake_ff.sim import closed_loop  # noqa: E402
 
 
 def simulate(*, duration: float = 2.0, scenario: str = "paper"):

@@ -12,7 +12,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from drake_ff.design import design_all  # noqa: E402
-from drake_ff.motors import load_motors  # noqa: E402
+from drake_ff.robots.motors import load_motors  # noqa: E402
 
 #: Seed of numpy's global generator for every test (tests that need their own
 #: streams build ``np.random.default_rng`` from a fixed seed instead).

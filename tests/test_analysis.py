@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_ff import analysis
-from drake_ff.closed_loop import design_for
 from drake_ff.config import load_config, replace
+from drake_ff.sim.closed_loop import design_for
+from drake_ff.studies import analysis
 
 # Distinct poles: a repeated pole of multiplicity m is only computable to
 # about eps^(1/m) (1e-4 for m = 4), which would hide a real mismatch.

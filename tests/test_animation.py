@@ -25,12 +25,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drake_ff.animate import HTML_NAME, end_effector_paths, record_animation
 from drake_ff.cli import main
 from drake_ff.config import load_config, replace
 from drake_ff.errors import ConfigError
-from drake_ff.paths import PUMA560_URDF, model_file
-from drake_ff.robot import make_plant
+from drake_ff.output.animation import HTML_NAME, end_effector_paths, record_animation
+from drake_ff.robots.puma560.paths import PUMA560_URDF, model_file
+from drake_ff.robots.puma560.plant import make_plant
 
 #: Simulated time [s] of the recorded test run: long enough for the arm to
 #: move visibly (theta_d(0.5) = 0.25 rad), short enough to stay fast.
@@ -119,8 +119,8 @@ def test_page_is_standalone(animation):
 
 
 def test_live_view_hook_keeps_the_run(animation):
-    from drake_ff.animate import live_meshcat_extend
-    from drake_ff.closed_loop import build_closed_loop, simulate
+    from drake_ff.output.animation import live_meshcat_extend
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
 
     cfg = replace(load_config(), **{"simulation.duration": DURATION})
     meshcat, extend = live_meshcat_extend()

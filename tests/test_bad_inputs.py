@@ -25,7 +25,7 @@ from drake_ff import cli
 from drake_ff import design as dm
 from drake_ff.config import config_from_data, load_config, replace
 from drake_ff.errors import ConfigError, DesignError, DrakeFFError
-from drake_ff.paths import MOTOR_FILE, model_file
+from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
 SIX = "[{0}, {0}, {0}, {0}, {0}, {0}]"
 GOOD_OUTER = "[-200, -200, -200, -200]"
@@ -368,7 +368,7 @@ def _design_file(tmp_path, kind) -> Path:
 
 
 def load_config_motors():
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
 
     return load_motors()
 
@@ -472,10 +472,10 @@ def test_bad_command_line_option(which, tmp_path, capsys):
 
 
 def _api_cases():
-    from drake_ff.guard import DivergenceGuard
-    from drake_ff.limits import LimitViolation, report
-    from drake_ff.motors import load_motors
-    from drake_ff.robot import make_plant
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.sim.guard import DivergenceGuard
+    from drake_ff.sim.limits import LimitViolation, report
 
     motors = load_motors()
     m = motors[0]
@@ -650,7 +650,7 @@ def test_every_project_error_is_a_drakefferror():
 
 def _unstable_design():
     """The default design with joint 1's integral gain negated (pole ~ +57 1/s)."""
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
 
     d = dm.design_all(load_motors())
     j = d[0]
@@ -690,7 +690,7 @@ def test_unstable_design_file_stops_with_partial_results(tmp_path, capsys):
 
 
 def test_paper_command_stops_on_an_unstable_design(tmp_path, capsys, monkeypatch):
-    import drake_ff.closed_loop as cl
+    import drake_ff.sim.closed_loop as cl
 
     design = _unstable_design()
     monkeypatch.setattr(cl, "design_for", lambda cfg, motors=None: design)
@@ -705,8 +705,8 @@ def test_paper_command_stops_on_an_unstable_design(tmp_path, capsys, monkeypatch
 
 
 def test_guard_does_not_stop_the_default_run():
-    from drake_ff.closed_loop import build_closed_loop, simulate
-    from drake_ff.guard import DivergenceGuard
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.guard import DivergenceGuard
 
     cfg = load_config()
     loop = build_closed_loop(cfg)
@@ -718,8 +718,8 @@ def test_guard_does_not_stop_the_default_run():
 
 
 def test_guard_catches_non_finite_state():
-    from drake_ff.closed_loop import build_closed_loop, make_simulator
-    from drake_ff.guard import DivergenceGuard
+    from drake_ff.sim.closed_loop import build_closed_loop, make_simulator
+    from drake_ff.sim.guard import DivergenceGuard
 
     cfg = load_config()
     loop = build_closed_loop(cfg)
@@ -740,8 +740,8 @@ def test_guard_catches_non_finite_state():
 
 
 def test_paper_trajectory_reports_joint3_beyond_its_limit():
-    from drake_ff.limits import check_trajectory
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.sim.limits import check_trajectory
 
     found = check_trajectory(load_config(), load_motors())
     angles = [v for v in found if v.quantity == "angle"]
@@ -753,16 +753,16 @@ def test_paper_trajectory_reports_joint3_beyond_its_limit():
 
 
 def test_no_load_scenario_has_no_joint_limits():
-    from drake_ff.limits import check_trajectory
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.sim.limits import check_trajectory
 
     found = check_trajectory(replace(load_config(), scenario="no-load"), load_motors())
     assert found == [], f"no-load has no arm, yet: {found}"
 
 
 def test_fast_trajectory_reports_speed_and_voltage():
-    from drake_ff.limits import check_trajectory
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.sim.limits import check_trajectory
 
     cfg = replace(load_config(), **{"trajectory.period": [0.1] * 6})
     found = check_trajectory(cfg, load_motors())
@@ -777,9 +777,9 @@ def test_fast_trajectory_reports_speed_and_voltage():
 
 def test_voltage_estimate_matches_the_run():
     """The pre-run estimate of the voltages is within 1 % of the simulated ones."""
-    from drake_ff.closed_loop import simulate
-    from drake_ff.limits import demanded_motor_signals
-    from drake_ff.motors import load_motors
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.sim.closed_loop import simulate
+    from drake_ff.sim.limits import demanded_motor_signals
 
     cfg = load_config()
     _, v, _ = demanded_motor_signals(cfg, load_motors())

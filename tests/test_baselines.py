@@ -5,12 +5,12 @@ import json
 import numpy as np
 import pytest
 
-from drake_ff import baselines
 from drake_ff.cli import main
-from drake_ff.closed_loop import design_for, motors_for, simulate
 from drake_ff.config import load_config
-from drake_ff.robot import make_plant
-from drake_ff.robustness import PAPER_BOUND
+from drake_ff.robots.puma560.plant import make_plant
+from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+from drake_ff.studies.robustness import PAPER_BOUND
+from drake_ff.systems import baselines
 
 
 @pytest.fixture(scope="module")

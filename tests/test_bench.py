@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-from drake_ff import bench
 from drake_ff.cli import main
 from drake_ff.config import Config, load_config, replace
 from drake_ff.errors import ConfigError
+from drake_ff.studies import bench
 
 
 @pytest.fixture(scope="module")

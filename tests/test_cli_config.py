@@ -24,7 +24,7 @@ from drake_ff.cli import main
 from drake_ff.commands.config import defaults_yaml, field_comments
 from drake_ff.config import Config, load_config
 from drake_ff.errors import ConfigError
-from drake_ff.progress import ProgressBar
+from drake_ff.sim.progress import ProgressBar
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 #: The examples of the simulate command's scenarios, run shortened here.
@@ -99,7 +99,7 @@ def test_print_defaults_then_simulate_reproduces_the_default_run(tmp_path, capsy
     f = tmp_path / "f.yaml"
     assert main(["config", "--print-defaults"]) == 0
     f.write_text(capsys.readouterr().out)
-    from drake_ff.closed_loop import simulate
+    from drake_ff.sim.closed_loop import simulate
 
     a = simulate(load_config(f)).arrays()
     b = simulate(load_config()).arrays()
@@ -204,7 +204,7 @@ def test_scenario_example_runs(tmp_path, name, scenario):
         summary = json.loads((out / "summary.json").read_text())
         err = max(summary["max_abs_tracking_error"])
     else:
-        from drake_ff.closed_loop import simulate
+        from drake_ff.sim.closed_loop import simulate
 
         err = max(simulate(cfg).summary()["max_abs_tracking_error"])
     assert 0 < err < PAPER_BOUND, f"{name}: max tracking error {err} rad"

@@ -1,4 +1,4 @@
-"""Tests of drake_ff.closed_loop: what must hold of the paper's closed loop.
+"""Tests of drake_ff.sim.closed_loop: what must hold of the paper's closed loop.
 
 The references here are computed independently of the Drake diagram: the
 linear error dynamics from the design's outer poles (no-load scenario), a
@@ -16,8 +16,8 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as D
-from drake_ff.closed_loop import build_closed_loop, design_for, simulate
 from drake_ff.config import Config, replace
+from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
 
 N = 6
 #: The paper's reported tracking-error bound [rad] (Figs. 4-6).

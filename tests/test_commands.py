@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from drake_ff import paper
 from drake_ff.cli import main
-from drake_ff.motors import load_motors
+from drake_ff.robots.motors import load_motors
+from drake_ff.studies import paper
 
 
 def run_cli(args, capsys):

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drake_ff.config import Config, config_from_data, config_to_data
-from drake_ff.config_io import parse_yaml
+from drake_ff.config.loader import parse_yaml
 from drake_ff.errors import DrakeFFError
 
 SETTINGS = settings(
@@ -163,7 +163,7 @@ def test_yaml_text_path(text):
 
 
 def _load_motors(data):
-    from drake_ff.motors import MotorSet, motors_from_data
+    from drake_ff.robots.motors import MotorSet, motors_from_data
 
     try:
         result = motors_from_data(data)
@@ -178,7 +178,7 @@ def _load_motors(data):
 def _motor_default():
     import yaml
 
-    from drake_ff.paths import MOTOR_FILE, model_file
+    from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
     return yaml.safe_load(model_file(MOTOR_FILE).read_text())
 

@@ -1,4 +1,4 @@
-"""Tests of the motor file and its loader (drake_ff.motors, drake_ff.config_io)."""
+"""Tests of the motor file and its loaders (robots.motors, config.loader)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 import yaml
 
 from drake_ff.errors import ConfigError
-from drake_ff.motors import PUMA560_JOINTS, MotorParameters, load_motors
-from drake_ff.paths import MOTOR_FILE, model_file
+from drake_ff.robots.motors import PUMA560_JOINTS, MotorParameters, load_motors
+from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
 
 def shipped_data() -> dict:

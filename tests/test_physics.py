@@ -26,9 +26,9 @@ from hypothesis import strategies as st
 from scipy.integrate import simpson
 
 from drake_ff import design as dm
-from drake_ff.closed_loop import build_closed_loop, simulate
 from drake_ff.config import load_config, replace
 from drake_ff.errors import DesignError
+from drake_ff.sim.closed_loop import build_closed_loop, simulate
 
 #: Relative tolerance of the energy balance (the issue's requirement).
 ENERGY_RTOL = 1e-4

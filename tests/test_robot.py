@@ -1,4 +1,4 @@
-"""Tests of drake_ff.robot and models/puma560.urdf against Corke's toolbox."""
+"""Tests of robots.puma560.plant and models/puma560.urdf against Corke's toolbox."""
 
 from __future__ import annotations
 
@@ -14,10 +14,10 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_ff import robot
 from drake_ff.errors import ConfigError
-from drake_ff.motors import PUMA560_JOINTS, load_motors
-from drake_ff.paths import PUMA560_URDF, model_file
+from drake_ff.robots.motors import PUMA560_JOINTS, load_motors
+from drake_ff.robots.puma560 import plant as robot
+from drake_ff.robots.puma560.paths import PUMA560_URDF, model_file
 
 rtb = pytest.importorskip("roboticstoolbox")
 

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from drake_ff.closed_loop import build_closed_loop, design_for, motors_for, simulate
 from drake_ff.config import load_config, replace
-from drake_ff.config_robustness import RobustnessConfig
+from drake_ff.config.robustness import RobustnessConfig
 from drake_ff.errors import ConfigError
-from drake_ff.robustness import (
+from drake_ff.sim.closed_loop import build_closed_loop, design_for, motors_for, simulate
+from drake_ff.studies.robustness import (
     PAPER_BOUND,
     CompensatorVariant,
     build_kwargs,

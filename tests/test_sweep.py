@@ -16,10 +16,10 @@ import pytest
 
 matplotlib.use("Agg")
 
-from drake_ff import sweep as sw  # noqa: E402
 from drake_ff.cli import main  # noqa: E402
 from drake_ff.config import config_to_data, load_config, replace  # noqa: E402
 from drake_ff.errors import ConfigError  # noqa: E402
+from drake_ff.studies import sweep as sw  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "examples" / "sweep.yaml"
@@ -92,7 +92,7 @@ def test_initial_offset_starts_in_balance():
     v = R i at rest is di/dt = 0: the loop starts in balance and only the
     compensator's integrators see the offset.
     """
-    from drake_ff.closed_loop import build_closed_loop
+    from drake_ff.sim.closed_loop import build_closed_loop
 
     cfg = replace(load_config(), **{"trajectory.amplitude": [0.0] * 6})
     loop = build_closed_loop(cfg, with_load_torque=False)

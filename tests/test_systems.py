@@ -17,8 +17,8 @@ from pydrake.autodiffutils import (
 )
 
 from drake_ff.design import design_all
-from drake_ff.paths import MOTOR_FILE, model_file
-from drake_ff.robot import make_plant
+from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+from drake_ff.robots.puma560.plant import make_plant
 from drake_ff.systems import (
     DCMotors,
     DCMotorsReference,
@@ -34,7 +34,7 @@ SEED = 2026
 
 @pytest.fixture(scope="module")
 def motor_file():
-    """The motor file's joints as plain dicts, read without drake_ff.motors."""
+    """The motor file's joints as plain dicts, read without drake_ff.robots.motors."""
     with open(model_file(MOTOR_FILE)) as f:
         return yaml.safe_load(f)["joints"]
 

@@ -41,10 +41,10 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff import io
-    from drake_ff.animate import record_animation
     from drake_ff.config import load_config, replace
-    from drake_ff.progress import ProgressBar
+    from drake_ff.output import files as io
+    from drake_ff.output.animation import record_animation
+    from drake_ff.sim.progress import ProgressBar
 
     cfg = load_config(args.config)
     if args.scenario:

@@ -21,7 +21,7 @@ log = logging.getLogger(__name__)
 
 
 def register(sub) -> None:
-    from drake_ff.robustness import STUDIES
+    from drake_ff.studies.robustness import STUDIES
 
     p = sub.add_parser(
         "compare",
@@ -61,10 +61,10 @@ def electrical_energy(res) -> list:
 
 def compare(cfg, *, repeats: int = 2000) -> dict:
     """Runs every controller on ``cfg``; returns the comparison data."""
-    from drake_ff import baselines
-    from drake_ff.closed_loop import design_for, motors_for
-    from drake_ff.robot import make_plant
-    from drake_ff.robustness import PAPER_BOUND, run_case
+    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.studies.robustness import PAPER_BOUND, run_case
+    from drake_ff.systems import baselines
 
     design = design_for(cfg)
     kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
@@ -117,9 +117,9 @@ def compare(cfg, *, repeats: int = 2000) -> dict:
 
 def robustness_matrix(cfg) -> dict:
     """Max tracking error [rad] of every controller in every standard case."""
-    from drake_ff import baselines
-    from drake_ff.closed_loop import design_for
-    from drake_ff.robustness import run_case, standard_cases, with_robustness
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.studies.robustness import run_case, standard_cases, with_robustness
+    from drake_ff.systems import baselines
 
     design = design_for(cfg)
     out = {}
@@ -147,7 +147,7 @@ def _plots(data, runs, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.io import atomic_savefig
+    from drake_ff.output.files import atomic_savefig
 
     names = [e["name"] for e in data["controllers"]]
     metrics = [
@@ -193,8 +193,8 @@ def _plot_study(result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.io import atomic_savefig
-    from drake_ff.robustness import STUDIES
+    from drake_ff.output.files import atomic_savefig
+    from drake_ff.studies.robustness import STUDIES
 
     pts = np.array(result["points"], dtype=float)
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -223,8 +223,8 @@ def _plot_study(result, path):
 def run(args) -> int:
     from drake_ff.config import load_config
     from drake_ff.errors import ConfigError
-    from drake_ff.io import atomic_write_json, ensure_dir, run_metadata
-    from drake_ff.robustness import STUDIES, find_breakpoint
+    from drake_ff.output.files import atomic_write_json, ensure_dir, run_metadata
+    from drake_ff.studies.robustness import STUDIES, find_breakpoint
 
     cfg = load_config(args.config)
     cfg.robustness.validate()

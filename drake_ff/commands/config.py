@@ -2,8 +2,8 @@
 
 ``--print-defaults`` writes the full default YAML with a comment on every
 field. The comments are read from the source of the configuration
-dataclasses (the ``# ...`` lines above each field in drake_ff/config.py,
-config_robustness.py and config_sweep.py), so the file and the code cannot
+dataclasses (the ``# ...`` lines above each field in drake_ff/config/__init__.py,
+robustness.py and sweep.py beside it), so the file and the code cannot
 drift apart. ``--check FILE`` loads and validates a file and lists the
 values it changes from the defaults.
 """
@@ -98,7 +98,7 @@ def _comment(text: str, indent: str) -> list[str]:
 
 def _emit(obj, indent: str = "") -> list[str]:
     """YAML lines for a dataclass instance, each field preceded by its comment."""
-    from drake_ff.config_io import to_dict
+    from drake_ff.config.loader import to_dict
 
     comments = field_comments(type(obj))
     out = []
@@ -112,7 +112,7 @@ def _emit(obj, indent: str = "") -> list[str]:
         if text is None:
             raise RuntimeError(
                 f"{type(obj).__name__}.{f.name} has no comment in the source; "
-                "every configuration field needs one (see drake_ff/config.py)"
+                "every configuration field needs one (see drake_ff/config/)"
             )
         if out and (nested or indent == ""):
             out.append("")

@@ -35,8 +35,8 @@ def _poles(poles) -> str:
 
 
 def run(args) -> int:
-    from drake_ff.closed_loop import design_for
-    from drake_ff.io import to_json_text
+    from drake_ff.output.files import to_json_text
+    from drake_ff.sim.closed_loop import design_for
 
     cfg = config_from_args(args)
     design = design_for(cfg)

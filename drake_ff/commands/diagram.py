@@ -68,7 +68,7 @@ def graphviz_source(cfg, depth: int = DEFAULT_DEPTH) -> str:
         cfg: the configuration (the scenario decides the plant).
         depth: levels of nested diagrams to expand (>= 0).
     """
-    from drake_ff.closed_loop import build_closed_loop
+    from drake_ff.sim.closed_loop import build_closed_loop
 
     loop = build_closed_loop(cfg)
     return loop.diagram.GetGraphvizString(max_depth=depth)
@@ -103,7 +103,7 @@ def render(dot_text: str, fmt: str, dot: str | None = None) -> bytes:
 
 
 def run(args) -> int:
-    from drake_ff import io
+    from drake_ff.output import files as io
 
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:

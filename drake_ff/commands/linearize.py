@@ -33,9 +33,9 @@ def register(sub) -> None:
 
 def analyse(cfg) -> tuple[dict, dict]:
     """All the analyses of the command; returns (JSON data, Bode data)."""
-    from drake_ff import analysis
-    from drake_ff.closed_loop import design_for, motors_for
     from drake_ff.config import replace
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.studies import analysis
 
     design = design_for(cfg)
     data = analysis.linearize_rotors_only(cfg, design)
@@ -76,7 +76,7 @@ def _plot_trajectory(data, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.io import atomic_savefig
+    from drake_ff.output.files import atomic_savefig
 
     fig, ax = plt.subplots(figsize=(7, 5))
     rows = data["rows"]
@@ -107,7 +107,7 @@ def _plot_bode(bode, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.io import atomic_savefig
+    from drake_ff.output.files import atomic_savefig
 
     w = np.array(bode["omega_rad_s"])
     fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
@@ -168,7 +168,12 @@ def table(data) -> str:
 
 def run(args) -> int:
     from drake_ff.config import load_config
-    from drake_ff.io import atomic_write_json, ensure_dir, run_metadata, to_json_text
+    from drake_ff.output.files import (
+        atomic_write_json,
+        ensure_dir,
+        run_metadata,
+        to_json_text,
+    )
 
     cfg = load_config(args.config)
     data, bode = analyse(cfg)

@@ -41,12 +41,12 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff import paper
-    from drake_ff.closed_loop import design_for, motors_for
     from drake_ff.config import replace
     from drake_ff.errors import SimulationError
-    from drake_ff.io import atomic_write_json, atomic_write_text, ensure_dir
-    from drake_ff.limits import check_before_run
+    from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.limits import check_before_run
+    from drake_ff.studies import paper
 
     cfg = config_from_args(args)
     motors = motors_for(cfg)

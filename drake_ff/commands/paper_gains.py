@@ -37,10 +37,10 @@ def _fmt(poles) -> str:
 
 
 def run(args) -> int:
-    from drake_ff import paper
-    from drake_ff.closed_loop import motors_for
     from drake_ff.errors import DesignError
-    from drake_ff.io import to_json_text
+    from drake_ff.output.files import to_json_text
+    from drake_ff.sim.closed_loop import motors_for
+    from drake_ff.studies import paper
 
     cfg = config_from_args(args)
     analysis = paper.paper_gains_analysis(motors_for(cfg), literal_joint5=args.literal)

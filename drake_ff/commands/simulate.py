@@ -6,9 +6,9 @@ max/RMS tracking errors [rad], max voltage [V] and current [A], and the
 run's integrator, accuracy, steps, wall time, initial condition, versions).
 
 Before the run, the desired trajectory is checked against the model's joint
-limits and the motor file's speed, voltage and current limits (drake_ff.limits):
+limits and the motor file's speed, voltage and current limits (drake_ff.sim.limits):
 each excess is a warning, or an error with --strict. During the run, a
-divergence guard (drake_ff.guard) stops it when a state, voltage or current
+divergence guard (drake_ff.sim.guard) stops it when a state, voltage or current
 leaves a sane envelope (10x the motor limits, or not finite); the logs up to
 the stop are then written as DIR/results_partial.npz with "partial": true in
 summary.json (never as results.npz), and the command exits non-zero.
@@ -87,17 +87,17 @@ def guarded_run(
     Raises:
         ConfigError: with ``strict`` and a trajectory beyond a limit.
     """
-    from drake_ff.closed_loop import build_closed_loop, simulate
-    from drake_ff.guard import DivergenceGuard
-    from drake_ff.limits import check_before_run
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.guard import DivergenceGuard
+    from drake_ff.sim.limits import check_before_run
 
     if violations is None:
         violations = check_before_run(cfg, motors, strict=strict)
-    from drake_ff.progress import ProgressBar
+    from drake_ff.sim.progress import ProgressBar
 
     extend, viewer = None, None
     if meshcat:
-        from drake_ff.animate import live_meshcat_extend
+        from drake_ff.output.animation import live_meshcat_extend
 
         viewer, extend = live_meshcat_extend()
         logging.getLogger("drake_ff").warning("Meshcat live view: %s", viewer.web_url())
@@ -108,7 +108,7 @@ def guarded_run(
             cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
         )
     if viewer is not None:
-        from drake_ff.animate import draw_paths
+        from drake_ff.output.animation import draw_paths
 
         draw_paths(viewer, loop, results)
     if results.partial and guard.stop is None:
@@ -126,9 +126,9 @@ def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
     earlier run into the same folder is removed, so that the folder never
     holds a results file that disagrees with its summary.json.
     """
-    from drake_ff.io import atomic_write_json, atomic_write_npz
-    from drake_ff.limits import check_results
-    from drake_ff.runs import summary_data
+    from drake_ff.output.files import atomic_write_json, atomic_write_npz
+    from drake_ff.sim.limits import check_results
+    from drake_ff.sim.runs import summary_data
 
     out = Path(out)
     extra = {
@@ -150,10 +150,10 @@ def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
 
 
 def run(args) -> int:
-    from drake_ff.closed_loop import design_for, motors_for
     from drake_ff.errors import SimulationError
-    from drake_ff.io import ensure_dir
-    from drake_ff.runs import load_design_file
+    from drake_ff.output.files import ensure_dir
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.runs import load_design_file
 
     cfg = config_from_args(args)
     motors = motors_for(cfg)
@@ -192,8 +192,8 @@ def write_plots(out, results, motors) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
-    from drake_ff import plots
-    from drake_ff.io import atomic_savefig
+    from drake_ff.output import plots
+    from drake_ff.output.files import atomic_savefig
 
     figures = {
         "tracking_error.png": (plots.plot_all_joints_errors, {"joints": None}),

@@ -59,7 +59,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff.sweep import run_sweep
+    from drake_ff.studies.sweep import run_sweep
 
     cfg = config_from_args(args)
     s = run_sweep(

@@ -3,7 +3,8 @@
 Per joint ``L di/dt = v - R i - Kb G qdot`` with joint torque ``G Km i``
 (``G = |G|``, every signal in the joint's positive direction). The mechanical
 side, ``G^2 Jm`` of rotor inertia and ``G^2 Bm`` of damping, lives in the
-MultibodyPlant's actuators and joints (see drake_ff.robot), so that together
+MultibodyPlant's actuators and joints (see drake_ff.robots.puma560.plant), so
+that together
 they are exactly the paper's eq. (30) with the arm's rigid-body torque as the
 load ``tau_l``. The torque output depends on the current (the state) only,
 never directly on the voltage, so the loop through the plant's acceleration
@@ -17,7 +18,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import Demultiplexer, LinearSystem, Multiplexer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_ff.motors import MotorSet
+from drake_ff.robots.motors import MotorSet
 
 
 def motor_arrays(motors: MotorSet):

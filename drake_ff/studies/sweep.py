@@ -2,7 +2,7 @@
 
 Each sample ``k`` of a sweep with seed ``S`` draws its parameters from
 ``numpy.random.default_rng([S, k])`` (the distributions of the configuration's
-``sweep:`` section, :mod:`drake_ff.config_sweep`), keeps the controller
+``sweep:`` section, :mod:`drake_ff.config.sweep`), keeps the controller
 designed for the nominal motors, and simulates the perturbed system. A
 sample's parameters and results therefore depend only on ``(configuration, S,
 k)``: the same sweep gives the same rows serially, on several local worker
@@ -44,9 +44,14 @@ from pathlib import Path
 import numpy as np
 
 from drake_ff.config import Config, config_from_data, config_to_data
-from drake_ff.config_sweep import MOTOR_PARAMETERS, NORMAL_TRUNCATION, Distribution
+from drake_ff.config.sweep import MOTOR_PARAMETERS, NORMAL_TRUNCATION, Distribution
 from drake_ff.errors import ConfigError, DrakeFFError
-from drake_ff.io import atomic_savefig, atomic_write_json, atomic_write_text, ensure_dir
+from drake_ff.output.files import (
+    atomic_savefig,
+    atomic_write_json,
+    atomic_write_text,
+    ensure_dir,
+)
 
 #: Version of the samples.csv layout (part of the hash).
 FORMAT = 1
@@ -152,7 +157,7 @@ _NOMINAL: dict = {}
 def _nominal(cfg: Config, key: str):
     """The nominal motors and design, computed once per worker process."""
     if key not in _NOMINAL:
-        from drake_ff.closed_loop import design_for, motors_for
+        from drake_ff.sim.closed_loop import design_for, motors_for
 
         motors = motors_for(cfg)
         _NOMINAL.clear()
@@ -174,12 +179,12 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
 
     A top-level function of plain arguments, so that worker processes and
     Dask workers can import and call it. A sample that diverges (leaves the
-    envelope of :class:`drake_ff.guard.DivergenceGuard`, checked
+    envelope of :class:`drake_ff.sim.guard.DivergenceGuard`, checked
     ``CHECKS_PER_RUN`` times per run) or whose simulation fails is recorded
     with its status and message, not raised.
     """
-    from drake_ff.closed_loop import build_closed_loop, collect, make_simulator
-    from drake_ff.guard import DivergenceGuard
+    from drake_ff.sim.closed_loop import build_closed_loop, collect, make_simulator
+    from drake_ff.sim.guard import DivergenceGuard
 
     start = time.perf_counter()
     cfg = config_from_data(cfg_data, source="sweep configuration")
@@ -255,7 +260,7 @@ def _metrics(res) -> dict:
 
 def config_hash(cfg: Config, seed: int) -> str:
     """sha256 of the configuration, the motor file's bytes, the seed and FORMAT."""
-    from drake_ff.paths import MOTOR_FILE, model_file
+    from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
     motor_path = Path(cfg.motor_file) if cfg.motor_file else model_file(MOTOR_FILE)
     try:
@@ -563,7 +568,7 @@ def _stats(values: np.ndarray) -> dict:
 
 def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
     """Statistics of a sweep's rows (the summary.json content)."""
-    from drake_ff.io import run_metadata
+    from drake_ff.output.files import run_metadata
 
     ok = [r for r in rows if r["status"] == "ok"]
     bound = cfg.sweep.error_bound

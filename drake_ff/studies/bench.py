@@ -3,7 +3,7 @@
 Three simulations of the same closed loop (the 2 s paper scenario, the
 continuous compensator, the configuration's integrator, accuracy and logging):
 
-- ``drake_ff``: the project's diagram, run by :func:`drake_ff.closed_loop.simulate`
+- ``drake_ff``: the project's diagram, run by :func:`drake_ff.sim.closed_loop.simulate`
   exactly as a user runs it.
 - ``scipy``: the closed-loop equations written out in numpy and integrated by
   ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-8), with the arm's
@@ -42,7 +42,9 @@ from pydrake.systems.primitives import (
     Sine,
 )
 
-from drake_ff.closed_loop import (
+from drake_ff.config import Config, replace
+from drake_ff.errors import ConfigError
+from drake_ff.sim.closed_loop import (
     build_closed_loop,
     design_for,
     logged,
@@ -50,8 +52,6 @@ from drake_ff.closed_loop import (
     motors_for,
     simulate,
 )
-from drake_ff.config import Config, replace
-from drake_ff.errors import ConfigError
 from drake_ff.systems.compensator import compensator_matrices, holding_state
 from drake_ff.systems.dc_motors import motor_arrays
 
@@ -118,7 +118,7 @@ def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
     the motors, the trajectory (eq. 32) and the compensator's law are written
     out from the motor file and the design's gains.
     """
-    from drake_ff.robot import make_plant
+    from drake_ff.robots.puma560.plant import make_plant
 
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
@@ -238,7 +238,7 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     desired state, the current from the torque, the bare-arm inverse
     dynamics) are evaluated only when the per-step loggers publish.
     """
-    from drake_ff.robot import add_puma560
+    from drake_ff.robots.puma560.plant import add_puma560
 
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
@@ -289,7 +289,7 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
         more, bare = _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors)
         signals |= more
     if signals:
-        # One sink through a Multiplexer, as drake_ff.closed_loop logs.
+        # One sink through a Multiplexer, as drake_ff.sim.closed_loop logs.
         sizes = [port.size() for port in signals.values()]
         log_mux = builder.AddSystem(Multiplexer(sizes))
         start = 0
@@ -323,7 +323,7 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
     """
     from pydrake.systems.controllers import InverseDynamics
 
-    from drake_ff.robot import make_plant
+    from drake_ff.robots.puma560.plant import make_plant
 
     n = len(motors)
     a = np.array(cfg.trajectory.amplitude, dtype=float)
@@ -369,8 +369,8 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
 
 
 def _drake_simulator(diagram, cfg: Config):
-    """A Simulator with the same settings drake_ff.closed_loop.make_simulator uses."""
-    from drake_ff.closed_loop import simulator_for
+    """A Simulator with the settings that sim.closed_loop.make_simulator uses."""
+    from drake_ff.sim.closed_loop import simulator_for
 
     return simulator_for(diagram, cfg)
 

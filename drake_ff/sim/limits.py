@@ -33,7 +33,7 @@ import numpy as np
 
 from drake_ff.config import Config
 from drake_ff.errors import ConfigError
-from drake_ff.motors import MotorSet
+from drake_ff.robots.motors import MotorSet
 
 log = logging.getLogger("drake_ff")
 
@@ -124,7 +124,7 @@ def joint_limits(cfg: Config, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]
 
     The "no-load" scenario has no arm, so its joints are unlimited.
     """
-    from drake_ff.robot import joint_positions_limits, make_plant
+    from drake_ff.robots.puma560.plant import joint_positions_limits, make_plant
 
     if cfg.scenario != "paper":
         inf = np.full(len(motors), np.inf)
@@ -155,7 +155,7 @@ def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
         ``(t, voltage, current)``: times (N,) [s], voltages [V] and currents
         [A], each (N, n).
     """
-    from drake_ff.robot import bare_arm_inverse_dynamics, make_plant
+    from drake_ff.robots.puma560.plant import bare_arm_inverse_dynamics, make_plant
     from drake_ff.systems.trajectory import trajectory_values
 
     t = _times(cfg) if t is None else np.asarray(t, dtype=float)
@@ -275,7 +275,7 @@ def check_results(results, motors: MotorSet) -> list[LimitViolation]:
     """The limits a finished run's logged signals exceeded.
 
     Args:
-        results: a :class:`drake_ff.closed_loop.Results`.
+        results: a :class:`drake_ff.sim.closed_loop.Results`.
         motors: the simulated motors.
     """
     t = np.asarray(results.t)

@@ -11,12 +11,12 @@ from pathlib import Path
 import numpy as np
 
 from drake_ff import design as design_mod
-from drake_ff.closed_loop import design_for, motors_for, simulate
 from drake_ff.config import Config, replace
-from drake_ff.config_io import read_yaml
+from drake_ff.config.loader import read_yaml
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.paths import model_file
-from drake_ff.runs import limits_of, within_limits
+from drake_ff.robots.puma560.paths import model_file
+from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+from drake_ff.sim.runs import limits_of, within_limits
 
 #: The paper's reported bound on the tracking error with load torques [rad].
 PAPER_ERROR_BOUND = 0.0014
@@ -38,8 +38,8 @@ def write_figures(out: Path, results: dict, motors) -> dict:
     import matplotlib
 
     matplotlib.use("Agg")
-    from drake_ff import plots
-    from drake_ff.io import atomic_savefig
+    from drake_ff.output import plots
+    from drake_ff.output.files import atomic_savefig
 
     no_load, paper = results["no-load"], results["paper"]
     made = {}

@@ -15,7 +15,7 @@
   joint to its tracking error.
 
 The per-joint models of :func:`joint_loop` are the rotors-only plant of
-``drake_ff.robot`` (``J = G^2 Jm`` plus an optional arm inertia, damping
+``drake_ff.robots.puma560.plant`` (``J = G^2 Jm`` plus an optional arm inertia, damping
 ``G^2 Bm``) with the DC motor and the compensator's matrices; tests check them
 against the Drake linearization.
 
@@ -35,9 +35,9 @@ from pydrake.systems.primitives import FirstOrderTaylorApproximation
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as design_mod
-from drake_ff.closed_loop import build_closed_loop, design_for, make_simulator
 from drake_ff.config import Config, replace
 from drake_ff.design import Design, JointDesign
+from drake_ff.sim.closed_loop import build_closed_loop, design_for, make_simulator
 from drake_ff.systems.compensator import compensator_matrices
 
 #: Times [s] of the paper run at which the full arm is linearized.
@@ -206,7 +206,7 @@ def inner_pole_equivalence(cfg: Config, factor: float = 0.6) -> dict:
         inner_poles=inner,
         b_coeffs=[list(d.b_coeffs) for d in base],
     )
-    from drake_ff.closed_loop import simulate
+    from drake_ff.sim.closed_loop import simulate
 
     tight = replace(
         cfg,
@@ -238,7 +238,7 @@ def inner_pole_equivalence(cfg: Config, factor: float = 0.6) -> dict:
 
 
 def _motors(design: Design):
-    from drake_ff.motors import MotorSet
+    from drake_ff.robots.motors import MotorSet
 
     return MotorSet(joints=[d.motor for d in design])
 
@@ -303,11 +303,11 @@ def loop_gain(
 
     For ``sample_period > 0`` the plant is discretized with a zero-order hold
     and the compensator's integrators exactly as in
-    :class:`drake_ff.robustness.CompensatorVariant`.
+    :class:`drake_ff.studies.robustness.CompensatorVariant`.
     """
     import control
 
-    from drake_ff.robustness import _zoh_discretize
+    from drake_ff.studies.robustness import _zoh_discretize
 
     M = joint_loop(d, extra_inertia=extra_inertia)
     Ap, Bv, Cm = M["Ap"], M["Bv"], M["Cm"]
@@ -414,7 +414,7 @@ def disturbance_bode(designs: dict, omega=None) -> dict:
 
 def arm_inertia_at_rest(motors) -> np.ndarray:
     """Diagonal of the bare arm's mass matrix at q = 0 [kg m^2]."""
-    from drake_ff.robot import make_plant
+    from drake_ff.robots.puma560.plant import make_plant
 
     plant = make_plant(motors, kind="bare")
     ctx = plant.CreateDefaultContext()

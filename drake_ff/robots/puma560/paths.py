@@ -19,7 +19,7 @@ def models_dir() -> Path:
             return path
     except ModuleNotFoundError:
         pass
-    return Path(__file__).resolve().parent.parent / "models"
+    return Path(__file__).resolve().parents[3] / "models"
 
 
 def model_file(name: str) -> Path:

@@ -13,11 +13,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_ff import design as design_mod
-from drake_ff.closed_loop import Results, motors_for
 from drake_ff.config import Config
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.io import atomic_write_json, atomic_write_npz, run_metadata
-from drake_ff.motors import MotorSet
+from drake_ff.output.files import atomic_write_json, atomic_write_npz, run_metadata
+from drake_ff.robots.motors import MotorSet
+from drake_ff.sim.closed_loop import Results, motors_for
 
 
 def design_from_json(data, motors: MotorSet, *, source: str = "design file"):

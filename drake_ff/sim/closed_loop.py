@@ -26,7 +26,7 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplex
 from drake_ff import design as design_mod
 from drake_ff.config import Config, parse_poles
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.motors import MotorSet, load_motors
+from drake_ff.robots.motors import MotorSet, load_motors
 from drake_ff.systems import (
     DCMotors,
     LoadTorque,
@@ -159,13 +159,13 @@ def build_closed_loop(
         controller: a system with the compensator's ports (measured_state,
             desired_state, desired_jerk -> voltage); default the paper's
             RobustFeedforwardCompensator.
-        plant_kwargs: extra arguments of drake_ff.robot.add_puma560
+        plant_kwargs: extra arguments of drake_ff.robots.puma560.plant.add_puma560
             (payload_mass, mass_scale) for robustness studies.
         with_load_torque: add the LoadTorque system and its logger.
         extend: optional ``f(builder, plant, scene_graph)`` called just before
             ``Build()``, to add visualizers or extra loggers.
     """
-    from drake_ff.robot import add_puma560, make_plant
+    from drake_ff.robots.puma560.plant import add_puma560, make_plant
 
     if design is None:
         design = design_for(cfg)

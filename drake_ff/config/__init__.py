@@ -1,7 +1,7 @@
 """The run configuration: typed dataclasses with the paper scenario as default.
 
 A user's YAML file overrides any subset of the defaults; unknown keys are an
-error that names the nearest valid key (drake_ff.config_io). Print the full
+error that names the nearest valid key (drake_ff.config.loader). Print the full
 default file with ``drake-ff config --print-defaults``.
 """
 
@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_ff.config_io import from_dict, read_yaml, to_dict
-from drake_ff.config_robustness import RobustnessConfig
-from drake_ff.config_sweep import SweepConfig
+from drake_ff.config.loader import from_dict, read_yaml, to_dict
+from drake_ff.config.robustness import RobustnessConfig
+from drake_ff.config.sweep import SweepConfig
 from drake_ff.errors import ConfigError
 
 N_JOINTS = 6
@@ -120,7 +120,7 @@ class Config:
 
         schemes = GetIntegrationSchemes()
         if s.integrator not in schemes:
-            from drake_ff.config_io import nearest
+            from drake_ff.config.loader import nearest
 
             raise ConfigError(
                 f"simulation.integrator = {s.integrator!r}"
@@ -219,7 +219,7 @@ def replace(cfg: Config, **changes) -> Config:
         parts = key.split(".")
         for i, part in enumerate(parts[:-1]):
             if not isinstance(node, dict) or part not in node:
-                from drake_ff.config_io import nearest
+                from drake_ff.config.loader import nearest
 
                 where = ".".join(parts[: i + 1])
                 choices = list(node) if isinstance(node, dict) else []

@@ -4,7 +4,7 @@ An unstable design or configuration does not fail by itself in simulation:
 the states grow exponentially, the error-controlled integrator takes ever
 smaller steps, and the run either crawls on for a long time or ends in NaN.
 :class:`DivergenceGuard` is a Drake simulator monitor (pass it to
-``drake_ff.closed_loop.simulate(cfg, loop=loop, monitors=[guard])``) that
+``drake_ff.sim.closed_loop.simulate(cfg, loop=loop, monitors=[guard])``) that
 ends the run, with ``EventStatus.ReachedTermination``, as soon as any of
 these leaves its envelope (joint side, SI units):
 
@@ -18,7 +18,7 @@ these leaves its envelope (joint side, SI units):
 - optionally, the wall-clock time of the run: more than ``wall_time_limit``.
 
 The envelope is deliberately wide (10x the limits): a run that merely
-exceeds a limit is reported by :mod:`drake_ff.limits`, not stopped; a run
+exceeds a limit is reported by :mod:`drake_ff.sim.limits`, not stopped; a run
 that leaves the envelope is not a meaningful simulation of the motors any
 more. The stop message names the joint, the time, the quantity and its value,
 and the likely cause (an unstable design, the arm's load on a design too slow
@@ -46,7 +46,7 @@ class DivergenceGuard:
     """A simulator monitor ``f(root_context) -> EventStatus`` for a ClosedLoop.
 
     Args:
-        loop: the :class:`drake_ff.closed_loop.ClosedLoop` being simulated.
+        loop: the :class:`drake_ff.sim.closed_loop.ClosedLoop` being simulated.
         factor: envelope width as a multiple of the motor limits [-] (> 0).
         wall_time_limit: stop when the run has taken longer than this [s]
             of wall-clock time (None: no limit). Counted from the first call.

@@ -18,7 +18,7 @@ electrical system is exactly the paper's eq. (30):
   ``tau_l = M(q) qdd + C(q, qd) qd + g(q)``.
 
 Units are SI throughout (m, kg, s, rad, N m). ``gear_ratio`` is the magnitude
-``|G|`` (see :mod:`drake_ff.motors`). A continuous-time plant does not enforce
+``|G|`` (see :mod:`drake_ff.robots.motors`). A continuous-time plant does not enforce
 the URDF's joint limits.
 
 Drake API notes: ``CalcInverseDynamics`` leaves gravity and joint damping out
@@ -45,8 +45,8 @@ from pydrake.multibody.tree import (
 )
 
 from drake_ff.errors import ConfigError
-from drake_ff.motors import PUMA560_JOINTS, MotorSet, load_motors
-from drake_ff.paths import MOTOR_FILE, PUMA560_URDF, model_file
+from drake_ff.robots.motors import PUMA560_JOINTS, MotorSet, load_motors
+from drake_ff.robots.puma560.paths import MOTOR_FILE, PUMA560_URDF, model_file
 
 #: The plant kinds :func:`add_puma560` builds.
 KINDS = ("actuated", "rotors_only", "bare")
@@ -223,7 +223,7 @@ def add_puma560(
 
     Args:
         builder: a ``pydrake.systems.framework.DiagramBuilder``.
-        motors: the motor set; defaults to :func:`drake_ff.motors.load_motors`
+        motors: the motor set; defaults to :func:`drake_ff.robots.motors.load_motors`
             (not used by ``kind="bare"``).
         kind: ``"actuated"``, ``"rotors_only"`` or ``"bare"`` (see the module
             docstring).

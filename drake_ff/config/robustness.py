@@ -4,7 +4,7 @@ Kept apart from drake_ff.config so that the studies' options live next to
 each other; drake_ff.config imports this module, never the other way round.
 Every default means "no deviation": a configuration without a
 ``robustness:`` section simulates exactly the nominal paper scenario.
-The studies themselves are in :mod:`drake_ff.robustness`.
+The studies themselves are in :mod:`drake_ff.studies.robustness`.
 """
 
 from __future__ import annotations

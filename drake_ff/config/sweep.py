@@ -1,7 +1,7 @@
 """Configuration of Monte Carlo sweeps (the ``sweep:`` section).
 
 Kept apart from drake_ff.config; drake_ff.config imports this module, never
-the other way round. The sweep itself is :mod:`drake_ff.sweep`.
+the other way round. The sweep itself is :mod:`drake_ff.studies.sweep`.
 
 Every sample keeps the controller designed for the nominal motors of the
 configuration and simulates a perturbed system: motor parameters and link
@@ -20,7 +20,7 @@ from drake_ff.errors import ConfigError
 DISTRIBUTIONS = ("uniform", "normal")
 #: Normal draws beyond this many standard deviations are drawn again.
 NORMAL_TRUNCATION = 3.0
-#: Motor parameters a sweep can perturb (names of drake_ff.motors fields).
+#: Motor parameters a sweep can perturb (names of drake_ff.robots.motors fields).
 MOTOR_PARAMETERS = (
     "resistance",
     "inductance",
@@ -106,7 +106,7 @@ class SweepConfig:
     # independent per joint. The arm starts at rest at q(0) = offset; with the
     # "held" initial condition the currents hold it against gravity there and
     # the compensator's integrators are set so that its voltage at t = 0 is
-    # exactly that holding voltage (drake_ff.closed_loop.ClosedLoop.
+    # exactly that holding voltage (drake_ff.sim.closed_loop.ClosedLoop.
     # set_initial_conditions): the loop then has to remove the offset.
     initial_offset: Distribution = field(default_factory=_dist)
     # Tracking-error bound of the pass/fail fraction in the summary [rad]

@@ -38,7 +38,7 @@ class ProgressBar:
 
     Calling the object with a simulator context updates the bar to the
     context's time and returns None ("did nothing"), so it composes with
-    other monitors in :func:`drake_ff.closed_loop.combine_monitors`.
+    other monitors in :func:`drake_ff.sim.closed_loop.combine_monitors`.
     """
 
     def __init__(

@@ -1,8 +1,8 @@
 """Robustness studies: where the paper's compensator stops meeting 0.0014 rad.
 
-The knobs are the fields of :class:`drake_ff.config_robustness.RobustnessConfig`
+The knobs are the fields of :class:`drake_ff.config.robustness.RobustnessConfig`
 (the ``robustness:`` section of a configuration). :func:`build_kwargs` turns
-them into the arguments of :func:`drake_ff.closed_loop.build_closed_loop`:
+them into the arguments of :func:`drake_ff.sim.closed_loop.build_closed_loop`:
 
 - model mismatch: the controller keeps the nominal design, the simulated
   plant gets scaled motors (``plant_motors=``) and arm (``plant_kwargs=``
@@ -58,13 +58,13 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_ff import baselines
-from drake_ff.closed_loop import build_closed_loop, design_for, motors_for, simulate
 from drake_ff.config import Config, replace
-from drake_ff.config_robustness import RobustnessConfig
+from drake_ff.config.robustness import RobustnessConfig
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError
-from drake_ff.motors import MotorSet
+from drake_ff.robots.motors import MotorSet
+from drake_ff.sim.closed_loop import build_closed_loop, design_for, motors_for, simulate
+from drake_ff.systems import baselines
 from drake_ff.systems.compensator import compensator_matrices
 
 log = logging.getLogger(__name__)
@@ -417,7 +417,7 @@ def build_kwargs(
 
     Args:
         cfg: the configuration (its ``robustness`` section).
-        controller: one of :data:`drake_ff.baselines.CONTROLLERS`.
+        controller: one of :data:`drake_ff.systems.baselines.CONTROLLERS`.
         design: the nominal design (default ``design_for(cfg)``).
 
     Returns:
@@ -455,7 +455,7 @@ def build_kwargs(
     else:
         model_plant = None
         if controller == "computed_torque":
-            from drake_ff.robot import make_plant
+            from drake_ff.robots.puma560.plant import make_plant
 
             kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
             model_plant = make_plant(nominal, kind=kind)

@@ -2,7 +2,7 @@
 
 Each baseline is a Drake Diagram of C++ blocks with the paper compensator's
 ports (``measured_state``, ``desired_state``, ``desired_jerk`` -> ``voltage``),
-so :func:`drake_ff.closed_loop.build_closed_loop` takes it as ``controller=``.
+so :func:`drake_ff.sim.closed_loop.build_closed_loop` takes it as ``controller=``.
 
 - :class:`ComputedTorqueController`: Drake's ``InverseDynamicsController`` on
   the nominal actuated plant (arm + reflected rotor inertia + joint damping)
@@ -49,7 +49,7 @@ from pydrake.systems.primitives import (
 
 from drake_ff.design import Design
 from drake_ff.errors import DesignError
-from drake_ff.motors import MotorSet
+from drake_ff.robots.motors import MotorSet
 from drake_ff.systems import RobustFeedforwardCompensator
 from drake_ff.systems.compensator import export_controller_ports
 from drake_ff.systems.dc_motors import motor_arrays
@@ -289,7 +289,7 @@ def make_controller(name: str, design: Design, *, model_plant=None):
     motors = MotorSet(joints=[d.motor for d in design])
     if name == "computed_torque":
         if model_plant is None:
-            from drake_ff.robot import make_plant
+            from drake_ff.robots.puma560.plant import make_plant
 
             model_plant = make_plant(motors, kind="actuated")
         return ComputedTorqueController(model_plant, motors)

@@ -6,7 +6,7 @@ server (``http://localhost:7000`` or the next free port) and needs no network.
 animation in one page, so the exported file plays back offline.
 
 The visualizer is added to the closed loop through the ``extend=`` hook of
-:func:`drake_ff.closed_loop.build_closed_loop`. Its periodic publish events
+:func:`drake_ff.sim.closed_loop.build_closed_loop`. Its periodic publish events
 (every ``publish_period`` seconds of simulated time) make the error-controlled
 integrator stop at those instants, so a visualized run takes slightly
 different steps from a plain one; its logs match the plain run to the
@@ -14,7 +14,7 @@ integrator's accuracy, not bit for bit.
 
 Typical use::
 
-    from drake_ff.animate import record_animation
+    from drake_ff.output.animation import record_animation
     out = record_animation(cfg, "results/anim")   # writes animation.html
 """
 
@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
 
-from drake_ff import io
-from drake_ff.closed_loop import ClosedLoop, Results, build_closed_loop, simulate
 from drake_ff.config import Config
 from drake_ff.errors import ConfigError
+from drake_ff.output import files as io
+from drake_ff.sim.closed_loop import ClosedLoop, Results, build_closed_loop, simulate
 
 log = logging.getLogger(__name__)
 
@@ -115,7 +115,7 @@ def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray):
     Raises:
         ConfigError: the plant has no end-effector frame.
     """
-    from drake_ff.robot import end_effector_frame
+    from drake_ff.robots.puma560.plant import end_effector_frame
 
     frame = end_effector_frame(plant)
     context = plant.CreateDefaultContext()
@@ -204,7 +204,7 @@ def record_animation(
         out_dir: the output folder, created as needed.
         meshcat: an existing Meshcat to record into; default a new one.
         monitors: simulator monitors (e.g. a progress bar), as for
-            :func:`drake_ff.closed_loop.simulate`.
+            :func:`drake_ff.sim.closed_loop.simulate`.
 
     Raises:
         ConfigError: a scenario without the arm, or an unusable folder.

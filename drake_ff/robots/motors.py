@@ -20,9 +20,9 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-from drake_ff.config_io import from_dict, read_yaml
+from drake_ff.config.loader import from_dict, read_yaml
 from drake_ff.errors import ConfigError
-from drake_ff.paths import MOTOR_FILE, model_file
+from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
 #: Names of the PUMA560's joints in the model, base to wrist.
 PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")

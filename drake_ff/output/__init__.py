@@ -1,0 +1,1 @@
+"""What drake_ff writes: result files (atomically), plots, animations."""

@@ -1,0 +1,1 @@
+"""Robots: the motor data loader and, per robot, its model, data and defaults."""

@@ -1,0 +1,1 @@
+"""The PUMA560: its MultibodyPlant, its data files and its defaults."""

@@ -1,0 +1,1 @@
+"""Running the closed loop: diagram, simulation, guard, limit checks, progress."""

@@ -1,0 +1,1 @@
+"""Studies of the closed loop: analysis, robustness, sweeps, benchmark, paper."""
