@@ -1,30 +1,38 @@
 # Two set-up commands for a fresh machine (see README.md):
-#   make paper   installs into .venv (created when missing) and reproduces the paper
-#   make test    installs into .venv (created when missing) and runs the test suite
+#   make paper   installs drake_ff's runtime dependencies into .venv (created when
+#                missing) and reproduces the paper
+#   make test    installs drake_ff with its test extra into .venv and runs the tests
 PYTHON ?= python3
 VENV ?= .venv
 OUT ?= results/paper
-STAMP := $(VENV)/.drake_ff-installed
+# One stamp per install, so that `make paper` never pulls in the test extra and
+# `make test` adds it on top of the runtime install.
+RUNTIME_STAMP := $(VENV)/.drake_ff-runtime
+TEST_STAMP := $(VENV)/.drake_ff-test
 
 .PHONY: paper test test-all bench lint
 
-$(STAMP): pyproject.toml
+$(RUNTIME_STAMP): pyproject.toml
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
 	$(VENV)/bin/python -m pip install --upgrade pip
-	$(VENV)/bin/python -m pip install -e '.[test]'
-	touch $(STAMP)
+	$(VENV)/bin/python -m pip install -e .
+	touch $(RUNTIME_STAMP)
 
-paper: $(STAMP)
+$(TEST_STAMP): $(RUNTIME_STAMP)
+	$(VENV)/bin/python -m pip install -e '.[test]'
+	touch $(TEST_STAMP)
+
+paper: $(RUNTIME_STAMP)
 	$(VENV)/bin/drake-ff paper --out $(OUT)
 
-test: $(STAMP)
-	$(VENV)/bin/python -m pytest -q
-
-test-all: $(STAMP)
-	$(VENV)/bin/python -m pytest -q -m ''
-
-bench: $(STAMP)
+bench: $(RUNTIME_STAMP)
 	$(VENV)/bin/drake-ff bench
 
-lint: $(STAMP)
+test: $(TEST_STAMP)
+	$(VENV)/bin/python -m pytest -q
+
+test-all: $(TEST_STAMP)
+	$(VENV)/bin/python -m pytest -q -m ''
+
+lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .

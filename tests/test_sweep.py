@@ -182,7 +182,7 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     rows_at_kill = 0
     while time.monotonic() < deadline and proc.poll() is None:
         if path.exists():
-            rows_at_kill = max(0, path.read_bytes().count(b"\n") - 2)
+            rows_at_kill = max(0, path.read_bytes().count(b"\n") - 1)
             if rows_at_kill >= 4:
                 break
         time.sleep(0.005)
@@ -217,17 +217,17 @@ def test_partial_last_line_is_discarded_and_recomputed(tmp_path):
     complete = path.read_bytes()
     reference = sw.comparable(rows_of(out))
     lines = complete.split(b"\n")
-    # Keep the header and two rows, then half of the third row, no newline.
-    cut = b"\n".join(lines[:4]) + b"\n" + lines[4][: len(lines[4]) // 2]
+    # Keep the column names and two rows, then half of the third row, no newline.
+    cut = b"\n".join(lines[:3]) + b"\n" + lines[3][: len(lines[3]) // 2]
     path.write_bytes(cut)
     rows, valid = sw.read_samples(path)
-    assert len(rows) == 2 and valid == len(b"\n".join(lines[:4]) + b"\n"), (
+    assert len(rows) == 2 and valid == len(b"\n".join(lines[:3]) + b"\n"), (
         f"the cut row must not count: {len(rows)} rows, {valid} valid bytes"
     )
     s = sw.run_sweep(cfg, samples=3, seed=2, out=out, workers=1, plots=False)
     assert s["wall"]["computed_now"] == 1, "only the cut sample is recomputed"
     assert sw.comparable(rows_of(out)) == reference
-    assert path.read_bytes().count(b"\n") == 5, "header, columns and three rows"
+    assert path.read_bytes().count(b"\n") == 4, "column names and three rows"
 
 
 def test_other_seed_or_config_is_refused_unless_forced(tmp_path, capsys):
@@ -248,8 +248,8 @@ def test_other_seed_or_config_is_refused_unless_forced(tmp_path, capsys):
     assert main([*changed, "--seed", "1"]) == 2, "another config must be refused"
     capsys.readouterr()
     assert main([*base, "--seed", "2", "--force"]) == 0
-    header = (out / sw.SAMPLES_FILE).read_text().splitlines()[0]
-    assert "seed=2" in header, f"forced run should start over: {header}"
+    meta = json.loads((out / sw.META_FILE).read_text())
+    assert meta["seed"] == 2, f"forced run should start over: {meta['seed']}"
     summary = json.loads((out / sw.SUMMARY_FILE).read_text())
     assert summary["seed"] == 2 and summary["samples"] == 2
     assert set(summary["fraction_within_bound"]) >= {"after_start", "whole_run"}
@@ -264,7 +264,7 @@ def test_summary_plots_and_wall_columns(tmp_path):
     assert s["plots"] == [sw.HISTOGRAM_FILE]
     png = (tmp_path / sw.HISTOGRAM_FILE).read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 5000, "histogram PNG"
-    header = (tmp_path / sw.SAMPLES_FILE).read_text().splitlines()[1].split(",")
+    header = (tmp_path / sw.SAMPLES_FILE).read_text().splitlines()[0].split(",")
     timing = [c for c in header if c.startswith("wall_")]
     assert timing == header[-2:] == ["wall_sim_s", "wall_sample_s"], header[-3:]
     row = next(iter(rows_of(tmp_path).values()))
@@ -287,3 +287,77 @@ def test_run_sample_reports_divergence_instead_of_raising():
     assert "envelope" in row["message"], f"message should say why: {row['message']}"
     assert row["payload_mass_kg"] == 400.0
     assert 0 < row["steps"] < 200, f"stopped early, not run to the end: {row}"
+
+
+def test_samples_csv_is_plain_csv_for_pandas_and_dictreader(tmp_path):
+    """samples.csv starts with its column names; the metadata is in sweep.json."""
+    import csv
+
+    pd = pytest.importorskip("pandas")
+    cfg = short_config(duration=0.2)
+    sw.run_sweep(cfg, samples=3, seed=4, out=tmp_path, workers=1, plots=False)
+    rows = rows_of(tmp_path)
+    frame = pd.read_csv(tmp_path / sw.SAMPLES_FILE)
+    assert frame.shape == (3, len(sw.COLUMNS)), f"pandas reads {frame.shape}"
+    assert list(frame.columns) == sw.COLUMNS, list(frame.columns)[:3]
+    assert frame["index"].tolist() == [0, 1, 2]
+    np.testing.assert_array_equal(
+        frame["max_error_rad"].to_numpy(), [rows[k]["max_error_rad"] for k in range(3)]
+    )
+    with open(tmp_path / sw.SAMPLES_FILE, newline="") as f:
+        reader = csv.DictReader(f)
+        dict_rows = list(reader)
+    assert reader.fieldnames == sw.COLUMNS, reader.fieldnames[:3]
+    assert len(dict_rows) == 3
+    assert [float(r["payload_mass_kg"]) for r in dict_rows] == [
+        rows[k]["payload_mass_kg"] for k in range(3)
+    ], "csv.DictReader must read back the exact floats"
+    meta = json.loads((tmp_path / sw.META_FILE).read_text())
+    assert meta["format"] == sw.FORMAT and meta["seed"] == 4, meta
+    assert meta["config_sha256"] == sw.config_hash(cfg, 4)
+    assert meta["columns"] == sw.COLUMNS
+    assert "drake" in meta["package_versions"], sorted(meta["package_versions"])
+
+
+def test_samples_without_their_sweep_json_are_refused(tmp_path):
+    cfg = short_config(duration=0.2)
+    sw.run_sweep(cfg, samples=1, seed=0, out=tmp_path, workers=1, plots=False)
+    (tmp_path / sw.META_FILE).unlink()
+    before = (tmp_path / sw.SAMPLES_FILE).read_bytes()
+    with pytest.raises(ConfigError, match="sweep.json") as e:
+        sw.run_sweep(cfg, samples=2, seed=0, out=tmp_path, workers=1, plots=False)
+    assert "--force" in str(e.value), str(e.value)
+    assert (tmp_path / sw.SAMPLES_FILE).read_bytes() == before, "left untouched"
+
+
+def test_fewer_samples_keep_the_summary_of_every_row(tmp_path, caplog):
+    """A re-run with --samples below the file's rows summarises all the rows."""
+    cfg = short_config(duration=0.2)
+    full = sw.run_sweep(cfg, samples=4, seed=3, out=tmp_path, workers=1)
+    with caplog.at_level("WARNING", logger="drake_ff"):
+        again = sw.run_sweep(cfg, samples=2, seed=3, out=tmp_path, workers=1)
+    assert again["wall"]["computed_now"] == 0, "nothing is missing"
+    written = json.loads((tmp_path / sw.SUMMARY_FILE).read_text())
+    assert len(rows_of(tmp_path)) == 4
+    for s in (again, written):
+        assert s["samples"] == 4 and sum(s["status_counts"].values()) == 4, s
+        assert s["metrics"] == full["metrics"], "the summary of all 4 rows"
+        assert s["requested_samples"] == 2 and "all 4" in s["note"], s.get("note")
+    text = caplog.text
+    assert "already holds 4 samples" in text and "describe all 4" in text, text
+
+
+def test_histograms_say_how_many_samples_they_cannot_show(tmp_path, monkeypatch):
+    cfg = short_config(duration=0.2)
+    sw.run_sweep(cfg, samples=2, seed=0, out=tmp_path, workers=1, plots=False)
+    rows = [rows_of(tmp_path)[k] for k in range(2)]
+    diverged = dict(rows[0], index=2, status="diverged", max_error_rad=float("nan"))
+    titles = []
+    monkeypatch.setattr(
+        sw,
+        "atomic_savefig",
+        lambda fig, *a, **k: titles.append(fig._suptitle.get_text()),
+    )
+    assert sw._histograms([*rows, diverged], tmp_path)
+    assert titles == ["3 samples: 2 shown, 1 diverged not shown (no finite metrics)"]
+    assert sw.histogram_title(rows) == "2 samples"

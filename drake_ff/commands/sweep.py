@@ -3,15 +3,18 @@
 Draws N samples of the perturbed system (motor parameters, link masses,
 payload, initial offsets; distributions in the configuration's sweep:
 section, see examples/sweep.yaml), simulates each with the controller
-designed for the nominal motors, and writes DIR/samples.csv (one row per
-sample, written as each finishes), DIR/summary.json (statistics, fraction
-within the error bound) and DIR/histograms.png.
+designed for the nominal motors, and writes DIR/samples.csv (a plain CSV
+file, column names first, one row per sample, written as each finishes;
+pandas.read_csv reads it as it is), DIR/sweep.json (the seed, the
+configuration and its hash, the package versions), DIR/summary.json
+(statistics, fraction within the error bound) and DIR/histograms.png.
 
 Samples run on the local cores (--workers, default all) or, with
 --scheduler, on a Dask cluster. Re-running with the same DIR, configuration
 and seed completes only the missing samples; another configuration or seed
-is refused unless --force. The same seed gives the same rows whatever the
-workers or the scheduler.
+is refused unless --force. The summary and the histograms always describe
+every row of samples.csv, also after a re-run with a smaller --samples. The
+same seed gives the same rows whatever the workers or the scheduler.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ def register(sub) -> None:
     p = add_parser(
         sub,
         "sweep",
-        "Monte Carlo sweep: samples.csv, summary.json, histograms",
+        "Monte Carlo sweep: samples.csv, sweep.json, summary.json, histograms",
         __doc__,
         "drake-ff sweep --samples 1000 --seed 1 --out results/sweep "
         "--config examples/sweep.yaml",

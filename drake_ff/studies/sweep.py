@@ -10,18 +10,27 @@ processes or on a Dask cluster, in any order of completion.
 
 Files in the output folder:
 
-- ``samples.csv``: a first line ``# drake-ff sweep ...; seed=S;
-  config_sha256=H`` (``H`` hashes the configuration, the motor file's contents
-  and the seed), the column names, then one row per finished sample. Rows are
-  appended, flushed and fsynced as samples finish, so an interrupted sweep
-  loses nothing but the samples in flight; a partly written last line is
-  discarded on resume. A re-run with the same configuration and seed computes
-  only the missing indices; a different configuration or seed is refused
-  (unless ``force``). When the sweep completes, the file is rewritten in index
-  order (atomically). Timing columns, and only they, start with ``wall_``.
+- ``samples.csv``: a plain CSV file, the column names on its first line and
+  then one row per finished sample, so that ``pandas.read_csv`` and
+  ``csv.DictReader`` read it with their default options. Rows are appended,
+  flushed and fsynced as samples finish, so an interrupted sweep loses nothing
+  but the samples in flight; a partly written last line is discarded on
+  resume. When the sweep completes, the file is rewritten in index order
+  (atomically). Timing columns, and only they, start with ``wall_``.
+- ``sweep.json``: what the rows belong to: the layout's format number, the
+  seed, ``config_sha256`` (it hashes the configuration, the motor file's
+  contents, the seed and the format), the configuration, the columns and the
+  package versions. Written before the first row. A re-run with the same
+  configuration and seed computes only the missing indices; a different
+  configuration or seed is refused (unless ``force``), and so is a
+  ``samples.csv`` without its ``sweep.json``.
 - ``summary.json``: statistics of every metric (mean, std, percentiles), the
-  fraction of samples within the error bound, counts, timing and metadata.
-- ``histograms.png``: histograms of the main metrics.
+  fraction of samples within the error bound, counts, timing and metadata,
+  always of exactly the rows of ``samples.csv``: a re-run asking for fewer
+  samples than the file holds computes nothing and describes all the rows
+  (and says so).
+- ``histograms.png``: histograms of the main metrics over the same rows (the
+  title says how many diverged or failed samples it cannot show).
 
 The one exception to "every file is written atomically" is ``samples.csv``
 while a sweep runs: it is appended to row by row on purpose, and each row is
@@ -35,6 +44,7 @@ import csv
 import hashlib
 import io
 import json
+import logging
 import math
 import os
 import sys
@@ -53,8 +63,11 @@ from drake_ff.output.files import (
     ensure_dir,
 )
 
-#: Version of the samples.csv layout (part of the hash).
-FORMAT = 1
+log = logging.getLogger("drake_ff")
+
+#: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
+#: the metadata in a comment line above the column names.
+FORMAT = 2
 #: Number of joints (and links).
 N = 6
 #: Pieces each sample's run is advanced in; the divergence envelope is checked
@@ -62,8 +75,9 @@ N = 6
 CHECKS_PER_RUN = 20
 #: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
-SAMPLES_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
+SAMPLES_FILE, META_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
     "samples.csv",
+    "sweep.json",
     "summary.json",
     "histograms.png",
 )
@@ -279,11 +293,25 @@ def config_hash(cfg: Config, seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def header_line(cfg: Config, seed: int) -> str:
-    return (
-        f"# drake-ff sweep samples; format={FORMAT}; seed={int(seed)}; "
-        f"config_sha256={config_hash(cfg, seed)}\n"
-    )
+def sweep_identity(cfg: Config, seed: int) -> dict:
+    """What a samples file belongs to: format, seed and configuration hash."""
+    return {
+        "format": FORMAT,
+        "seed": int(seed),
+        "config_sha256": config_hash(cfg, seed),
+    }
+
+
+def _sidecar(cfg: Config, identity: dict) -> dict:
+    from drake_ff.output.files import package_versions
+
+    return {
+        **identity,
+        "samples_file": SAMPLES_FILE,
+        "columns": COLUMNS,
+        "package_versions": package_versions(),
+        "config": config_to_data(cfg),
+    }
 
 
 def _cell(value) -> str:
@@ -315,39 +343,31 @@ def _parse(fields: list[str]) -> dict:
     return row
 
 
-def read_samples(path, header: str | None = None) -> tuple[dict, int]:
+def read_samples(path) -> tuple[dict, int]:
     """The complete rows of a samples file and the length of its valid prefix.
 
     Args:
         path: the samples.csv.
-        header: the expected first line; None accepts any.
 
     Returns:
         ``(rows, valid_bytes)``: rows by index (the first occurrence wins), and
         the byte length up to the end of the last complete, parseable row.
 
     Raises:
-        ConfigError: the file's first line differs from ``header`` (another
-            configuration or seed), or its columns are not this version's.
+        ConfigError: the file's first line is not this version's column names.
     """
     data = Path(path).read_bytes()
     lines = data.split(b"\n")
-    if header is not None and (lines[0] + b"\n").decode(errors="replace") != header:
-        found = lines[0].decode(errors="replace")
-        raise ConfigError(
-            f"'{path}' belongs to another sweep (its first line is {found!r}; this "
-            f"configuration and seed give {header.strip()!r}); allowed: the same "
-            "configuration and seed to resume, --force to start over, or another --out"
-        )
     expected = ",".join(COLUMNS)
-    if len(lines) < 2 or lines[1].decode(errors="replace") != expected:
+    if len(lines) < 2 or lines[0].decode(errors="replace") != expected:
         raise ConfigError(
-            f"'{path}' does not have this version's columns; allowed: a samples "
+            f"'{path}' does not have this version's columns (its first line is "
+            f"{lines[0][:60].decode(errors='replace')!r}...); allowed: a samples "
             "file written by this drake-ff version (or --force to start over)"
         )
-    rows, valid = {}, len(lines[0]) + len(lines[1]) + 2
+    rows, valid = {}, len(lines[0]) + 1
     # The element after the last newline is a partly written row (or empty).
-    for raw in lines[2:-1]:
+    for raw in lines[1:-1]:
         try:
             (fields,) = list(csv.reader([raw.decode()]))
             row = _parse(fields)
@@ -358,13 +378,47 @@ def read_samples(path, header: str | None = None) -> tuple[dict, int]:
     return rows, valid
 
 
-def _open_samples(out: Path, header: str, force: bool) -> dict:
+def _check_identity(out: Path, identity: dict) -> None:
+    """Refuses a folder whose sweep.json names another format, seed or config."""
+    path = out / META_FILE
+    if not path.exists():
+        raise ConfigError(
+            f"'{out / SAMPLES_FILE}' has no {META_FILE} beside it, so it cannot "
+            "be told apart from another sweep's samples; allowed: --force to start "
+            "over, or another --out"
+        )
+    try:
+        found = json.loads(path.read_text(encoding="utf-8"))
+        found = {k: found[k] for k in identity}
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ConfigError(
+            f"'{path}' cannot be read ({e}); allowed: a {META_FILE} written by "
+            "drake-ff sweep, --force to start over, or another --out"
+        ) from None
+    if found != identity:
+        differ = ", ".join(
+            f"{k} {found[k]!r} (this run: {identity[k]!r})"
+            for k in identity
+            if found[k] != identity[k]
+        )
+        raise ConfigError(
+            f"'{out}' belongs to another sweep: its {META_FILE} has {differ}; "
+            "allowed: the same configuration and seed to resume, --force to start "
+            "over, or another --out"
+        )
+
+
+def _open_samples(out: Path, cfg: Config, identity: dict, force: bool) -> dict:
     """Prepares samples.csv for appending; returns the rows already done."""
     path = out / SAMPLES_FILE
     if force or not path.exists():
-        atomic_write_text(path, header + ",".join(COLUMNS) + "\n")
+        # The sidecar first: a samples file never exists without the record of
+        # what its rows belong to.
+        atomic_write_json(out / META_FILE, _sidecar(cfg, identity))
+        atomic_write_text(path, ",".join(COLUMNS) + "\n")
         return {}
-    rows, valid = read_samples(path, header)
+    _check_identity(out, identity)
+    rows, valid = read_samples(path)
     if valid < path.stat().st_size:
         # Drop a row cut short by an interruption; it is computed again.
         os.truncate(path, valid)
@@ -464,11 +518,12 @@ def run_sweep(
     progress: bool | None = None,
     plots: bool = True,
 ) -> dict:
-    """Runs (or completes) a sweep and writes samples.csv and summary.json.
+    """Runs (or completes) a sweep: samples.csv, sweep.json, summary.json.
 
     Args:
         cfg: the configuration (its ``sweep:`` section gives the distributions).
-        samples: number of samples N (indices 0..N-1), >= 1.
+        samples: number of samples N (indices 0..N-1), >= 1. Rows of a
+            larger earlier run in ``out`` are kept and summarised with them.
         seed: the sweep's seed (>= 0).
         out: the output folder.
         workers: local worker processes (default: the machine's cores); 1
@@ -495,9 +550,23 @@ def run_sweep(
         raise ConfigError(f"workers = {workers!r}; allowed: a whole number >= 1")
     cfg.sweep.validate(scenario=cfg.scenario)
     out = ensure_dir(out)
-    header = header_line(cfg, seed)
-    rows = _open_samples(out, header, force)
+    identity = sweep_identity(cfg, seed)
+    rows = _open_samples(out, cfg, identity, force)
     missing = [k for k in range(samples) if k not in rows]
+    beyond = sorted(k for k in rows if k >= samples)
+    if beyond:
+        # The summary and the figures describe the file's rows, never a subset
+        # of them: a summary of 5 beside a file of 20 reads as the file's.
+        log.warning(
+            "%s already holds %d samples, %d more than --samples %d asks for; "
+            "they are kept, and summary.json and %s describe all %d rows",
+            out / SAMPLES_FILE,
+            len(rows),
+            len(beyond),
+            samples,
+            HISTOGRAM_FILE,
+            len(rows) + len(missing),
+        )
     cfg_data = config_to_data(cfg)
     if progress is None:
         progress = sys.stderr.isatty()
@@ -532,10 +601,10 @@ def run_sweep(
     ordered = [rows[k] for k in sorted(rows)]
     atomic_write_text(
         out / SAMPLES_FILE,
-        header + ",".join(COLUMNS) + "\n" + "".join(format_row(r) for r in ordered),
+        ",".join(COLUMNS) + "\n" + "".join(format_row(r) for r in ordered),
     )
     summary = summarize(
-        [rows[k] for k in range(samples)],
+        ordered,
         cfg,
         seed=seed,
         extra={
@@ -545,8 +614,14 @@ def run_sweep(
             "scheduler": scheduler,
         },
     )
+    summary["requested_samples"] = samples
+    if beyond:
+        summary["note"] = (
+            f"--samples {samples} asked for fewer samples than {SAMPLES_FILE} "
+            f"holds; this summary describes all {len(ordered)} of its rows"
+        )
     if plots:
-        summary["plots"] = [HISTOGRAM_FILE] if _histograms(rows, samples, out) else []
+        summary["plots"] = [HISTOGRAM_FILE] if _histograms(ordered, out) else []
     atomic_write_json(out / SUMMARY_FILE, summary)
     return summary
 
@@ -606,8 +681,22 @@ def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
     }
 
 
-def _histograms(rows: dict, samples: int, out: Path) -> bool:
-    ok = [rows[k] for k in range(samples) if rows[k]["status"] == "ok"]
+def histogram_title(rows: list[dict]) -> str:
+    """The histograms' title: how many samples they show and how many not."""
+    ok = sum(1 for r in rows if r["status"] == "ok")
+    left = [
+        f"{n} {s}"
+        for s in ("diverged", "failed")
+        if (n := sum(1 for r in rows if r["status"] == s))
+    ]
+    title = f"{len(rows)} samples"
+    if left:
+        title += f": {ok} shown, {' and '.join(left)} not shown (no finite metrics)"
+    return title
+
+
+def _histograms(rows: list[dict], out: Path) -> bool:
+    ok = [r for r in rows if r["status"] == "ok"]
     if not ok:
         return False
     import matplotlib
@@ -626,7 +715,7 @@ def _histograms(rows: dict, samples: int, out: Path) -> bool:
         ax.hist([r[key] for r in ok], bins=min(40, max(5, len(ok) // 5)))
         ax.set_xlabel(label)
         ax.set_ylabel("samples")
-    fig.suptitle(f"{len(ok)} samples")
+    fig.suptitle(histogram_title(rows))
     fig.tight_layout()
     atomic_savefig(fig, out / HISTOGRAM_FILE, dpi=100)
     plt.close(fig)
