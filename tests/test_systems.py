@@ -1,7 +1,10 @@
 """Tests of drake_ff.systems: ports, equations at fixed inputs, scalar conversion.
 
 Expected values are written out here from the motor file and the paper's
-equations, not taken from the modules under test.
+equations, not taken from the modules under test. The card's three systems
+come in two kinds (compiled: Diagrams of C++ blocks; leaf: pure-Python
+LeafSystems); every test of their behaviour runs on both, and the two are
+compared with each other on random states.
 """
 
 from __future__ import annotations
@@ -15,21 +18,31 @@ from pydrake.autodiffutils import (
     ExtractValue,
     InitializeAutoDiff,
 )
+from pydrake.systems.framework import DiagramBuilder
 
 from drake_ff.design import design_all
+from drake_ff.errors import ConfigError
 from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 from drake_ff.robots.puma560.plant import make_plant
 from drake_ff.systems import (
     DCMotors,
-    DCMotorsReference,
+    DCMotorsLeaf,
     LoadTorque,
     RobustFeedforwardCompensator,
-    RobustFeedforwardCompensatorReference,
+    RobustFeedforwardCompensatorLeaf,
     TrajectoryGenerator,
+    TrajectoryGeneratorLeaf,
 )
+from drake_ff.systems.compensator import holding_state
 
 N = 6
 SEED = 2026
+
+#: The two kinds of each card system: (motors, trajectory, compensator).
+KINDS = {
+    "compiled": (DCMotors, TrajectoryGenerator, RobustFeedforwardCompensator),
+    "leaf": (DCMotorsLeaf, TrajectoryGeneratorLeaf, RobustFeedforwardCompensatorLeaf),
+}
 
 
 @pytest.fixture(scope="module")
@@ -80,46 +93,75 @@ def ports(system):
 # --- ports ----------------------------------------------------------------------
 
 
-def test_ports(motors, designs, bare_plant):
-    motor_ports = (
-        {"voltage": N, "joint_velocity": N},
-        {"joint_torque": N, "current": N},
-    )
-    comp_ports = (
-        {"measured_state": 3 * N, "desired_state": 3 * N, "desired_jerk": N},
-        {"voltage": N},
-    )
+MOTOR_PORTS = ({"voltage": N, "joint_velocity": N}, {"joint_torque": N, "current": N})
+TRAJECTORY_PORTS = ({}, {"desired_state": 3 * N, "desired_jerk": N})
+COMPENSATOR_PORTS = (
+    {"measured_state": 3 * N, "desired_state": 3 * N, "desired_jerk": N},
+    {"voltage": N},
+)
+
+
+def card_systems(kind, motors, designs):
+    """The card's systems of one kind, with their expected ports and states."""
+    Motors, Trajectory, Compensator = KINDS[kind]
     cases = {
-        "DCMotors": (DCMotors(motors), motor_ports, N),
-        "DCMotorsReference": (DCMotorsReference(motors), motor_ports, N),
-        "TrajectoryGenerator": (
-            TrajectoryGenerator(np.full(N, 0.5), np.ones(N)),
-            ({}, {"desired_state": 3 * N, "desired_jerk": N}),
-            0,
-        ),
-        "LoadTorque": (
-            LoadTorque(bare_plant),
-            ({"state": 2 * N, "acceleration": N}, {"load_torque": N}),
+        "motors": (Motors(motors), MOTOR_PORTS, N),
+        "trajectory": (
+            Trajectory(np.full(N, 0.5), np.ones(N)),
+            TRAJECTORY_PORTS,
             0,
         ),
     }
     for name, d in designs.items():
-        cases[f"Compensator[{name}]"] = (
-            RobustFeedforwardCompensator(d),
-            comp_ports,
-            d.p * N,
-        )
-        cases[f"CompensatorReference[{name}]"] = (
-            RobustFeedforwardCompensatorReference(d),
-            comp_ports,
-            d.p * N,
-        )
-    for name, (system, expected, n_states) in cases.items():
-        assert ports(system) == expected, f"{name}: ports {ports(system)}"
+        cases[f"compensator[{name}]"] = (Compensator(d), COMPENSATOR_PORTS, d.p * N)
+    return cases
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_card_system_ports(motors, designs, kind):
+    for name, (system, expected, n_states) in card_systems(
+        kind, motors, designs
+    ).items():
+        assert ports(system) == expected, f"{kind} {name}: ports {ports(system)}"
         ctx = system.CreateDefaultContext()
         assert ctx.num_continuous_states() == n_states, (
-            f"{name}: {ctx.num_continuous_states()} states, expected {n_states}"
+            f"{kind} {name}: {ctx.num_continuous_states()} states, expected {n_states}"
         )
+        assert ctx.num_discrete_state_groups() == 0, f"{kind} {name}: discrete"
+
+
+def test_both_kinds_have_the_same_ports_and_names(motors, designs):
+    compiled = card_systems("compiled", motors, designs)
+    leaf = card_systems("leaf", motors, designs)
+    for name, (system, _, _) in compiled.items():
+        other = leaf[name][0]
+        assert ports(other) == ports(system), f"{name}: leaf {ports(other)}"
+        assert other.get_name() == system.get_name(), f"{name}: system names"
+        # The leaf kinds declare prerequisites_of_calc, so Drake sees the same
+        # direct feedthrough (none for the motors' state outputs).
+        assert feedthrough(other) == feedthrough(system), (
+            f"{name}: feedthrough leaf {feedthrough(other)} vs {feedthrough(system)}"
+        )
+    assert feedthrough(compiled["compensator[p1]"][0]) == {
+        (u, "voltage") for u in ("measured_state", "desired_state", "desired_jerk")
+    }, "the compensator's voltage depends directly on its three inputs"
+
+
+def feedthrough(system) -> set:
+    """The (input, output) name pairs with direct feedthrough."""
+    return {
+        (system.get_input_port(i).get_name(), system.get_output_port(o).get_name())
+        for i in range(system.num_input_ports())
+        for o in range(system.num_output_ports())
+        if system.HasDirectFeedthrough(i, o)
+    }
+
+
+def test_load_torque_ports(bare_plant):
+    system = LoadTorque(bare_plant)
+    expected = ({"state": 2 * N, "acceleration": N}, {"load_torque": N})
+    assert ports(system) == expected, f"LoadTorque: ports {ports(system)}"
+    assert system.CreateDefaultContext().num_continuous_states() == 0, "LoadTorque"
 
 
 # --- DC motors ------------------------------------------------------------------
@@ -129,16 +171,18 @@ QDOT = np.array([0.5, -1.0, 1.5, 2.0, -2.0, 3.0])  # [rad/s]
 CURRENT = np.array([1.0, 2.0, -0.5, 0.1, 0.2, -0.3])  # [A]
 
 
-@pytest.mark.parametrize("reference", (False, True), ids=("fast", "reference"))
-def test_dc_motors_equations(motors, motor_file, reference):
-    system = DCMotorsReference(motors) if reference else DCMotors(motors)
+@pytest.mark.parametrize("kind", KINDS)
+def test_dc_motors_equations(motors, motor_file, kind):
+    system = KINDS[kind][0](motors)
     ctx = system.CreateDefaultContext()
     system.GetInputPort("voltage").FixValue(ctx, VOLTAGE)
     system.GetInputPort("joint_velocity").FixValue(ctx, QDOT)
-    if reference:
-        ctx.SetContinuousState(CURRENT)
-    else:
-        system.set_current(ctx, CURRENT)
+    system.set_current(ctx, CURRENT)
+    np.testing.assert_array_equal(
+        ctx.get_continuous_state_vector().CopyToVector(),
+        CURRENT,
+        err_msg=f"{kind}: set_current did not set the state",
+    )
     R, L = column(motor_file, "resistance"), column(motor_file, "inductance")
     Kb, Km = (
         column(motor_file, "back_emf_constant"),
@@ -182,8 +226,9 @@ def eq32(t):
     )
 
 
-def test_trajectory_generator_eq32():
-    system = TrajectoryGenerator(AMPLITUDE, PERIOD)
+@pytest.mark.parametrize("kind", KINDS)
+def test_trajectory_generator_eq32(kind):
+    system = KINDS[kind][1](AMPLITUDE, PERIOD)
     ctx = system.CreateDefaultContext()
     for t in TIMES:
         ctx.SetTime(t)
@@ -194,14 +239,14 @@ def test_trajectory_generator_eq32():
             np.concatenate([th, thd, thdd]),
             rtol=1e-12,
             atol=1e-12,
-            err_msg=f"desired_state at t = {t}",
+            err_msg=f"{kind}: desired_state at t = {t}",
         )
         np.testing.assert_allclose(
             system.GetOutputPort("desired_jerk").Eval(ctx),
             jerk,
             rtol=1e-12,
             atol=1e-12,
-            err_msg=f"desired_jerk at t = {t}",
+            err_msg=f"{kind}: desired_jerk at t = {t}",
         )
     # At T the joint is at 2a with zero speed: a check of the sign of cos.
     ctx.SetTime(1.5)
@@ -209,8 +254,34 @@ def test_trajectory_generator_eq32():
         system.GetOutputPort("desired_state").Eval(ctx)[3],
         2 * AMPLITUDE[3],
         rtol=1e-12,
-        err_msg="joint 4 at t = T",
+        err_msg=f"{kind}: joint 4 at t = T",
     )
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_trajectory_generator_refuses_bad_parameters(kind):
+    Trajectory = KINDS[kind][1]
+    with pytest.raises(ConfigError, match="trajectory.period has 5 entries"):
+        Trajectory(AMPLITUDE, PERIOD[:5])
+    with pytest.raises(ConfigError, match=r"trajectory.period = .*> 0"):
+        Trajectory(AMPLITUDE, np.where(np.arange(N) == 2, -1.0, PERIOD))
+    with pytest.raises(ConfigError, match="trajectory.amplitude"):
+        Trajectory(np.full(N, np.nan), PERIOD)
+
+
+def test_trajectory_leaf_matches_compiled():
+    compiled = TrajectoryGenerator(AMPLITUDE, PERIOD)
+    leaf = TrajectoryGeneratorLeaf(AMPLITUDE, PERIOD)
+    contexts = [compiled.CreateDefaultContext(), leaf.CreateDefaultContext()]
+    for t in np.random.default_rng(SEED).uniform(0.0, 4.0, 20):
+        values = []
+        for system, ctx in zip((compiled, leaf), contexts, strict=True):
+            ctx.SetTime(t)
+            values.append([system.get_output_port(k).Eval(ctx).copy() for k in (0, 1)])
+        for k, port in enumerate(("desired_state", "desired_jerk")):
+            assert close(values[1][k], values[0][k]) <= 1e-12, (
+                f"{port} at t = {t}: leaf {values[1][k]} vs compiled {values[0][k]}"
+            )
 
 
 # --- compensator ----------------------------------------------------------------
@@ -266,7 +337,7 @@ def eval_compensator(system, x, xd, jerk, w):
     system.GetInputPort("measured_state").FixValue(ctx, x)
     system.GetInputPort("desired_state").FixValue(ctx, xd)
     system.GetInputPort("desired_jerk").FixValue(ctx, jerk)
-    ctx.SetContinuousState(w)
+    system.set_state(ctx, w)
     return (
         system.GetOutputPort("voltage").Eval(ctx).copy(),
         system.EvalTimeDerivatives(ctx).CopyToVector(),
@@ -279,33 +350,41 @@ def close(a, b) -> float:
     return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
 
 
+@pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("case", DESIGN_CASES)
-def test_compensator_matches_hand_law(designs, case):
+def test_compensator_matches_hand_law(designs, case, kind):
     d = designs[case]
     rng = np.random.default_rng([SEED, list(DESIGN_CASES).index(case)])
-    fast = RobustFeedforwardCompensator(d)
-    ref = RobustFeedforwardCompensatorReference(d)
+    system = KINDS[kind][2](d)
     for k in range(5):
         x, xd, jerk, w = random_compensator_inputs(rng, d.p)
         u_hand, dw_hand = hand_law(d, x, xd, jerk, w)
-        u_fast, dw_fast = eval_compensator(fast, x, xd, jerk, w)
-        u_ref, dw_ref = eval_compensator(ref, x, xd, jerk, w)
-        assert close(u_fast, u_hand) <= 1e-12, f"{case} #{k}: u {u_fast} vs {u_hand}"
-        assert close(dw_fast, dw_hand) <= 1e-12, f"{case} #{k}: w' {dw_fast}"
-        assert close(u_fast, u_ref) <= 1e-12, f"{case} #{k}: fast vs reference u"
-        assert close(dw_fast, dw_ref) <= 1e-12, f"{case} #{k}: fast vs reference w'"
+        u, dw = eval_compensator(system, x, xd, jerk, w)
+        assert close(u, u_hand) <= 1e-12, f"{kind} {case} #{k}: u {u} vs {u_hand}"
+        assert close(dw, dw_hand) <= 1e-12, f"{kind} {case} #{k}: w' {dw}"
 
 
-def test_compensator_feedforward_only(designs):
+@pytest.mark.parametrize("case", DESIGN_CASES)
+def test_compensator_leaf_matches_compiled(designs, case):
+    d = designs[case]
+    rng = np.random.default_rng([SEED, 7, list(DESIGN_CASES).index(case)])
+    compiled = RobustFeedforwardCompensator(d)
+    leaf = RobustFeedforwardCompensatorLeaf(d)
+    for k in range(10):
+        x, xd, jerk, w = random_compensator_inputs(rng, d.p)
+        u_c, dw_c = eval_compensator(compiled, x, xd, jerk, w)
+        u_l, dw_l = eval_compensator(leaf, x, xd, jerk, w)
+        assert close(u_l, u_c) <= 1e-12, f"{case} #{k}: leaf u {u_l} vs {u_c}"
+        assert close(dw_l, dw_c) <= 1e-12, f"{case} #{k}: leaf w' {dw_l} vs {dw_c}"
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_compensator_feedforward_only(designs, kind):
     """feedback=False: v' = 0, so u = -K x + k0 v_d (the Fig. 1 feedforward)."""
     d = designs["p1"]
     x, xd, jerk, _ = random_compensator_inputs(np.random.default_rng(SEED), 1)
-    system = RobustFeedforwardCompensator(d, feedback=False)
-    ctx = system.CreateDefaultContext()
-    inputs = {"measured_state": x, "desired_state": xd, "desired_jerk": jerk}
-    for name, value in inputs.items():
-        system.GetInputPort(name).FixValue(ctx, value)
-    ctx.SetContinuousState(np.full(ctx.num_continuous_states(), 7.0))
+    system = KINDS[kind][2](d, feedback=False)
+    u, dw = eval_compensator(system, x, xd, jerk, np.full(N, 7.0))
     u_expected = np.zeros(N)
     for j, dj in enumerate(d):
         a1, a2, b = dj.model.a1, dj.model.a2, dj.model.b
@@ -315,29 +394,77 @@ def test_compensator_feedforward_only(designs):
             jerk[j] + (a2 + b * K3) * xdj[2] + (a1 + b * K2) * xdj[1] + b * K1 * xdj[0]
         ) / (b * dj.k0)
         u_expected[j] = -(K1 * xj[0] + K2 * xj[1] + K3 * xj[2]) + dj.k0 * v_d
-    u = system.GetOutputPort("voltage").Eval(ctx)
-    assert close(u, u_expected) <= 1e-12, f"feedforward-only u {u} vs {u_expected}"
+    assert close(u, u_expected) <= 1e-12, f"{kind}: feedforward-only u {u}"
+    assert np.all(dw == 0.0), f"{kind}: the unused state moves: {dw}"
 
 
-def test_dc_motors_reference_matches_fast(motors):
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("case", ("p1", "p2_b"))
+def test_holding_state_outputs_the_holding_voltage(designs, case, kind):
+    """At rest on theta_d = 0 the output is k0 w: holding_state inverts that."""
+    d = designs[case]
+    voltage = np.array([0.0, 12.5, -3.0, 0.4, 0.0, -0.1])  # [V]
+    w = holding_state(d, voltage)
+    u, dw = eval_compensator(
+        KINDS[kind][2](d), np.zeros(3 * N), np.zeros(3 * N), np.zeros(N), w
+    )
+    assert close(u, voltage) <= 1e-14, f"{kind} {case}: u {u} vs {voltage}"
+    # With b = 0 the states integrate the error (zero here), so the start is
+    # an equilibrium; with b2 != 0 (p = 2) the last state moves as b2 w.
+    k0 = np.array([j.k0 for j in d])
+    expected = np.zeros(d.p * N)
+    if d.p == 2:
+        expected[1::2] = np.array([j.b_coeffs[1] for j in d]) * voltage / k0
+    np.testing.assert_allclose(dw, expected, rtol=1e-13, err_msg=f"{kind} {case}")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_state_helpers_set_the_state_inside_a_diagram(motors, designs, kind):
+    """set_current and set_state find their own context in a root context."""
+    Motors, _, Compensator = KINDS[kind]
+    d = designs["p2"]
+    b = DiagramBuilder()
+    m = b.AddSystem(Motors(motors))
+    c = b.AddSystem(Compensator(d))
+    b.Connect(c.GetOutputPort("voltage"), m.GetInputPort("voltage"))
+    for port in ("measured_state", "desired_state", "desired_jerk"):
+        b.ExportInput(c.GetInputPort(port), port)
+    b.ExportInput(m.GetInputPort("joint_velocity"), "joint_velocity")
+    diagram = b.Build()
+    root = diagram.CreateDefaultContext()
+    w = np.arange(2 * N) / 10.0
+    m.set_current(root, CURRENT)
+    c.set_state(root, w)
+    np.testing.assert_array_equal(
+        m.GetOutputPort("current").Eval(m.GetMyContextFromRoot(root)),
+        CURRENT,
+        err_msg=f"{kind}: current after set_current",
+    )
+    x = root.get_continuous_state_vector().CopyToVector()
+    assert sorted(x.tolist()) == sorted(np.concatenate([CURRENT, w]).tolist()), (
+        f"{kind}: root state {x}"
+    )
+
+
+def test_dc_motors_leaf_matches_compiled(motors):
     rng = np.random.default_rng(SEED)
-    fast, ref = DCMotors(motors), DCMotorsReference(motors)
-    for k in range(5):
+    compiled, leaf = DCMotors(motors), DCMotorsLeaf(motors)
+    for k in range(10):
         v, qd, i = rng.normal(size=N) * 20, rng.normal(size=N) * 2, rng.normal(size=N)
         vals = []
-        for system in (fast, ref):
+        for system in (compiled, leaf):
             ctx = system.CreateDefaultContext()
             system.GetInputPort("voltage").FixValue(ctx, v)
             system.GetInputPort("joint_velocity").FixValue(ctx, qd)
-            ctx.SetContinuousState(i)
+            system.set_current(ctx, i)
             vals.append(
                 (
                     system.EvalTimeDerivatives(ctx).CopyToVector(),
                     system.GetOutputPort("joint_torque").Eval(ctx).copy(),
                 )
             )
-        assert close(vals[0][0], vals[1][0]) <= 1e-12, f"#{k}: di/dt fast vs ref"
-        assert close(vals[0][1], vals[1][1]) <= 1e-12, f"#{k}: torque fast vs ref"
+        assert close(vals[1][0], vals[0][0]) <= 1e-12, f"#{k}: di/dt leaf vs compiled"
+        assert close(vals[1][1], vals[0][1]) <= 1e-12, f"#{k}: torque leaf vs compiled"
 
 
 # --- load torque ----------------------------------------------------------------
@@ -399,8 +526,13 @@ def test_every_system_converts_to_autodiff(motors, designs, bare_plant):
     q = rng.uniform(-1, 1, N)
     cases = {
         "DCMotors": (DCMotors(motors), motor_in, CURRENT),
-        "DCMotorsReference": (DCMotorsReference(motors), motor_in, CURRENT),
+        "DCMotorsLeaf": (DCMotorsLeaf(motors), motor_in, CURRENT),
         "TrajectoryGenerator": (TrajectoryGenerator(AMPLITUDE, PERIOD), {}, None),
+        "TrajectoryGeneratorLeaf": (
+            TrajectoryGeneratorLeaf(AMPLITUDE, PERIOD),
+            {},
+            None,
+        ),
         "LoadTorque": (
             LoadTorque(bare_plant),
             {"state": np.concatenate([q, QDOT]), "acceleration": 3 * QDOT},
@@ -414,8 +546,8 @@ def test_every_system_converts_to_autodiff(motors, designs, bare_plant):
             comp_in,
             w,
         )
-        cases[f"CompensatorReference[{name}]"] = (
-            RobustFeedforwardCompensatorReference(designs[name]),
+        cases[f"CompensatorLeaf[{name}]"] = (
+            RobustFeedforwardCompensatorLeaf(designs[name]),
             comp_in,
             w,
         )
@@ -429,9 +561,10 @@ def test_every_system_converts_to_autodiff(motors, designs, bare_plant):
             assert close(a, b) <= 1e-12, f"{name}: value {k} differs under AutoDiffXd"
 
 
-def test_autodiff_gradient_of_motors(motors, motor_file):
+@pytest.mark.parametrize("kind", KINDS)
+def test_autodiff_gradient_of_motors(motors, motor_file, kind):
     """The AutoDiff motors carry the right partial: d(di/dt)/dv = 1/L."""
-    system = DCMotors(motors).ToAutoDiffXd()
+    system = KINDS[kind][0](motors).ToAutoDiffXd()
     ctx = system.CreateDefaultContext()
     system.GetInputPort("voltage").FixValue(ctx, InitializeAutoDiff(VOLTAGE).ravel())
     system.GetInputPort("joint_velocity").FixValue(ctx, ad(QDOT))
@@ -441,5 +574,53 @@ def test_autodiff_gradient_of_motors(motors, motor_file):
         grad,
         np.diag(1.0 / column(motor_file, "inductance")),
         rtol=1e-14,
-        err_msg="d(di/dt)/dv",
+        err_msg=f"{kind}: d(di/dt)/dv",
+    )
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_autodiff_time_derivative_of_trajectory(kind):
+    """Under AutoDiffXd with dt/dt = 1, d(desired_state)/dt is the next
+    derivative of eq. (32): theta_d', theta_d'' and the jerk."""
+    system = KINDS[kind][1](AMPLITUDE, PERIOD).ToAutoDiffXd()
+    ctx = system.CreateDefaultContext()
+    t = 0.37
+    ctx.SetTime(AutoDiffXd(t, np.ones(1)))
+    grad = ExtractGradient(system.GetOutputPort("desired_state").Eval(ctx)).ravel()
+    _, thd, thdd, jerk = eq32(t)
+    np.testing.assert_allclose(
+        grad,
+        np.concatenate([thd, thdd, jerk]),
+        rtol=1e-12,
+        atol=1e-12,
+        err_msg=f"{kind}: d(desired_state)/dt",
+    )
+
+
+@pytest.mark.parametrize("kind", KINDS)
+@pytest.mark.parametrize("case", ("p1", "p2_b"))
+def test_autodiff_gradient_of_compensator(designs, kind, case):
+    """du_j/dx_j = -(K + k0 mu_z) (eqs. 3, 26) and du_j/dx_dj = k0 mu_z +
+    alpha / b (eq. 28), both diagonal in the joints."""
+    d = designs[case]
+    system = KINDS[kind][2](d).ToAutoDiffXd()
+    ctx = system.CreateDefaultContext()
+    x, xd, jerk, w = random_compensator_inputs(np.random.default_rng(SEED), d.p)
+    seeded = InitializeAutoDiff(np.concatenate([x, xd])).ravel()
+    system.GetInputPort("measured_state").FixValue(ctx, seeded[: 3 * N])
+    system.GetInputPort("desired_state").FixValue(ctx, seeded[3 * N :])
+    system.GetInputPort("desired_jerk").FixValue(ctx, ad(jerk))
+    ctx.SetContinuousState(ad(w))
+    grad = ExtractGradient(system.GetOutputPort("voltage").Eval(ctx))
+    expected = np.zeros((N, 6 * N))
+    for j, dj in enumerate(d):
+        a1, a2, b = dj.model.a1, dj.model.a2, dj.model.b
+        K1, K2, K3 = dj.K
+        alpha = (b * K1, a1 + b * K2, a2 + b * K3)
+        for k, Kk in enumerate((K1, K2, K3)):
+            expected[j, k * N + j] = -(Kk + dj.k0 * dj.mu_z[k])
+            expected[j, 3 * N + k * N + j] = dj.k0 * dj.mu_z[k] + alpha[k] / b
+    scale = np.max(np.abs(expected))
+    np.testing.assert_allclose(
+        grad, expected, rtol=1e-12, atol=1e-14 * scale, err_msg=f"{kind} {case}: du/dx"
     )

@@ -440,24 +440,22 @@ def drake_ff_derivative_evaluations(cfg: Config, loop) -> int:
 
 
 def run_python_compensator(cfg: Config, loop=None) -> dict:
-    """The project's diagram with the pure-Python RobustFeedforwardCompensatorReference.
+    """The project's diagram with the pure-Python compensator (its leaf kind).
 
     Same ports and equations, evaluated in Python at every derivative: the
     cost a Python LeafSystem adds (the issue asks for its ratio).
     """
-    from drake_ff.systems import RobustFeedforwardCompensatorReference
+    from drake_ff.systems import RobustFeedforwardCompensatorLeaf
 
     if loop is None:
         design = design_for(cfg)
         loop = build_closed_loop(
-            cfg, design=design, controller=RobustFeedforwardCompensatorReference(design)
+            cfg, design=design, controller=RobustFeedforwardCompensatorLeaf(design)
         )
+    # The leaf compensator has the compiled one's set_state helper, so
+    # make_simulator gives it the same held start.
     simulator = make_simulator(loop, cfg)
-    root = simulator.get_mutable_context()
     n = loop.plant.num_positions()
-    current, w0 = _initial_state(cfg, loop.plant, loop.plant_motors, loop.design, n)
-    # The reference system has no set_state helper; its state is its own.
-    loop.compensator.GetMyMutableContextFromRoot(root).SetContinuousState(w0)
     start = time.perf_counter()
     simulator.Initialize()
     simulator.AdvanceTo(cfg.simulation.duration)
@@ -642,7 +640,7 @@ def run_bench(
     if python_variant:
         say("pure-Python compensator variant")
         design = design_for(cfg)
-        from drake_ff.systems import RobustFeedforwardCompensatorReference
+        from drake_ff.systems import RobustFeedforwardCompensatorLeaf
 
         # Build() probes the Python system's outputs with NaN inputs (its
         # feedthrough analysis), which numpy reports as invalid arithmetic.
@@ -650,7 +648,7 @@ def run_bench(
             ploop = build_closed_loop(
                 cfg,
                 design=design,
-                controller=RobustFeedforwardCompensatorReference(design),
+                controller=RobustFeedforwardCompensatorLeaf(design),
             )
         run_python_compensator(cfg, ploop)
         pw, pres = [], None

@@ -1,27 +1,34 @@
 """The Drake systems of the closed loop, one per file.
 
-Each fast system is a small Diagram of Drake's C++ blocks (LinearSystem,
-AffineSystem, Sine, Multiplexer) that exports ports named for what flows, so
-the simulation runs with no Python callback per step and converts to
-AutoDiffXd for linearization. Where the equations are worth reading in plain
-form, a pure-Python LeafSystem (``*Reference``, written with
-``TemplateSystem`` so it converts too) implements the same ports; tests check
-the two agree.
+Each of the card's three systems comes in two kinds with the same ports and
+the same state helpers (``set_current``, ``set_state``):
+
+- the compiled kind (:class:`DCMotors`, :class:`TrajectoryGenerator`,
+  :class:`RobustFeedforwardCompensator`), a small Diagram of Drake's C++
+  blocks (LinearSystem, AffineSystem, Sine, Multiplexer), so a simulation runs
+  with no Python callback per step;
+- the leaf kind (:data:`DCMotorsLeaf`, :data:`TrajectoryGeneratorLeaf`,
+  :data:`RobustFeedforwardCompensatorLeaf`), one pure-Python LeafSystem each,
+  the equations written out, built with ``TemplateSystem``.
+
+Both kinds convert to AutoDiffXd, so Drake's linearization works on either;
+the tests check that the two give the same outputs and derivatives.
 """
 
 from drake_ff.systems.compensator import (
     RobustFeedforwardCompensator,
-    RobustFeedforwardCompensatorReference,
+    RobustFeedforwardCompensatorLeaf,
 )
-from drake_ff.systems.dc_motors import DCMotors, DCMotorsReference
+from drake_ff.systems.dc_motors import DCMotors, DCMotorsLeaf
 from drake_ff.systems.load_torque import LoadTorque
-from drake_ff.systems.trajectory import TrajectoryGenerator
+from drake_ff.systems.trajectory import TrajectoryGenerator, TrajectoryGeneratorLeaf
 
 __all__ = [
     "DCMotors",
-    "DCMotorsReference",
+    "DCMotorsLeaf",
     "LoadTorque",
     "RobustFeedforwardCompensator",
-    "RobustFeedforwardCompensatorReference",
+    "RobustFeedforwardCompensatorLeaf",
     "TrajectoryGenerator",
+    "TrajectoryGeneratorLeaf",
 ]

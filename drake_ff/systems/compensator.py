@@ -17,7 +17,9 @@ With ``e = x - x_d``, ``e_th = theta - theta_d`` and ``w = v' + mu_z . e``::
 (for b = 0: an integral, or a double and a single integral, of the angle
 error, plus full-state feedback ``-mu_z . e``). The compensator's state is
 ``w`` (and ``w'`` for p = 2) per joint; everything is linear in the inputs, so
-the whole compensator is one C++ LinearSystem.
+the whole compensator is one C++ LinearSystem
+(:class:`RobustFeedforwardCompensator`). :data:`RobustFeedforwardCompensatorLeaf`
+writes the same law out in a pure-Python LeafSystem.
 """
 
 from __future__ import annotations
@@ -157,66 +159,133 @@ class RobustFeedforwardCompensator(Diagram):
             ctx.SetContinuousState(np.asarray(w, dtype=float))
 
 
-@TemplateSystem.define("RobustFeedforwardCompensatorReference_")
-def RobustFeedforwardCompensatorReference_(T):
+@TemplateSystem.define("RobustFeedforwardCompensatorLeaf_")
+def RobustFeedforwardCompensatorLeaf_(T):
     class Impl(LeafSystem_[T]):
-        """Pure-Python compensator: the per-joint law written out, same ports.
+        """The paper's controller (Fig. 1) as one pure-Python LeafSystem.
 
-        Kept for readability and as an independent check of the matrices.
+        The same ports, state layout and ``set_state`` helper as
+        :class:`RobustFeedforwardCompensator`, with the law of the module
+        docstring written out for all joints at once (numpy arrays over the
+        joints) instead of folded into one matrix; p = 1, p = 2 and
+        ``feedback=False`` as there. Written with ``TemplateSystem``, so it
+        scalar-converts to AutoDiffXd (Drake's linearization) and symbolic
+        Expression. The voltage depends directly on all three inputs (the
+        state feedback ``-K x`` on the measured state, the feedforward on the
+        desired ones) and on the state ``w``: that is its declared
+        prerequisite set. A loop through it is still not algebraic, because
+        the motors' torque depends on their state only.
+
+        .. pydrake_system::
+
+            name: RobustFeedforwardCompensatorLeaf
+            input_ports:
+            - measured_state
+            - desired_state
+            - desired_jerk
+            output_ports:
+            - voltage
+
+        - ``measured_state`` [rad, rad/s, rad/s^2]: ``[q; qdot; qddot]`` (3n).
+        - ``desired_state``: ``[theta_d; theta_d'; theta_d'']`` (3n).
+        - ``desired_jerk`` [rad/s^3]: ``theta_d'''`` (n).
+        - ``voltage`` [V]: the armature voltages ``u`` (n).
+
+        Args:
+            design: the verified per-joint gains (drake_ff.design).
+            feedback: False gives the feedforward-only controller (no mu
+                loop; the state then stays constant and is unused).
         """
 
         def _construct(self, design, feedback=True, converter=None):
             LeafSystem_[T].__init__(self, converter)
-            self._design, self._feedback = design, feedback
+            self.design, self.feedback = design, feedback
             n, p = len(design), design.p
             self._n, self._p = n, p
-            self.DeclareContinuousState(p * n)
-            self._x = self.DeclareVectorInputPort("measured_state", 3 * n)
-            self._xd = self.DeclareVectorInputPort("desired_state", 3 * n)
-            self._jerk = self.DeclareVectorInputPort("desired_jerk", n)
-            self.DeclareVectorOutputPort("voltage", n, self._calc_voltage)
+            self.num_states = p * n
+            # The per-joint gains as arrays over the joints (one row each).
+            self._K = np.array([d.K for d in design])  # [V/rad, V s/rad, V s^2/rad]
+            self._k0 = np.array([d.k0 for d in design])  # [V s^3/rad]
+            self._mu_z = np.array([d.mu_z for d in design])
+            self._mu_y = np.array([d.mu_y for d in design]).reshape(n, p)
+            self._b_coeffs = np.array([d.b_coeffs for d in design]).reshape(n, p)
+            self._alpha = np.array([d.inner_coeffs for d in design])  # al2, al1, al0
+            self._b = np.array([d.model.b for d in design])  # [rad/(V s^3)]
+            self._state = self.DeclareContinuousState(p * n)
+            self._measured_state = self.DeclareVectorInputPort("measured_state", 3 * n)
+            self._desired_state = self.DeclareVectorInputPort("desired_state", 3 * n)
+            self._desired_jerk = self.DeclareVectorInputPort("desired_jerk", n)
+            inputs = (self._measured_state, self._desired_state, self._desired_jerk)
+            prerequisites = {self.input_port_ticket(u.get_index()) for u in inputs}
+            self._voltage = self.DeclareVectorOutputPort(
+                "voltage",
+                n,
+                self._calc_voltage,
+                prerequisites_of_calc=prerequisites | {self.xc_ticket()},
+            )
+            self.set_name("compensator")
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._design, other._feedback, converter=converter)
+            Impl._construct(self, other.design, other.feedback, converter=converter)
+
+        def set_state(self, diagram_context, w) -> None:
+            """Sets the integrator states ``w`` in a (root) diagram context.
+
+            The layout is the fast system's: ``[w_1..w_n]`` for p = 1 and
+            ``[w_1, w_1', ..., w_n, w_n']`` for p = 2.
+            """
+            if self.num_states:
+                ctx = self.GetMyMutableContextFromRoot(diagram_context)
+                ctx.SetContinuousState(np.asarray(w, dtype=float))
 
         def _signals(self, context):
+            """``(x, x_d, e = x - x_d)``, each 3 x n (quantity by joint)."""
             n = self._n
-            x = self._x.Eval(context).reshape(3, n)
-            xd = self._xd.Eval(context).reshape(3, n)
-            return x, xd, self._jerk.Eval(context)
+            x = self._measured_state.Eval(context).reshape(3, n)
+            xd = self._desired_state.Eval(context).reshape(3, n)
+            return x, xd, x - xd
+
+        def _states(self, context):
+            """The state as n x p: column 0 is w, column 1 (p = 2) is w'."""
+            w = context.get_continuous_state_vector().CopyToVector()
+            return w.reshape(self._n, self._p)
 
         def _calc_voltage(self, context, output):
-            x, xd, jerk = self._signals(context)
-            w = context.get_continuous_state_vector().CopyToVector()
-            u = []
-            for j, d in enumerate(self._design):
-                al2, al1, al0 = d.inner_coeffs
-                v_d = (jerk[j] + al2 * xd[2, j] + al1 * xd[1, j] + al0 * xd[0, j]) / (
-                    d.model.b * d.k0
+            x, xd, e = self._signals(context)
+            jerk = self._desired_jerk.Eval(context)
+            K, k0, al = self._K, self._k0, self._alpha
+            # Eq. (28): the inner loop's inverse applied to theta_d.
+            v_d = (jerk + al[:, 0] * xd[2] + al[:, 1] * xd[1] + al[:, 2] * xd[0]) / (
+                self._b * k0
+            )
+            u = k0 * v_d - (K[:, 0] * x[0] + K[:, 1] * x[1] + K[:, 2] * x[2])
+            if self.feedback:
+                mu_z = self._mu_z
+                v_prime = self._states(context)[:, 0] - (
+                    mu_z[:, 0] * e[0] + mu_z[:, 1] * e[1] + mu_z[:, 2] * e[2]
                 )
-                e = x[:, j] - xd[:, j]
-                v_prime = (w[self._p * j] - d.mu_z.dot(e)) if self._feedback else 0.0
-                u.append(-d.K.dot(x[:, j]) + d.k0 * (v_d + v_prime))
-            output.SetFromVector(np.array(u))
+                u = u + k0 * v_prime
+            output.SetFromVector(u)
 
         def DoCalcTimeDerivatives(self, context, derivatives):
-            x, xd, _ = self._signals(context)
-            w = context.get_continuous_state_vector().CopyToVector()
-            dw = []
-            for j, d in enumerate(self._design):
-                s = self._p * j
-                e = x[:, j] - xd[:, j]
-                drive = -d.mu_y.dot(e[: self._p]) if self._feedback else 0.0
-                states = w[s : s + self._p]
-                # Companion form: states = [w, w', ...]; last derivative closes it.
-                last = drive + sum(
-                    d.b_coeffs[k - 1] * states[self._p - k]
-                    for k in range(1, self._p + 1)
-                )
-                dw.extend(list(states[1:]) + [last])
-            derivatives.get_mutable_vector().SetFromVector(np.array(dw))
+            p = self._p
+            W = self._states(context)
+            if not self.feedback:
+                derivatives.get_mutable_vector().SetFromVector(0.0 * W.reshape(-1))
+                return
+            _, _, e = self._signals(context)
+            # Companion form per joint: the states [w, w'] chain, and the last
+            # one closes with sum_k b_k w^(p-k) - mu_y . [e_th, e_th'].
+            last = 0.0 * W[:, 0]
+            for k in range(1, p + 1):
+                last = last + self._b_coeffs[:, k - 1] * W[:, p - k]
+            for k in range(p):
+                last = last - self._mu_y[:, k] * e[k]
+            dW = np.concatenate([W[:, 1:], last.reshape(-1, 1)], axis=1)
+            derivatives.get_mutable_vector().SetFromVector(dW.reshape(-1))
 
     return Impl
 
 
-RobustFeedforwardCompensatorReference = RobustFeedforwardCompensatorReference_[None]
+#: The float instantiation: ``RobustFeedforwardCompensatorLeaf(design)``.
+RobustFeedforwardCompensatorLeaf = RobustFeedforwardCompensatorLeaf_[None]

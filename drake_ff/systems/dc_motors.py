@@ -93,22 +93,40 @@ class DCMotors(Diagram):
         ctx.SetContinuousState(np.asarray(current, dtype=float))
 
 
-@TemplateSystem.define("DCMotorsReference_")
-def DCMotorsReference_(T):
+@TemplateSystem.define("DCMotorsLeaf_")
+def DCMotorsLeaf_(T):
     class Impl(LeafSystem_[T]):
-        """Pure-Python DC motors, the same equations and ports as DCMotors.
+        """The six DC motors as one pure-Python LeafSystem.
 
-        Kept for readability and as an independent check of the fast system.
+        The same equations, ports and ``set_current`` helper as
+        :class:`DCMotors`, written out per joint instead of as matrices::
+
+            di/dt = (v - R i - Kb G qdot) / L        [A/s]
+            tau   = G Km i                           [N m]
+
+        Written with ``TemplateSystem``, so it scalar-converts to AutoDiffXd
+        (Drake's linearization) and to symbolic Expression; each evaluation
+        runs in Python, so a simulation with it is slower than with
+        :class:`DCMotors`. Both outputs depend on the state only (declared as
+        their prerequisite), so Drake sees no feedthrough from either input.
 
         .. pydrake_system::
 
-            name: DCMotorsReference
+            name: DCMotorsLeaf
             input_ports:
             - voltage
             - joint_velocity
             output_ports:
             - joint_torque
             - current
+
+        - ``voltage`` [V], one per joint: the armature voltages.
+        - ``joint_velocity`` [rad/s]: the joints' speeds (for the back-emf).
+        - ``joint_torque`` [N m]: ``G Km i``, what the plant's actuators take.
+        - ``current`` [A]: the armature currents, the state.
+
+        Args:
+            motors: the motors actually simulated.
         """
 
         def _construct(self, motors, converter=None):
@@ -116,22 +134,29 @@ def DCMotorsReference_(T):
             self._motors = motors
             self._R, self._L, self._Kb, self._Km, self._G = motor_arrays(motors)
             n = len(motors)
+            self.num_joints = n
             self._state = self.DeclareContinuousState(n)
             self._voltage = self.DeclareVectorInputPort("voltage", n)
             self._joint_velocity = self.DeclareVectorInputPort("joint_velocity", n)
             state_only = {self.all_state_ticket()}
-            self.DeclareVectorOutputPort(
+            self._joint_torque = self.DeclareVectorOutputPort(
                 "joint_torque",
                 n,
                 self._calc_joint_torque,
                 prerequisites_of_calc=state_only,
             )
-            self.DeclareVectorOutputPort(
+            self._current = self.DeclareVectorOutputPort(
                 "current", n, self._calc_current, prerequisites_of_calc=state_only
             )
+            self.set_name("dc_motors")
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._motors, converter=converter)
+
+        def set_current(self, diagram_context, current) -> None:
+            """Sets the armature currents [A] in a (root) diagram context."""
+            ctx = self.GetMyMutableContextFromRoot(diagram_context)
+            ctx.SetContinuousState(np.asarray(current, dtype=float))
 
         def DoCalcTimeDerivatives(self, context, derivatives):
             i = context.get_continuous_state_vector().CopyToVector()
@@ -150,4 +175,5 @@ def DCMotorsReference_(T):
     return Impl
 
 
-DCMotorsReference = DCMotorsReference_[None]
+#: The float instantiation: ``DCMotorsLeaf(motors)``.
+DCMotorsLeaf = DCMotorsLeaf_[None]
