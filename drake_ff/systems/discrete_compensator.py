@@ -1,0 +1,554 @@
+"""The paper's compensator as a sampled-data controller (what runs on a servo card).
+
+One sample period ``h`` [s], ``n`` joints, ``p`` integrators per joint (the
+disturbance-model order), computation delay ``d`` in samples (0 or 1). Every
+signal is in SI units (rad, rad/s, rad/s^2, rad/s^3, V).
+
+Signals at the sample instant ``t_k = k h``
+-------------------------------------------
+``y_k`` (7n): the sampled inputs, stacked by quantity as everywhere in
+drake_ff::
+
+    y_k = [theta (n); theta' (n); theta'' (n);           measured (or estimated)
+           theta_d (n); theta_d' (n); theta_d'' (n);     desired
+           theta_d''' (n)]                               desired jerk
+
+State (what a C implementation keeps between samples):
+
+- ``w`` (p n): the integrator states, joint-major: ``[w_1, .., w_n]`` for
+  p = 1, ``[w_1, w_1', .., w_n, w_n']`` for p = 2 (as
+  :func:`drake_ff.systems.compensator.compensator_matrices`).
+- ``r`` (n): the last computed (saturated) voltage ``u_{k-1}``.
+- ``a`` (n), only for d = 1: the voltage being applied, ``u_{k-2}`` before
+  the update at ``t_k``.
+
+Difference equations (the update at ``t_k``, every right-hand side evaluated
+with the values *before* the update, in this order)::
+
+    u_raw_k = C w_k + D y_k + F r_k                       (n)
+    u_k     = clip(u_raw_k, -V, +V)                       (per joint, V = limit)
+    w_{k+1} = Ad w_k + Bd y_k + Ed (u_k - u_raw_k)        (back-calculation)
+    a_{k+1} = r_k                                         (d = 1 only)
+    r_{k+1} = u_k
+
+Applied (held) armature voltage on ``[t_k, t_{k+1})``: ``u_k`` for d = 0
+(``r_{k+1}``), ``u_{k-1}`` for d = 1 (``a_{k+1}``): the voltage computed from
+the sample at k is applied at k + d and held for one period. ``F`` is zero for
+the emulated design; the discrete design uses it (for d = 1) to feed back the
+voltage that is still in the pipe, the delay's state.
+
+The matrices, for both designs, are returned by :func:`discrete_law` (and the
+system's :meth:`DiscreteCompensator.discrete_law`) as plain numpy arrays;
+:func:`step_law` is the same equations written out in numpy, the reference an
+exported C version must match.
+
+Feedforward preview
+-------------------
+The held voltage ``u_k`` acts on ``[t_{k+d}, t_{k+d+1})``, on average ``(d +
+1/2) h`` after the sample it was computed from. The desired trajectory is
+known ahead, so (``preview=True``, the default) the model-inverse feedforward
+part of ``D`` is evaluated at ``t_k + tau``, ``tau = (d + 1/2) h``, by the
+second-order Taylor map :func:`preview_matrix` folded into ``D``:
+``D = D_fb + D_ff T(tau)``. The feedback part keeps the sample at ``t_k``
+(a feedback on a previewed reference would track ``theta_d(t + tau)``). Nothing
+changes in the difference equations: ``D`` already contains it.
+
+Two designs
+-----------
+``method="emulated"``: the continuous law of
+:func:`~drake_ff.systems.compensator.compensator_matrices` (gains from the
+continuous design) with its integrators discretized exactly for inputs held
+over the sample (zero-order hold, ``scipy.signal.cont2discrete``): ``Ad =
+exp(A h)``, ``Bd = int_0^h exp(A s) ds B``; ``C`` and ``D`` are unchanged.
+Sampling and delay are not in the design: the loop keeps the continuous poles
+only as ``h -> 0``.
+
+``method="discrete"``: designed for the sampled plant. Per joint the motor
+model of eq. (31) (state ``[theta, theta', theta'']``) discretized with ZOH,
+``e_{k+1} = Phi e_k + Gam u~_{k-d}`` for the tracking error ``e = x - x_d``
+and the feedback part ``u~`` of the voltage, augmented with the integrator
+chain ``xi`` of the disturbance model beta(s) (eq. 14, discretized with ZOH,
+driven by the angle error) and, for d = 1, the voltage in the pipe. One state
+feedback ``u~_k = -Fe e_k - Fxi xi_k - Fu u~_{k-1}`` is placed (Ackermann, on a
+balanced realization) so that the sampled closed loop has the poles
+``z = exp(s h)`` of the p + 3 requested outer poles, and for d = 1 one more at
+``exp(s_delay h)``. In the law above: ``w = xi``, ``C = -Fxi``, ``F = -Fu``,
+``D`` carries ``-Fe`` and the model-inverse feedforward
+``u_ff = (theta_d''' + a2 theta_d'' + a1 theta_d') / b`` scaled by
+``1 + Fu`` (``u~_{k-1} = r_k - u_ff``, with ``u_ff`` at ``t_k`` standing in
+for its value at ``t_{k-1}``).
+
+Anti-windup (both designs, every integrator state): ``Ed`` is the output
+injection that puts the eigenvalues of ``Ad - Ed C`` (per joint, restricted to
+that joint's integrators) all at ``exp(-h / T_t)``. While the voltage is
+clipped, ``u_k - u_raw_k = -(C w_k + ...) + V`` feeds back on the integrator
+chain's output, so every state of the chain (for p = 2 both ``w`` and
+``w'``) settles with time constant ``T_t`` instead of winding up. The 0.1.0
+variant corrected only the last state of the chain, which leaves the p = 2
+chain a lightly damped double integrator while saturated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    LinearSystem,
+    MatrixGain,
+    Multiplexer,
+    Saturation,
+    ZeroOrderHold,
+)
+from scipy.signal import cont2discrete
+
+from drake_ff.design import Design, JointDesign, real_poly
+from drake_ff.errors import DesignError
+from drake_ff.systems.compensator import compensator_matrices
+
+#: Designs of the sampled law.
+METHODS = ("emulated", "discrete")
+#: Default back-calculation time constant [s].
+ANTI_WINDUP_TIME_CONSTANT = 0.005
+
+
+def zoh(A, B, period: float):
+    """Exact discretization of ``x' = A x + B u`` for ``u`` held over ``period``."""
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    C = np.zeros((1, A.shape[0]))
+    D = np.zeros((1, B.shape[1]))
+    Ad, Bd, *_ = cont2discrete((A, B, C, D), period, method="zoh")
+    return Ad, Bd
+
+
+def _ackermann(A, B, poles_poly) -> np.ndarray:
+    """Row gain F with ``charpoly(A - B F) = poles_poly`` (single input).
+
+    Solved on a diagonally balanced realization (powers of the typical
+    eigenvalue magnitude), as :func:`drake_ff.design.charpoly` does, so the
+    badly scaled states (rad, rad s, V) do not cost the 1e-9 verification.
+    """
+    n = A.shape[0]
+    ctrb = np.hstack([np.linalg.matrix_power(A, i) @ B for i in range(n)])
+    # phi(A) = A^n + c1 A^(n-1) + ... + cn I
+    phi = np.zeros_like(A)
+    for c in poles_poly:
+        phi = phi @ A + c * np.eye(n)
+    e = np.zeros((1, n))
+    e[0, -1] = 1.0
+    # Column scaling of the controllability matrix keeps the solve accurate:
+    # ctrb = M S with S = diag(scale), so e^T ctrb^-1 = (e^T M^-1) / scale[-1].
+    scale = np.linalg.norm(ctrb, axis=0)
+    x = np.linalg.solve((ctrb / scale).T, e.T).T / scale[-1]
+    return x @ phi
+
+
+def _injection(A, C, z: float) -> np.ndarray:
+    """Column gain E with every eigenvalue of ``A - E C`` at ``z`` (dual Ackermann)."""
+    p = A.shape[0]
+    if not np.any(C):
+        return np.zeros((p, 1))
+    return _ackermann(A.T, C.reshape(p, 1), real_poly([z] * p)).T
+
+
+def _x(j, k, n):  # column of measured quantity k (0 angle, 1 velocity, 2 acc)
+    return k * n + j
+
+
+def _xd(j, k, n):  # column of desired quantity k
+    return 3 * n + k * n + j
+
+
+def _jerk(j, n):
+    return 6 * n + j
+
+
+def discrete_joint_gains(
+    d: JointDesign, period: float, delay: int = 0, delay_pole=None
+) -> dict:
+    """The discrete design's state feedback for one joint.
+
+    Args:
+        d: the joint's (continuous) design: its outer poles and p are used.
+        period: sample period h [s].
+        delay: computation delay in samples (0 or 1).
+        delay_pole: s-plane pole [1/s] of the delay state (d = 1); default the
+            fastest requested outer pole.
+
+    Returns:
+        ``{"Fe" (3), "Fxi" (p), "Fu" (float), "Phi", "Gam", "Axi", "Bxi",
+        "z_poles" (the designed z-plane poles), "closed_loop" (matrix)}``.
+    """
+    m, p = d.model, d.p
+    Phi, Gam = zoh(m.A, m.B, period)
+    Abeta = np.zeros((p, p))
+    for i in range(p - 1):
+        Abeta[i, i + 1] = 1.0
+    for jj, bj in enumerate(d.b_coeffs, start=1):
+        Abeta[p - 1, p - jj] += bj
+    Bbeta = np.zeros((p, 1))
+    Bbeta[p - 1, 0] = 1.0
+    Axi, Bxi = zoh(Abeta, Bbeta, period)
+    s_poles = list(np.asarray(d.outer_poles, dtype=complex))
+    if delay:
+        if delay_pole is None:
+            delay_pole = min(s_poles, key=lambda s: s.real).real
+        s_poles.append(complex(delay_pole))
+    z_poles = np.exp(np.asarray(s_poles) * period)
+    ns = 3 + p + delay
+    A = np.zeros((ns, ns))
+    B = np.zeros((ns, 1))
+    A[:3, :3] = Phi
+    A[3 : 3 + p, :3] = Bxi @ np.array([[1.0, 0.0, 0.0]])
+    A[3 : 3 + p, 3 : 3 + p] = Axi
+    if delay:
+        A[:3, ns - 1 : ns] = Gam
+        B[ns - 1, 0] = 1.0
+    else:
+        B[:3] = Gam
+    F = _ackermann(A, B, real_poly(z_poles))
+    Acl = A - B @ F
+    return {
+        "Fe": F[0, :3].copy(),
+        "Fxi": F[0, 3 : 3 + p].copy(),
+        "Fu": float(F[0, ns - 1]) if delay else 0.0,
+        "Phi": Phi,
+        "Gam": Gam,
+        "Axi": Axi,
+        "Bxi": Bxi,
+        "z_poles": z_poles,
+        "closed_loop": Acl,
+    }
+
+
+def discrete_law(
+    design: Design,
+    period: float,
+    *,
+    delay: int = 0,
+    method: str = "emulated",
+    feedback: bool = True,
+    voltage_limit=None,
+    anti_windup_time_constant: float = ANTI_WINDUP_TIME_CONSTANT,
+    anti_windup: bool = True,
+    delay_pole=None,
+    preview: bool = True,
+) -> dict:
+    """The matrices of the sampled law (module docstring), plain numpy.
+
+    Args:
+        design: the verified continuous design (its gains for "emulated", its
+            poles and motor models for "discrete").
+        period: sample period h [s] (> 0).
+        delay: computation delay in samples, 0 or 1.
+        method: "emulated" or "discrete" (see the module docstring).
+        feedback: False drops the mu loop (feedforward-only, emulated only).
+        voltage_limit: per joint |u| limit [V], or None (no clipping: the
+            returned ``limit`` is +inf).
+        anti_windup_time_constant: back-calculation time constant T_t [s].
+        anti_windup: False leaves ``Ed = 0`` (the integrators wind up).
+        delay_pole: s-plane pole of the discrete design's delay state [1/s].
+        preview: sample the feedforward at the middle of the interval it is
+            applied on, ``t_k + (d + 1/2) h`` (module docstring); False
+            samples it at ``t_k``.
+
+    Returns:
+        ``{"period", "delay", "method", "n", "p", "Ad" (pn x pn), "Bd"
+        (pn x 7n), "C" (n x pn), "D" (n x 7n), "F" (n x n), "Ed" (pn x n),
+        "limit" (n), "input_layout", "state_layout"}``.
+
+    Raises:
+        DesignError: a bad period, delay or method.
+    """
+    if not (np.isfinite(period) and period > 0):
+        raise DesignError(f"sample period = {period!r}; allowed: a number > 0 [s]")
+    if delay not in (0, 1):
+        raise DesignError(f"computation delay = {delay!r}; allowed: 0 or 1 samples")
+    if method not in METHODS:
+        raise DesignError(f"method = {method!r}; allowed: {', '.join(METHODS)}")
+    if not anti_windup_time_constant > 0:
+        raise DesignError(
+            f"anti_windup_time_constant = {anti_windup_time_constant!r}; "
+            "allowed: a number > 0 [s]"
+        )
+    if method == "discrete" and not feedback:
+        raise DesignError(
+            "method = 'discrete' with feedback = False; allowed: the discrete "
+            "design always has its feedback (use 'emulated' for feedforward only)"
+        )
+    n, p = len(design), design.p
+    F = np.zeros((n, n))
+    # The model-inverse feedforward u_ff = (jerk + a2 th_d'' + a1 th_d') / b,
+    # scaled by 1 + Fu for the discrete design.
+    Dff = np.zeros((n, 7 * n))
+    if method == "emulated":
+        A, B, C, D = compensator_matrices(design, feedback=feedback)
+        Ad, Bd = zoh(A, B, period)
+        for j, jd in enumerate(design):
+            m = jd.model
+            Dff[j, _jerk(j, n)] = 1.0 / m.b
+            Dff[j, _xd(j, 2, n)] = m.a2 / m.b
+            Dff[j, _xd(j, 1, n)] = m.a1 / m.b
+    else:
+        Ad = np.zeros((p * n, p * n))
+        Bd = np.zeros((p * n, 7 * n))
+        C = np.zeros((n, p * n))
+        D = np.zeros((n, 7 * n))
+        for j, jd in enumerate(design):
+            g = discrete_joint_gains(jd, period, delay, delay_pole)
+            s = slice(p * j, p * j + p)
+            Ad[s, s] = g["Axi"]
+            Bd[s, _x(j, 0, n)] = g["Bxi"][:, 0]
+            Bd[s, _xd(j, 0, n)] = -g["Bxi"][:, 0]
+            C[j, s] = -g["Fxi"]
+            for k in range(3):
+                D[j, _x(j, k, n)] -= g["Fe"][k]
+                D[j, _xd(j, k, n)] += g["Fe"][k]
+            m = jd.model
+            ff = (1.0 + g["Fu"]) / m.b
+            Dff[j, _jerk(j, n)] = ff
+            Dff[j, _xd(j, 2, n)] = ff * m.a2
+            Dff[j, _xd(j, 1, n)] = ff * m.a1
+            F[j, j] = -g["Fu"]
+        D = D + Dff
+    tau = (delay + 0.5) * period if preview else 0.0
+    D = D - Dff + Dff @ preview_matrix(n, tau)
+    Ed = np.zeros((p * n, n))
+    z_aw = float(np.exp(-period / anti_windup_time_constant))
+    for j in range(n if anti_windup else 0):
+        s = slice(p * j, p * j + p)
+        Ed[s, j] = _injection(Ad[s, s], C[j, s], z_aw)[:, 0]
+    limit = (
+        np.full(n, np.inf)
+        if voltage_limit is None
+        else np.broadcast_to(np.asarray(voltage_limit, dtype=float), (n,)).copy()
+    )
+    return {
+        "period": float(period),
+        "delay": int(delay),
+        "method": method,
+        "n": n,
+        "p": p,
+        "Ad": Ad,
+        "Bd": Bd,
+        "C": C,
+        "D": D,
+        "F": F,
+        "Ed": Ed,
+        "limit": limit,
+        "preview_s": tau,
+        "anti_windup_time_constant": float(anti_windup_time_constant),
+        "input_layout": "theta, theta', theta'', theta_d, theta_d', theta_d'', "
+        "theta_d''' (n each)",
+        "state_layout": "w (p n, joint-major), r (n, last computed voltage), "
+        "a (n, applied voltage; d = 1 only)",
+    }
+
+
+def preview_matrix(n: int, tau: float) -> np.ndarray:
+    """Maps y_k to the same inputs with the desired part advanced by ``tau`` [s].
+
+    Second-order Taylor steps of the desired trajectory with the jerk held:
+    th_d' + tau th_d'' + tau^2/2 jerk and th_d'' + tau jerk; the measured
+    part and th_d are unchanged (the feedforward does not use th_d).
+    """
+    T = np.eye(7 * n)
+    for j in range(n):
+        T[_xd(j, 1, n), _xd(j, 2, n)] = tau
+        T[_xd(j, 1, n), _jerk(j, n)] = 0.5 * tau**2
+        T[_xd(j, 2, n), _jerk(j, n)] = tau
+    return T
+
+
+def step_law(law: dict, w, r, a, y):
+    """One update of the difference equations in numpy (the export reference).
+
+    Args:
+        law: from :func:`discrete_law`.
+        w, r, a: the state before the update (``a`` is ignored for d = 0).
+        y: the sampled inputs y_k (7n).
+
+    Returns:
+        ``(w_next, r_next, a_next, applied)`` with ``applied`` the voltage held
+        on ``[t_k, t_{k+1})``.
+    """
+    u_raw = law["C"] @ w + law["D"] @ y + law["F"] @ r
+    u = np.clip(u_raw, -law["limit"], law["limit"])
+    w_next = law["Ad"] @ w + law["Bd"] @ y + law["Ed"] @ (u - u_raw)
+    if law["delay"]:
+        return w_next, u, r.copy(), r.copy()
+    return w_next, u, a, u
+
+
+def holding_state(law: dict, voltage) -> np.ndarray:
+    """Integrator state ``w`` whose law outputs ``voltage`` [V] at rest.
+
+    At rest on a zero desired state (y = 0) with the pipe holding the same
+    voltage (``r = voltage``), ``u = C w + F r``; per joint the integrator's
+    equilibrium is its first state (``w' = 0`` for p = 2), so ``w_1 = (1 - F)
+    voltage / C_1``.
+    """
+    v = np.asarray(voltage, dtype=float)
+    n, p = law["n"], law["p"]
+    w = np.zeros(p * n)
+    for j in range(n):
+        c = law["C"][j, p * j]
+        if c != 0.0:
+            w[p * j] = (1.0 - law["F"][j, j]) * v[j] / c
+    return w
+
+
+class DiscreteCompensator(Diagram):
+    """The sampled compensator at period h, built from Drake's C++ blocks.
+
+    .. pydrake_system::
+
+        name: DiscreteCompensator
+        input_ports:
+        - measured_state
+        - desired_state
+        - desired_jerk
+        output_ports:
+        - voltage
+
+    Ports as :class:`~drake_ff.systems.compensator.RobustFeedforwardCompensator`
+    (``voltage`` [V] is the held, clipped voltage applied to the motors).
+
+    Blocks: a discrete LinearSystem (the integrators ``w``: input ``[y;
+    u - u_raw]``, output ``w``), a MatrixGain forming ``u_raw = C w + D y +
+    F r`` from ``[w; y; r]``, a Saturation, a MatrixGain for ``u - u_raw``,
+    and one ZeroOrderHold (state ``r``) or two in series (``r`` then ``a``)
+    for d = 1. Drake computes every discrete update at ``t_k`` from the
+    values before the update, which is exactly the order of the module's
+    difference equations; ``u_raw`` and ``u`` are evaluated only at the
+    sample instants that use them.
+
+    Args:
+        design: the verified continuous design.
+        period: sample period h [s].
+        delay: computation delay in samples (0 or 1).
+        method: "emulated" or "discrete".
+        feedback: False drops the mu loop.
+        voltage_limit: per joint limit [V] or None.
+        anti_windup_time_constant: T_t [s].
+        anti_windup: False: no back-calculation (for comparison).
+        delay_pole: s-plane pole of the discrete design's delay state [1/s].
+        preview: advance the feedforward to the middle of its hold interval.
+    """
+
+    def __init__(
+        self,
+        design: Design,
+        period: float,
+        *,
+        delay: int = 0,
+        method: str = "emulated",
+        feedback: bool = True,
+        voltage_limit=None,
+        anti_windup_time_constant: float = ANTI_WINDUP_TIME_CONSTANT,
+        anti_windup: bool = True,
+        delay_pole=None,
+        preview: bool = True,
+    ):
+        super().__init__()
+        law = discrete_law(
+            design,
+            period,
+            delay=delay,
+            method=method,
+            feedback=feedback,
+            voltage_limit=voltage_limit,
+            anti_windup_time_constant=anti_windup_time_constant,
+            anti_windup=anti_windup,
+            delay_pole=delay_pole,
+            preview=preview,
+        )
+        self._law = law
+        self.design, self.sample_period, self.delay = design, float(period), delay
+        n, p = law["n"], law["p"]
+        b = DiagramBuilder()
+        inputs = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
+        b.ExportInput(inputs.get_input_port(0), "measured_state")
+        b.ExportInput(inputs.get_input_port(1), "desired_state")
+        b.ExportInput(inputs.get_input_port(2), "desired_jerk")
+        y = inputs.get_output_port()
+        int_in = b.AddNamedSystem("integrator_inputs", Multiplexer([7 * n, n]))
+        b.Connect(y, int_in.get_input_port(0))
+        integ = b.AddNamedSystem(
+            "integrators",
+            LinearSystem(
+                law["Ad"],
+                np.hstack([law["Bd"], law["Ed"]]),
+                np.eye(p * n),
+                np.zeros((p * n, 8 * n)),
+                period,
+            ),
+        )
+        b.Connect(int_in.get_output_port(), integ.get_input_port())
+        hold = b.AddNamedSystem("computed_voltage", ZeroOrderHold(period, n))
+        raw_in = b.AddNamedSystem("law_inputs", Multiplexer([p * n, 7 * n, n]))
+        b.Connect(integ.get_output_port(), raw_in.get_input_port(0))
+        b.Connect(y, raw_in.get_input_port(1))
+        b.Connect(hold.get_output_port(), raw_in.get_input_port(2))
+        raw = b.AddNamedSystem(
+            "raw_voltage", MatrixGain(np.hstack([law["C"], law["D"], law["F"]]))
+        )
+        b.Connect(raw_in.get_output_port(), raw.get_input_port())
+        u = raw.get_output_port()
+        if np.all(np.isfinite(law["limit"])):
+            sat = b.AddNamedSystem(
+                "saturation", Saturation(-law["limit"], law["limit"])
+            )
+            b.Connect(raw.get_output_port(), sat.get_input_port())
+            u = sat.get_output_port()
+        aw_in = b.AddNamedSystem("windup_inputs", Multiplexer([n, n]))
+        b.Connect(u, aw_in.get_input_port(0))
+        b.Connect(raw.get_output_port(), aw_in.get_input_port(1))
+        aw = b.AddNamedSystem("windup", MatrixGain(np.hstack([np.eye(n), -np.eye(n)])))
+        b.Connect(aw_in.get_output_port(), aw.get_input_port())
+        b.Connect(aw.get_output_port(), int_in.get_input_port(1))
+        b.Connect(u, hold.get_input_port())
+        out = hold.get_output_port()
+        self._pipe = None
+        if delay:
+            self._pipe = b.AddNamedSystem("applied_voltage", ZeroOrderHold(period, n))
+            b.Connect(hold.get_output_port(), self._pipe.get_input_port())
+            out = self._pipe.get_output_port()
+        b.ExportOutput(out, "voltage")
+        b.BuildInto(self)
+        self.set_name("discrete_compensator")
+        self._integ, self._hold = integ, hold
+        self.num_states = p * n
+
+    def discrete_law(self) -> dict:
+        """The law's matrices and parameters (see :func:`discrete_law`)."""
+        return {
+            k: (v.copy() if isinstance(v, np.ndarray) else v)
+            for k, v in self._law.items()
+        }
+
+    def set_law_state(self, diagram_context, w, r, a=None) -> None:
+        """Sets ``w``, ``r`` (and ``a`` for d = 1) in a root context."""
+        ctx = self._integ.GetMyMutableContextFromRoot(diagram_context)
+        ctx.SetDiscreteState(np.asarray(w, dtype=float))
+        hctx = self._hold.GetMyMutableContextFromRoot(diagram_context)
+        hctx.SetDiscreteState(np.asarray(r, dtype=float))
+        if self._pipe is not None:
+            pctx = self._pipe.GetMyMutableContextFromRoot(diagram_context)
+            pctx.SetDiscreteState(np.asarray(r if a is None else a, dtype=float))
+
+    def set_state(self, diagram_context, w_continuous) -> None:
+        """Starts in balance from the continuous compensator's holding state.
+
+        ``w_continuous`` is what
+        :func:`drake_ff.systems.compensator.holding_state` gives (so the
+        closed loop's "held" start works unchanged): the voltage it outputs at
+        rest, ``k0 w_1`` per joint, is put in the pipe (``r``, ``a``) and the
+        integrators are set so that the sampled law outputs the same voltage.
+        """
+        wc = np.asarray(w_continuous, dtype=float)
+        n, p = self._law["n"], self._law["p"]
+        v = np.array([d.k0 * wc[p * j] for j, d in enumerate(self.design)])
+        if n and not len(wc):
+            v = np.zeros(n)
+        self.set_law_state(diagram_context, holding_state(self._law, v), v, v)

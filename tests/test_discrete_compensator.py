@@ -1,0 +1,243 @@
+"""Tests of the sampled compensator (drake_ff.systems.discrete_compensator).
+
+The plant of the pole tests is written out here from the motor file's
+parameters (state [theta, omega, i], joint side) and discretized with
+scipy.linalg.expm, independently of the module's motor model and its
+cont2discrete call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer, TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+from scipy.linalg import expm
+
+from drake_ff.config import Config, replace
+from drake_ff.design import Design, design_all, real_poly, scaled_mismatch
+from drake_ff.errors import DesignError
+from drake_ff.sim.closed_loop import (
+    build_closed_loop,
+    collect,
+    design_for,
+    make_simulator,
+    simulate,
+)
+from drake_ff.systems.discrete_compensator import (
+    DiscreteCompensator,
+    discrete_law,
+    step_law,
+)
+
+N = 6
+#: Wrist outer poles with a well-damped loop (the 0.1.0 default wrist loop
+#: keeps 11.8 degrees of phase margin, so any sampling lag shows up 10x).
+WRIST_POLES = [-3000.0, -100.0, -60.0, -60.0]
+
+
+def _plant_zoh(motor, h):
+    """(Phi, Gam, Cm) of one joint on its rotor: state [theta, omega, i]."""
+    G = motor.gear_ratio
+    J = G**2 * motor.rotor_inertia
+    Bj = G**2 * motor.viscous_friction
+    L = motor.inductance
+    A = np.array(
+        [
+            [0.0, 1.0, 0.0],
+            [0.0, -Bj / J, G * motor.torque_constant / J],
+            [0.0, -motor.back_emf_constant * G / L, -motor.resistance / L],
+        ]
+    )
+    B = np.array([[0.0], [0.0], [1.0 / L]])
+    M = np.zeros((4, 4))
+    M[:3, :3], M[:3, 3:] = A, B
+    E = expm(M * h)
+    Cm = np.vstack([np.eye(3)[:2], A[1]])  # measured [theta, omega, omega']
+    return E[:3, :3], E[:3, 3:], Cm
+
+
+def _sampled_closed_loop(law, motor, h):
+    """The sampled loop of one joint on its rotor, zero desired trajectory."""
+    Phi, Gam, Cm = _plant_zoh(motor, h)
+    p, d = law["p"], law["delay"]
+    Dx = law["D"][:, :3] @ Cm  # u_raw from the plant state
+    Bx = law["Bd"][:, :3] @ Cm
+    C, F = law["C"], law["F"]
+    ns = 3 + p + d
+    A = np.zeros((ns, ns))
+    A[3 : 3 + p, :3] = Bx
+    A[3 : 3 + p, 3 : 3 + p] = law["Ad"]
+    if d:
+        # xp+ = Phi xp + Gam r;  r+ = u_raw
+        A[:3, :3] = Phi
+        A[:3, ns - 1 :] = Gam
+        A[ns - 1, :3] = Dx
+        A[ns - 1, 3 : 3 + p] = C
+        A[ns - 1, ns - 1] = F[0, 0]
+    else:
+        assert F[0, 0] == 0.0
+        A[:3, :3] = Phi + Gam @ Dx
+        A[:3, 3 : 3 + p] = Gam @ C
+    return A
+
+
+@pytest.mark.parametrize("p", [1, 2])
+@pytest.mark.parametrize("delay", [0, 1])
+@pytest.mark.parametrize("h", [1e-3, 2e-3])
+def test_discrete_design_has_the_mapped_poles(motors, p, delay, h):
+    """Characteristic polynomial of the sampled loop = prod(z - exp(s h))."""
+    design = design_all(motors, p=p)
+    for jd in design:
+        law = discrete_law(Design(joints=[jd]), h, delay=delay, method="discrete")
+        A = _sampled_closed_loop(law, jd.motor, h)
+        s = list(jd.outer_poles) + ([min(jd.outer_poles.real)] if delay else [])
+        want = real_poly(np.exp(np.asarray(s) * h))
+        got = np.real(np.poly(A))
+        assert scaled_mismatch(got, want) <= 1e-9, jd.name
+
+
+def test_discrete_design_eigenvalues_distinct_poles(motors):
+    """With distinct poles the eigenvalues themselves match to 1e-9 relative."""
+    h = 1e-3
+    outer = [[-150.0, -200.0, -260.0, -330.0]] * N
+    design = design_all(motors, outer_poles=outer)
+    for delay, extra in ((0, []), (1, [-420.0])):
+        for jd in design:
+            law = discrete_law(
+                Design(joints=[jd]),
+                h,
+                delay=delay,
+                method="discrete",
+                delay_pole=extra[0] if extra else None,
+            )
+            eig = np.sort(np.linalg.eigvals(_sampled_closed_loop(law, jd.motor, h)))
+            want = np.sort(np.exp(np.array(outer[0] + extra) * h))
+            assert np.max(np.abs(eig - want) / np.abs(want)) <= 1e-9
+
+
+def _drive(system, n, h, steps, rng):
+    """Runs a compensator on smooth random inputs; returns (y_k, applied_k)."""
+    times = np.linspace(0.0, (steps + 2) * h, 9)
+    knots = (
+        rng.standard_normal((7 * n, times.size))
+        * np.repeat([1e-3, 1e-2, 1.0, 1e-3, 1e-2, 1.0, 10.0], n)[:, None]
+    )
+    traj = PiecewisePolynomial.CubicShapePreserving(times, knots, True)
+    b = DiagramBuilder()
+    src = b.AddSystem(TrajectorySource(traj))
+    demux = b.AddSystem(Demultiplexer([3 * n, 3 * n, n]))
+    comp = b.AddSystem(system)
+    b.Connect(src.get_output_port(), demux.get_input_port())
+    for k, name in enumerate(("measured_state", "desired_state", "desired_jerk")):
+        b.Connect(demux.get_output_port(k), comp.GetInputPort(name))
+    diagram = b.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    comp_ctx = comp.GetMyContextFromRoot(ctx)
+    sim.Initialize()
+    ys, applied = [], []
+    for k in range(steps):
+        sim.AdvanceTo((k + 0.5) * h)
+        ys.append(traj.value(k * h).ravel())
+        applied.append(comp.GetOutputPort("voltage").Eval(comp_ctx).copy())
+    return np.array(ys), np.array(applied)
+
+
+@pytest.mark.parametrize(
+    "p, delay, method",
+    [(1, 0, "emulated"), (2, 1, "emulated"), (1, 1, "discrete"), (2, 0, "discrete")],
+)
+def test_drake_system_follows_the_difference_equations(motors, p, delay, method):
+    """The C++-block system and step_law agree at every sample (saturating)."""
+    h, steps = 1e-3, 60
+    design = design_all(motors, p=p)
+    n = len(design)
+    comp = DiscreteCompensator(
+        design, h, delay=delay, method=method, voltage_limit=np.full(n, 3.0)
+    )
+    law = comp.discrete_law()
+    ys, applied = _drive(comp, n, h, steps, np.random.default_rng(7))
+    w, r, a = np.zeros(p * n), np.zeros(n), np.zeros(n)
+    clipped = 0
+    for k in range(steps):
+        w, r, a, v = step_law(law, w, r, a, ys[k])
+        scale = max(1.0, float(np.max(np.abs(v))))
+        assert np.max(np.abs(applied[k] - v)) <= 1e-12 * scale, k
+        clipped += int(np.any(np.abs(v) == 3.0))
+    assert clipped > steps // 4  # the limit was active: the windup path ran
+
+
+def test_bad_law_arguments_name_the_field(default_design):
+    with pytest.raises(DesignError, match="period"):
+        discrete_law(default_design, 0.0)
+    with pytest.raises(DesignError, match="delay = 2"):
+        discrete_law(default_design, 1e-3, delay=2)
+    with pytest.raises(DesignError, match="method = 'tustin'"):
+        discrete_law(default_design, 1e-3, method="tustin")
+    with pytest.raises(DesignError, match="anti_windup_time_constant"):
+        discrete_law(default_design, 1e-3, anti_windup_time_constant=0.0)
+
+
+def _well_damped() -> Config:
+    poles = [[-300.0] * 4, [-200.0] * 4, [-200.0] * 4] + [WRIST_POLES] * 3
+    return replace(Config(), **{"design.outer_poles": poles})
+
+
+def test_converges_to_the_continuous_compensator():
+    """h = 1e-4 s, no delay: the arm's trajectory within 1e-6 rad of continuous."""
+    cfg = _well_damped()
+    design = design_for(cfg)
+    cont = simulate(cfg, design=design)
+    disc = simulate(cfg, design=design, controller=DiscreteCompensator(design, 1e-4))
+    assert not disc.partial
+    for j in range(N):
+        q = np.interp(cont.t, disc.t, disc.q[:, j])
+        assert np.max(np.abs(q - cont.q[:, j])) <= 1e-6, j
+
+
+def _run_windup(design, limit, anti_windup):
+    """Max |error| [rad], max |C w| and max |D y + F r| [V] of a saturated run."""
+    cfg = replace(Config(), **{"design.p": design.p})
+    comp = DiscreteCompensator(
+        design, 1e-3, voltage_limit=limit, anti_windup=anti_windup
+    )
+    C = comp.discrete_law()["C"]
+    loop = build_closed_loop(cfg, design=design, controller=comp)
+    sim = make_simulator(loop)
+    raw = comp.GetSubsystemByName("raw_voltage")
+    integ = comp.GetSubsystemByName("integrators")
+    peaks = np.zeros(2)
+
+    def monitor(context):
+        w = integ.GetMyContextFromRoot(context).get_discrete_state_vector()
+        cw = C @ w.CopyToVector()
+        u_raw = raw.get_output_port().Eval(raw.GetMyContextFromRoot(context))
+        peaks[:] = np.maximum(peaks, [np.max(np.abs(cw)), np.max(np.abs(u_raw - cw))])
+
+    sim.set_monitor(monitor)
+    sim.Initialize()
+    sim.AdvanceTo(cfg.simulation.duration)
+    res = collect(loop, sim.get_context())
+    return float(np.max(np.abs(res.tracking_error))), peaks[0], peaks[1]
+
+
+def test_p2_anti_windup_bounds_every_integrator(motors):
+    """36 V limit, p = 2: back-calculation on both states bounds the integrators.
+
+    While clipped, back-calculation steers the computed voltage
+    ``C w + D y`` to the limit V, so the integrators' part ``C w`` cannot
+    exceed ``V + max |D y|`` (the static feedback it cancels). Without it they
+    wind up (by orders of magnitude) and the arm ends far off its trajectory.
+    The 0.1.0 variant (correction in the last state only) gave 0.58 rad.
+    """
+    design = design_all(motors, p=2)
+    limit = np.full(N, 36.0)
+    err_aw, cw_aw, dy_aw = _run_windup(design, limit, True)
+    err_free, cw_free, _ = _run_windup(design, limit, False)
+    assert cw_aw <= 1.05 * (36.0 + dy_aw)
+    assert cw_free >= 1e3 * cw_aw
+    assert err_aw <= 0.1
+    assert err_free >= 10 * err_aw
