@@ -47,7 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--version", action="version", version=f"drake-ff {drake_ff.__version__}"
     )
     verbosity = parser.add_mutually_exclusive_group()
-    verbosity.add_argument("-q", "--quiet", action="store_true", help="only errors")
+    verbosity.add_argument(
+        "-q", "--quiet", action="store_true", help="only errors (no warnings)"
+    )
     verbosity.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     import drake_ff.commands as commands
@@ -57,6 +59,39 @@ def build_parser() -> argparse.ArgumentParser:
         if hasattr(module, "register"):
             module.register(sub)
     return parser
+
+
+class _StderrHandler(logging.StreamHandler):
+    """Writes each record to the current ``sys.stderr`` (also once it is replaced)."""
+
+    def __init__(self):
+        super().__init__(sys.stderr)
+
+    def emit(self, record):
+        # Assigned, not setStream(): that would flush the old stream, which a
+        # test's capture may have closed already.
+        self.stream = sys.stderr
+        super().emit(record)
+
+
+def configure_logging(level: int) -> None:
+    """Shows records of ``level`` and above on stderr, as bare messages.
+
+    ``-q`` is ERROR: only errors, neither drake_ff's warnings nor Drake's own
+    messages (e.g. "Meshcat listening ..."), which arrive through the Python
+    logger "drake" that pydrake sets to INFO. The level is set on the handler
+    and on both loggers on every call, so that several ``main()`` calls in one
+    process (the tests) each get the verbosity they ask for.
+    """
+    root = logging.getLogger()
+    handler = next((h for h in root.handlers if isinstance(h, _StderrHandler)), None)
+    if handler is None:
+        handler = _StderrHandler()
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        root.addHandler(handler)
+    handler.setLevel(level)
+    logging.getLogger("drake_ff").setLevel(level)
+    logging.getLogger("drake").setLevel(max(level, logging.INFO))
 
 
 def main(argv=None) -> int:
@@ -70,13 +105,9 @@ def main(argv=None) -> int:
     except SystemExit as e:  # --help and --version
         return int(e.code or 0)
     level = (
-        logging.WARNING
-        if args.quiet
-        else logging.DEBUG
-        if args.verbose
-        else logging.INFO
+        logging.ERROR if args.quiet else logging.DEBUG if args.verbose else logging.INFO
     )
-    logging.basicConfig(level=level, format="%(message)s", stream=sys.stderr)
+    configure_logging(level)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

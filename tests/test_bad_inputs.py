@@ -544,7 +544,12 @@ def _api_cases():
         "strict-limits": (
             lambda: report([violation], strict=True),
             ConfigError,
-            ["strict", "joint3", "angle 1 rad", "allowed by limits"],
+            [
+                "strict",
+                "joint3",
+                "angle 1 rad",
+                "outside the joint limits [-3.9, 0.785] rad",
+            ],
         ),
     }
 

@@ -63,5 +63,8 @@ def run(args) -> int:
         },
     )
     err = max(summary["max_abs_tracking_error"])
-    print(f"wrote {anim.html_path} (max |theta - theta_d| = {err:.3g} rad)")
+    print(
+        f"wrote {anim.html_path} ({anim.html_bytes / 1e6:.1f} MB; "
+        f"max |theta - theta_d| = {err:.3g} rad)"
+    )
     return 0

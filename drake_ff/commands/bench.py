@@ -14,11 +14,17 @@ and reports speedup_vs_scipy, ratio_to_floor, the real-time factor,
 max_deviation_rad (of all three from a DOP853 1e-10 reference), the pure-Python
 compensator variant's ratio, a derivative-cost profile, and how the wall time
 grows with the simulated duration (2, 4, 8 s) and the integrator accuracy.
+
+Each phase logs one line on stderr as it starts (with the seconds elapsed),
+also into a file or a pipe, so a run of about a minute is never silent; -q
+hides them.
 """
 
 from __future__ import annotations
 
+import logging
 import sys
+import time
 
 from drake_ff.commands._common import add_config_option, add_parser, config_from_args
 
@@ -53,10 +59,11 @@ def run(args) -> int:
     from drake_ff.studies.bench import format_report, run_bench
 
     cfg = config_from_args(args)
+    log = logging.getLogger("drake_ff")
+    start = time.monotonic()
 
     def say(message):
-        if sys.stderr.isatty():
-            print(f"bench: {message}", file=sys.stderr, flush=True)
+        log.info("bench [%5.1f s]: %s", time.monotonic() - start, message)
 
     out = run_bench(cfg, runs=args.runs, scaling=not args.no_scaling, progress=say)
     if args.json:

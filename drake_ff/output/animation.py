@@ -225,7 +225,8 @@ def record_animation(
     set_camera(meshcat)
     html = meshcat.StaticHtml()
     path = io.atomic_write_text(out_dir / HTML_NAME, html)
-    log.info("wrote %s (%.1f MB)", path, len(html) / 1e6)
+    # The caller (drake-ff animate) reports the file once; this is for -v.
+    log.debug("wrote %s (%.1f MB)", path, len(html) / 1e6)
     return Animation(
         html_path=path,
         results=results,

@@ -21,9 +21,13 @@ The envelope is deliberately wide (10x the limits): a run that merely
 exceeds a limit is reported by :mod:`drake_ff.sim.limits`, not stopped; a run
 that leaves the envelope is not a meaningful simulation of the motors any
 more. The stop message names the joint, the time, the quantity and its value,
-and the likely cause (an unstable design, the arm's load on a design too slow
-for it, or a model mismatch); :attr:`DivergenceGuard.stop` keeps the same
-facts as data. ``simulate`` marks the result ``partial``.
+and the likely causes ranked by their evidence: first a desired trajectory
+that needs more than ``EVIDENCE_RATIO`` x a motor's voltage, current or speed
+limit (the pre-run estimate of :mod:`drake_ff.sim.limits`, with the number: an
+amplitude typed in degrees or a resistance in milliohm ends here), then an
+unstable design (its pole), a model mismatch, and last the arm's load on a
+design too slow for it. :attr:`DivergenceGuard.stop` keeps the same facts as
+data. ``simulate`` marks the result ``partial``.
 """
 
 from __future__ import annotations
@@ -40,6 +44,10 @@ from drake_ff import design as design_mod
 ENVELOPE_FACTOR = 10.0
 #: Margin of the angle envelope beyond the model's joint limits [rad].
 ANGLE_MARGIN = 2.0 * math.pi
+#: A pre-run demand this many times a motor limit is named as the first
+#: likely cause of a stop [-]: a loop that tries to follow such a trajectory
+#: leaves the 10x envelope whatever the design.
+EVIDENCE_RATIO = 3.0
 
 
 class DivergenceGuard:
@@ -50,6 +58,9 @@ class DivergenceGuard:
         factor: envelope width as a multiple of the motor limits [-] (> 0).
         wall_time_limit: stop when the run has taken longer than this [s]
             of wall-clock time (None: no limit). Counted from the first call.
+        violations: the pre-run :class:`drake_ff.sim.limits.LimitViolation`
+            list of this run, if the caller has it; None: computed from the
+            loop's configuration and motors at the first stop (never before).
 
     Attributes:
         stop: None while the run is inside the envelope; after a stop a dict
@@ -58,7 +69,14 @@ class DivergenceGuard:
         envelope: the bounds per quantity (arrays per joint).
     """
 
-    def __init__(self, loop, *, factor: float = ENVELOPE_FACTOR, wall_time_limit=None):
+    def __init__(
+        self,
+        loop,
+        *,
+        factor: float = ENVELOPE_FACTOR,
+        wall_time_limit=None,
+        violations=None,
+    ):
         from drake_ff.errors import ConfigError
 
         if not (
@@ -77,6 +95,7 @@ class DivergenceGuard:
         self.wall_time_limit = wall_time_limit
         self.stop = None
         self._start = None
+        self._violations = violations
         m = loop.plant_motors
         lower = np.asarray(loop.plant.GetPositionLowerLimits(), dtype=float)
         upper = np.asarray(loop.plant.GetPositionUpperLimits(), dtype=float)
@@ -169,7 +188,57 @@ class DivergenceGuard:
         }
 
     def likely_cause(self, j: int) -> str:
-        """Why joint ``j`` most likely diverged, from the design and the plant."""
+        """Why joint ``j`` most likely diverged, the best-evidenced cause first.
+
+        A demand beyond ``EVIDENCE_RATIO`` x a limit (on any joint) is named
+        first with its number, and the design's verdict follows as the less
+        likely alternative; otherwise the design's verdict alone.
+        """
+        design_cause = self._design_cause(j)
+        demand = self._demand_evidence()
+        if demand is None:
+            return design_cause
+        return f"{demand}; less likely: {design_cause}"
+
+    def _demand_evidence(self) -> str | None:
+        """The worst pre-run demand beyond EVIDENCE_RATIO x a limit, or None."""
+        if self._violations is None:
+            from drake_ff.errors import DrakeFFError
+            from drake_ff.sim.limits import check_trajectory
+
+            try:
+                self._violations = check_trajectory(
+                    self.loop.config, self.loop.plant_motors
+                )
+            except (DrakeFFError, ValueError, RuntimeError):
+                self._violations = []
+        # Angles are left out: the plant does not enforce joint limits, so a
+        # trajectory beyond them alone does not make the loop diverge.
+        strong = [
+            v
+            for v in self._violations
+            if v.quantity != "angle" and v.ratio > EVIDENCE_RATIO
+        ]
+        if not strong:
+            return None
+        v = max(strong, key=lambda v: v.ratio)
+        bound = v.upper if v.value >= 0 else v.lower
+        others = len(strong) - 1
+        return (
+            f"the desired trajectory demands far more than the motors allow: "
+            f"{v.joint} needs {v.quantity} {abs(v.value):.4g} {v.unit}, "
+            f"{v.ratio:.3g}x its limit {abs(bound):.4g} {v.unit}"
+            + (
+                f" (and {others} more demands beyond {EVIDENCE_RATIO:g}x)"
+                if others
+                else ""
+            )
+            + " (see the warnings before the run; check the units: trajectory "
+            "amplitudes in rad, periods in s, the motor file in SI units)"
+        )
+
+    def _design_cause(self, j: int) -> str:
+        """The design's and the plant's verdict on joint ``j``."""
         loop = self.loop
         d = loop.design[j]
         try:
@@ -197,7 +266,7 @@ class DivergenceGuard:
             return (
                 "the design is stable on the motor alone, but not with the arm's "
                 f"inertia and gravity as the load (slowest outer pole of {d.name} "
-                f"at -{slowest:.4g} 1/s; the default design uses 150-200 1/s); or the "
+                f"at -{slowest:.4g} 1/s; the default design uses 150-300 1/s); or the "
                 "integrator accuracy is too loose"
             )
         return "the integrator accuracy is too loose for this design (try 10x tighter)"

@@ -76,25 +76,113 @@ class LimitViolation:
     def unit(self) -> str:
         return self._UNITS[self.quantity]
 
-    def message(self) -> str:
-        """One line naming the joint, the field, the value and what is allowed."""
+    @property
+    def ratio(self) -> float:
+        """How far the value is beyond its limit: ``|value| / |bound|`` [-]."""
+        bound = self.upper if self.value >= 0 else self.lower
+        return abs(self.value) / abs(bound) if bound else math.inf
+
+    def clause(self) -> str:
+        """What was exceeded, without the joint's name."""
         u = self.unit
         what = {
             "trajectory": "the desired trajectory reaches",
             "estimate": "following the desired trajectory needs (estimate)",
             "run": "the run reached",
         }[self.source]
+        kind = "joint" if self.quantity == "angle" else self.quantity
+        deg = (
+            f" ({math.degrees(self.value):.1f} deg)" if self.quantity == "angle" else ""
+        )
+        times = f", {self.ratio:.3g}x the limit" if self.ratio >= 2 else ""
         extra = ""
         if self.quantity == "angle":
             extra = (
-                f" ({math.degrees(self.value):.1f} deg); a continuous-time plant "
-                "does not enforce joint limits, so the run goes past it"
+                "; a continuous-time plant does not enforce joint limits, so the "
+                "run goes past it"
             )
         return (
-            f"{self.joint}: {what} {self.quantity} {self.value:.4g} {u} at "
-            f"t = {self.time:.3f} s{extra}; allowed by {self.field}: "
-            f"[{self.lower:.4g}, {self.upper:.4g}] {u}"
+            f"{what} {self.quantity} {self.value:.4g} {u} at t = {self.time:.3f} s"
+            f"{deg}, outside the {kind} limits [{self.lower:.4g}, {self.upper:.4g}] "
+            f"{u} ({self.field}{times}){extra}"
         )
+
+    def message(self) -> str:
+        """One line naming the joint, the value, the limits and their source."""
+        return f"{self.joint}: {self.clause()}"
+
+
+def joint_lines(violations) -> list[str]:
+    """One line per joint, its violations joined, in the order found.
+
+    The compact form of each violation gives the value, the time, the limits
+    and (from 2x) how many times the limit it is; :meth:`LimitViolation.message`
+    has the full sentence with the field that sets the limit.
+    """
+    by_joint: dict[str, list[LimitViolation]] = {}
+    for v in violations:
+        by_joint.setdefault(v.joint, []).append(v)
+    lines = []
+    # In the joints' order (joint1 ... joint6), whatever was found first.
+    order = sorted(by_joint, key=lambda name: (len(name), name))
+    for joint, vs in ((name, by_joint[name]) for name in order):
+        parts = []
+        for v in vs:
+            kind = "joint" if v.quantity == "angle" else v.quantity
+            times = f", {v.ratio:.3g}x" if v.ratio >= 2 else ""
+            parts.append(
+                f"{v.quantity} {v.value:.4g} {v.unit}"
+                f"{' (estimate)' if v.source == 'estimate' else ''} at "
+                f"t = {v.time:.3f} s, outside the {kind} limits "
+                f"[{v.lower:.4g}, {v.upper:.4g}] {v.unit}{times}"
+            )
+        who = (
+            "the run went"
+            if all(v.source == "run" for v in vs)
+            else "the desired trajectory goes"
+        )
+        note = ""
+        if any(v.quantity == "angle" for v in vs):
+            note = (
+                " (a continuous-time plant does not enforce joint limits, so the "
+                "run goes on past them)"
+            )
+        lines.append(f"{joint}: {who} beyond its limits: {'; '.join(parts)}{note}")
+    return lines
+
+
+#: A run that reaches less than this fraction of the stroke ``2 a`` of a
+#: joint's trajectory barely moves it [-] (``1 - cos x < 0.02`` for
+#: ``x < 0.2``: the period is more than 15.7x the duration).
+LEAST_STROKE_FRACTION = 0.01
+
+
+def input_warnings(cfg: Config) -> list[str]:
+    """Inputs that are allowed but most likely a slip of units.
+
+    A trajectory period far longer than the run (e.g. ``period: 1000`` typed
+    in milliseconds for ``T = 1 s``) leaves the joint nearly at rest: each
+    period that takes its joints through less than ``LEAST_STROKE_FRACTION``
+    of their stroke ``2 a`` gets one line naming the joints.
+    """
+    tr = cfg.trajectory
+    dur = cfg.simulation.duration
+    slow: dict[float, list[int]] = {}
+    for j, (a, period) in enumerate(zip(tr.amplitude, tr.period, strict=True)):
+        reached = 0.5 * (1.0 - math.cos(math.pi * min(dur, period) / period))
+        if a != 0 and reached < LEAST_STROKE_FRACTION:
+            slow.setdefault(float(period), []).append(j)
+    out = []
+    for period, joints in slow.items():
+        reached = 0.5 * (1.0 - math.cos(math.pi * dur / period))
+        names = ", ".join(f"trajectory.period[{j}]" for j in joints)
+        out.append(
+            f"{names} = {period:g} s is {period / dur:.3g}x the run's duration "
+            f"{dur:g} s: the joint{'s' if len(joints) > 1 else ''} move only "
+            f"{100 * reached:.2g} % of the stroke 2 a; periods are in seconds "
+            f"(the paper uses T = 1 s; {period:g} ms would be {period / 1000:g} s)"
+        )
+    return out
 
 
 def _times(cfg: Config) -> np.ndarray:
@@ -301,7 +389,7 @@ def check_results(results, motors: MotorSet) -> list[LimitViolation]:
 
 
 def report(violations, *, strict: bool = False, logger=None) -> list[str]:
-    """Logs each violation as a warning, or raises with ``strict``.
+    """Logs the violations as warnings (one line per joint), or raises.
 
     Args:
         violations: from :func:`check_trajectory` or :func:`check_results`.
@@ -309,7 +397,7 @@ def report(violations, *, strict: bool = False, logger=None) -> list[str]:
         logger: where the warnings go (default the ``drake_ff`` logger).
 
     Returns:
-        The one-line messages.
+        The one-line messages, one per violation.
 
     Raises:
         ConfigError: with ``strict`` and at least one violation; the message
@@ -320,15 +408,23 @@ def report(violations, *, strict: bool = False, logger=None) -> list[str]:
         more = f" (and {len(messages) - 1} more)" if len(messages) > 1 else ""
         raise ConfigError(f"--strict: {messages[0]}{more}")
     logger = logger or log
-    for m in messages:
-        logger.warning("warning: %s", m)
+    # One line per joint: a trajectory typed in the wrong unit exceeds every
+    # limit of every joint, and 24 lines hide the one that matters.
+    for line in joint_lines(violations):
+        logger.warning("warning: %s", line)
     return messages
 
 
 def check_before_run(
     cfg: Config, motors: MotorSet, *, strict: bool = False, estimate: bool = True
 ) -> list[LimitViolation]:
-    """:func:`check_trajectory` then :func:`report`; returns the violations."""
+    """:func:`check_trajectory` then :func:`report`; returns the violations.
+
+    Also warns of :func:`input_warnings` (never an error: such inputs are
+    allowed, only unlikely).
+    """
+    for line in input_warnings(cfg):
+        log.warning("warning: %s", line)
     found = check_trajectory(cfg, motors, estimate=estimate)
     report(found, strict=strict)
     return found

@@ -1,0 +1,158 @@
+"""What a person at a terminal sees: progress bars, one line per message.
+
+The commands run in a child process whose stderr is either a pseudo-terminal
+(``os.openpty``: what a user's shell gives it) or a pipe (a log file, CI), and
+the bytes that arrive are checked: a tqdm bar redraws with a carriage return
+and a ``NN%|`` gauge, and must appear on the terminal only.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import os
+import select
+import struct
+import subprocess
+import sys
+import termios
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE_SWEEP = ROOT / "examples" / "sweep.yaml"
+#: Seconds a child command may take.
+TIMEOUT_S = 120.0
+#: tqdm's gauge: a percentage followed by the bar's left edge.
+GAUGE = "%|"
+
+
+def run_drake_ff(args, *, tty: bool, cwd: Path) -> tuple[int, str, str]:
+    """Runs ``python -m drake_ff ARGS``; stderr a pseudo-terminal or a pipe.
+
+    Returns ``(status, stdout, stderr)`` as text.
+    """
+    cmd = [sys.executable, "-m", "drake_ff", *args]
+    env = {**os.environ, "COLUMNS": "100"}
+    if not tty:
+        p = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=TIMEOUT_S, cwd=cwd, env=env
+        )
+        return p.returncode, p.stdout, p.stderr
+    master, slave = os.openpty()
+    # A terminal has a size; a fresh pseudo-terminal is 0 x 0, and tqdm draws
+    # a bar no wider than the terminal.
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
+    proc = subprocess.Popen(
+        cmd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=slave,
+        cwd=cwd,
+        env=env,
+    )
+    os.close(slave)
+    chunks = []
+    deadline = time.monotonic() + TIMEOUT_S
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([master], [], [], 0.1)
+            if ready:
+                try:
+                    data = os.read(master, 1 << 16)
+                except OSError:  # EIO: the child closed its end
+                    break
+                if not data:
+                    break
+                chunks.append(data)
+            elif proc.poll() is not None:
+                break
+        stdout = proc.stdout.read().decode()
+        status = proc.wait(timeout=TIMEOUT_S)
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return status, stdout, b"".join(chunks).decode(errors="replace")
+
+
+@pytest.fixture(scope="module")
+def short_config(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cfg") / "short.yaml"
+    path.write_text("simulation:\n  duration: 0.6\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def short_sweep(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cfg") / "sweep.yaml"
+    path.write_text(EXAMPLE_SWEEP.read_text() + "simulation:\n  duration: 0.2\n")
+    return path
+
+
+@pytest.mark.parametrize("tty", [True, False], ids=["terminal", "pipe"])
+def test_simulate_shows_a_bar_on_a_terminal_only(tmp_path, short_config, tty):
+    args = ["simulate", "--config", str(short_config), "--out", str(tmp_path / "o")]
+    status, _, err = run_drake_ff(args, tty=tty, cwd=tmp_path)
+    assert status == 0, err
+    bars = err.count(GAUGE)
+    if tty:
+        assert bars >= 1 and "\r" in err, f"no progress bar on a terminal: {err!r}"
+        assert "/0.600 s" in err, f"the bar counts simulated seconds: {err!r}"
+    else:
+        assert bars == 0 and "\r" not in err, f"a bar in a pipe: {err!r}"
+    assert "paper scenario: max |theta - theta_d|" in err, err
+
+
+@pytest.mark.parametrize("tty", [True, False], ids=["terminal", "pipe"])
+def test_sweep_shows_a_bar_on_a_terminal_only(tmp_path, short_sweep, tty):
+    args = ["sweep", "--samples", "2", "--workers", "1", "--no-plots"]
+    args += ["--config", str(short_sweep), "--out", str(tmp_path / "s")]
+    status, _, err = run_drake_ff(args, tty=tty, cwd=tmp_path)
+    assert status == 0, err
+    if tty:
+        assert "sweep:" in err and GAUGE in err, f"no sweep bar: {err!r}"
+        assert "2/2" in err, f"the bar counts samples: {err!r}"
+    else:
+        assert GAUGE not in err and "\r" not in err, f"a bar in a pipe: {err!r}"
+    assert "2 samples (2 computed now" in err, err
+
+
+def test_animate_says_each_thing_once(tmp_path):
+    cfg = tmp_path / "short.yaml"
+    cfg.write_text("simulation:\n  duration: 0.1\n")
+    status, out, err = run_drake_ff(
+        ["animate", "--config", str(cfg), "--out", str(tmp_path / "a")],
+        tty=True,
+        cwd=tmp_path,
+    )
+    assert status == 0, err
+    text = out + err
+    assert text.count("Meshcat listening") == 1, text
+    assert text.count("animation.html") == 1, text
+    assert "MB; max |theta - theta_d|" in out, out
+
+
+def test_bench_logs_each_phase_into_a_pipe(monkeypatch, capsys):
+    """``drake-ff bench`` into a file: one line per phase, with the time."""
+    import drake_ff.studies.bench as bench
+    from drake_ff.cli import main
+
+    def fake_bench(cfg, *, runs, scaling, progress):
+        for phase in ("building", "warm-up", "timed run 1/1"):
+            progress(phase)
+        return {"fake": True}
+
+    monkeypatch.setattr(bench, "run_bench", fake_bench)
+    monkeypatch.setattr(bench, "format_report", lambda out: "report")
+    assert main(["bench", "--runs", "1"]) == 0
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert len(lines) == 3, f"one line per phase on stderr: {lines}"
+    for line, phase in zip(
+        lines, ("building", "warm-up", "timed run 1/1"), strict=True
+    ):
+        assert line.startswith("bench [") and line.endswith(f" s]: {phase}"), line
+    assert captured.out.strip() == "report"
