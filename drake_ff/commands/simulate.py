@@ -195,16 +195,6 @@ def write_plots(out, results, motors) -> None:
     from drake_ff.output import plots
     from drake_ff.output.files import atomic_savefig
 
-    figures = {
-        "tracking_error.png": (plots.plot_all_joints_errors, {"joints": None}),
-        "voltage.png": (
-            plots.plot_voltages,
-            {"limits": motors.column("voltage_limit")},
-        ),
-        "trajectory.png": (plots.plot_trajectory, {}),
-        "load_torque.png": (plots.plot_load_torques, {}),
-    }
-    for name, (fn, kwargs) in figures.items():
-        fig, _ = plots.figure_grid(results, fn, **kwargs)
+    for name, fig in plots.run_figures(results, motors).items():
         atomic_savefig(fig, out / name, dpi=120)
         plots.close(fig)

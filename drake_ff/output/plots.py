@@ -2,13 +2,69 @@
 
 Every function takes ``ax=None`` (a new figure when None), draws, and returns
 the axes; none calls ``plt.show()``.
+
+Every joint has its own colour, line style and marker (``JOINT_STYLES``), so
+that curves which coincide stay visible: on the paper's trajectory all six
+joints follow the same theta_d, joints 2 and 3 have the same design and hence
+the same no-load error, and so do the three wrist joints. Joint 1 is the only
+solid line and each later joint is drawn thinner, broken and with markers at
+its own offset, so a curve on top never hides the one beneath. The desired
+angle of Fig. 6 is drawn on top of the actual one, in black, dashed.
 """
 
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
+#: Joints the paper's Figs. 2-5 show (indices).
 DEFAULT_JOINTS = (0, 1, 2)
+#: Line style of each joint: colour, dash pattern, marker, width [pt].
+JOINT_STYLES = (
+    {"color": "C0", "ls": "-", "marker": None, "lw": 2.4},
+    {"color": "C1", "ls": "--", "marker": "o", "lw": 2.0},
+    {"color": "C2", "ls": ":", "marker": "^", "lw": 1.8},
+    {"color": "C3", "ls": "-.", "marker": "s", "lw": 1.6},
+    {"color": "C4", "ls": (0, (6, 2, 1, 2, 1, 2)), "marker": "D", "lw": 1.4},
+    {"color": "C5", "ls": (0, (1, 2)), "marker": "v", "lw": 1.4},
+)
+#: Markers per curve (fraction of the axes' diagonal between two markers).
+MARKER_STEP = 0.12
+#: Style of the desired values, drawn on top of the actual ones.
+DESIRED_STYLE = {"color": "k", "ls": (0, (4, 3)), "lw": 1.1, "marker": None}
+
+
+def joint_style(j: int) -> dict:
+    """Keyword arguments of ``Axes.plot`` for joint index ``j``."""
+    s = JOINT_STYLES[j % len(JOINT_STYLES)]
+    kwargs = {"color": s["color"], "ls": s["ls"], "lw": s["lw"]}
+    if s["marker"]:
+        # Each joint's markers start at another point, so coinciding curves
+        # show their markers side by side instead of stacked.
+        kwargs |= {
+            "marker": s["marker"],
+            "markersize": 4.5,
+            "markevery": (0.02 * j, MARKER_STEP),
+        }
+    return kwargs
+
+
+def scenario_phrase(results) -> str:
+    """How the title names the run's load: "with the load torques" or not."""
+    scenario = results.info.get("scenario")
+    if scenario == "paper":
+        return "with the load torques"
+    if scenario == "no-load":
+        return "no load torques (motors alone)"
+    return f"scenario {scenario}" if scenario else ""
+
+
+def joints_phrase(joints) -> str:
+    joints = list(joints)
+    if len(joints) == 6 and joints == list(range(6)):
+        return "all six joints"
+    if joints == list(range(joints[0], joints[-1] + 1)) and len(joints) > 2:
+        return f"joints {joints[0] + 1}-{joints[-1] + 1}"
+    return "joints " + ", ".join(str(j + 1) for j in joints)
 
 
 def _axes(ax):
@@ -17,70 +73,153 @@ def _axes(ax):
     return ax
 
 
+def _title(results, what: str, joints, number: int | None, load=True) -> str:
+    """ "Fig. N: what, which joints, which load" (no "Fig." without a number)."""
+    parts = [what, joints_phrase(joints), scenario_phrase(results) if load else ""]
+    text = ", ".join(p for p in parts if p)
+    return f"Fig. {number}: {text}" if number else text[0].upper() + text[1:]
+
+
 def _lines(ax, t, data, joints, label, scale=1.0):
     for j in joints:
-        ax.plot(t, data[:, j] * scale, label=f"{label} {j + 1}")
+        ax.plot(t, data[:, j] * scale, label=f"{label} {j + 1}", **joint_style(j))
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_xlabel("time t [s]")
     return ax
 
 
-def plot_tracking_errors(results, joints=DEFAULT_JOINTS, ax=None, title=None):
-    """theta - theta_d per joint [rad] (the paper's Figs. 2 and 4)."""
+def plot_tracking_errors(results, joints=None, ax=None, title=None, number=None):
+    """theta - theta_d per joint [rad] (the paper's Figs. 2 and 4).
+
+    Args:
+        results: a :class:`drake_ff.sim.closed_loop.Results`.
+        joints: joint indices (default 1-3, as the paper).
+        ax: where to draw (default a new figure).
+        title: the title (default: what is shown, which joints, which load).
+        number: the paper's figure number for the default title.
+    """
+    joints = DEFAULT_JOINTS if joints is None else list(joints)
     ax = _lines(_axes(ax), results.t, results.tracking_error, joints, "joint")
     ax.set_ylabel("tracking error theta - theta_d [rad]")
-    ax.set_title(title or "Tracking errors")
+    ax.set_title(title or _title(results, "tracking errors", joints, number))
     return ax
 
 
-def plot_load_torques(results, joints=DEFAULT_JOINTS, ax=None):
+def plot_load_torques(results, joints=None, ax=None, number=None):
     """Bare-arm load torque tau_l per joint [N m] (the paper's Fig. 3)."""
+    joints = DEFAULT_JOINTS if joints is None else list(joints)
     ax = _lines(_axes(ax), results.t, results.load_torque, joints, "joint")
     ax.set_ylabel("load torque tau_l [N m]")
-    ax.set_title("Load torques applied on the joints")
+    what = "load torques tau_l of the arm on the joints"
+    ax.set_title(_title(results, what, joints, number, load=False))
     return ax
 
 
-def plot_voltages(results, joints=DEFAULT_JOINTS, ax=None, limits=None):
+def plot_voltages(results, joints=None, ax=None, limits=None, number=None):
     """Armature voltages [V] (the paper's Fig. 5), with the limits if given."""
+    joints = DEFAULT_JOINTS if joints is None else list(joints)
     ax = _lines(_axes(ax), results.t, results.voltage, joints, "motor")
+    what = "armature voltages v"
     if limits is not None:
         vmax = max(limits[j] for j in joints)
         ax.axhline(vmax, color="k", ls=":", lw=1)
         ax.axhline(-vmax, color="k", ls=":", lw=1)
+        what += f" (dotted: the +-{vmax:g} V limit)"
     ax.set_ylabel("armature voltage v [V]")
-    ax.set_title("Motor voltages")
+    ax.set_title(_title(results, what, joints, number))
     return ax
 
 
-def plot_trajectory(results, joints=DEFAULT_JOINTS, ax=None):
-    """Joint angles and their desired values [rad] (the paper's Fig. 6)."""
-    ax = _axes(ax)
-    for j in joints:
-        (line,) = ax.plot(results.t, results.q[:, j], label=f"joint {j + 1}")
-        ax.plot(results.t, results.q_desired[:, j], ls="--", color=line.get_color())
-    ax.plot([], [], "k--", label="desired")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    ax.set_xlabel("time t [s]")
-    ax.set_ylabel("joint angle theta [rad]")
-    ax.set_title("Output trajectory with the load torques")
-    return ax
+def plot_trajectory(results, joints=None, axes=None, number=None):
+    """Joint angles and their desired values [rad] (the paper's Fig. 6).
+
+    Small multiples, one axes per joint: on the paper's trajectory every joint
+    follows the same theta_d, so one axes would stack six identical curves.
+    In each, the actual angle is the joint's solid colour and the desired one
+    black and dashed on top of it (they differ by about 1e-4 rad).
+
+    Args:
+        results: a :class:`drake_ff.sim.closed_loop.Results`.
+        joints: joint indices (default all).
+        axes: one Axes per joint (default a new 2 x 3 figure).
+        number: the paper's figure number for the title.
+
+    Returns:
+        The axes, one per joint.
+    """
+    joints = list(range(results.q.shape[1])) if joints is None else list(joints)
+    if axes is None:
+        cols = min(3, len(joints))
+        rows = -(-len(joints) // cols)
+        fig, grid = plt.subplots(
+            rows, cols, figsize=(3.6 * cols, 2.7 * rows), sharex=True, squeeze=False
+        )
+        axes = list(grid.ravel())
+        for extra in axes[len(joints) :]:
+            extra.set_visible(False)
+    for ax, j in zip(axes, joints, strict=False):
+        style = joint_style(j) | {"ls": "-", "lw": 2.6, "marker": None}
+        ax.plot(results.t, results.q[:, j], label="theta (actual)", **style)
+        ax.plot(
+            results.t,
+            results.q_desired[:, j],
+            label="theta_d (desired)",
+            **DESIRED_STYLE,
+        )
+        ax.set_title(f"joint {j + 1}", fontsize=9)
+        ax.grid(True, alpha=0.3)
+        ax.set_ylabel("theta [rad]", fontsize=8)
+    for ax in axes[-min(3, len(joints)) :]:
+        ax.set_xlabel("time t [s]")
+    axes[0].legend(loc="best", fontsize=7)
+    what = "joint angles theta (solid) and desired theta_d (dashed)"
+    axes[0].figure.suptitle(_title(results, what, joints, number), fontsize=10)
+    return axes
 
 
 def plot_all_joints_errors(results, joints=None, ax=None):
     """Tracking errors of all joints (or ``joints``) on one axis [rad]."""
     joints = range(results.q.shape[1]) if joints is None else joints
-    return plot_tracking_errors(results, joints=joints, ax=ax, title="Tracking errors")
+    return plot_tracking_errors(results, joints=joints, ax=ax)
 
 
-def figure_grid(results, plotter, joints=DEFAULT_JOINTS, **kwargs):
-    """A figure with one plot, returned with its axes (for saving)."""
+def figure_grid(results, plotter, joints=None, **kwargs):
+    """A figure of one plotter, returned with its axes (for saving).
+
+    ``joints=None`` leaves the plotter's own default (joints 1-3 for Figs.
+    2-5, all joints for the trajectory and :func:`plot_all_joints_errors`).
+    """
+    if joints is not None:
+        kwargs["joints"] = joints
+    if plotter is plot_trajectory:
+        axes = plotter(results, **kwargs)
+        fig = axes[0].figure
+        fig.tight_layout()
+        return fig, axes
     fig, ax = plt.subplots(figsize=(7, 4))
-    plotter(results, joints=joints, ax=ax, **kwargs)
+    plotter(results, ax=ax, **kwargs)
     fig.tight_layout()
     return fig, ax
+
+
+def run_figures(results, motors) -> dict:
+    """The figures of ``drake-ff simulate --plots``: {file name: figure}.
+
+    All six joints in each (the paper's Figs. 2-6 are ``drake-ff paper``'s),
+    titles naming the run's scenario. The caller closes them.
+    """
+    everything = list(range(results.q.shape[1]))
+    makers = {
+        "tracking_error.png": (plot_tracking_errors, {}),
+        "voltage.png": (plot_voltages, {"limits": motors.column("voltage_limit")}),
+        "trajectory.png": (plot_trajectory, {}),
+        "load_torque.png": (plot_load_torques, {}),
+    }
+    return {
+        name: figure_grid(results, fn, joints=everything, **kwargs)[0]
+        for name, (fn, kwargs) in makers.items()
+    }
 
 
 def close(fig) -> None:

@@ -33,46 +33,56 @@ def run_scenarios(cfg: Config):
     return design, motors, results
 
 
-def write_figures(out: Path, results: dict, motors) -> dict:
-    """Figs. 2-6 as PNG files; returns {figure: file name}."""
+#: The figures of the paper command: file name, scenario, plotter, its
+#: arguments. Figs. 2-6 carry the paper's numbers and show what the paper's
+#: do (joints 1-3, Fig. 6 all six); the last one is this project's own.
+FIGURES = (
+    (
+        "fig2_tracking_error_no_load.png",
+        "no-load",
+        "plot_tracking_errors",
+        {"number": 2},
+    ),
+    ("fig3_load_torques.png", "paper", "plot_load_torques", {"number": 3}),
+    (
+        "fig4_tracking_error_with_load.png",
+        "paper",
+        "plot_tracking_errors",
+        {"number": 4},
+    ),
+    ("fig5_voltages.png", "paper", "plot_voltages", {"number": 5, "limits": True}),
+    ("fig6_output_trajectory.png", "paper", "plot_trajectory", {"number": 6}),
+    ("all_joints_tracking_error_with_load.png", "paper", "plot_all_joints_errors", {}),
+)
+
+
+def make_figures(results: dict, motors) -> dict:
+    """The paper command's figures as matplotlib figures: {file name: figure}.
+
+    The caller closes them (:func:`drake_ff.output.plots.close`).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     from drake_ff.output import plots
+
+    made = {}
+    for name, scenario, plotter, kwargs in FIGURES:
+        kwargs = dict(kwargs)
+        if kwargs.pop("limits", False):
+            kwargs["limits"] = motors.column("voltage_limit")
+        fig, _ = plots.figure_grid(results[scenario], getattr(plots, plotter), **kwargs)
+        made[name] = fig
+    return made
+
+
+def write_figures(out: Path, results: dict, motors) -> dict:
+    """Figs. 2-6 and the all-joints figure as PNG files; returns {name: name}."""
+    from drake_ff.output import plots
     from drake_ff.output.files import atomic_savefig
 
-    no_load, paper = results["no-load"], results["paper"]
     made = {}
-    specs = [
-        (
-            "fig2_tracking_error_no_load.png",
-            no_load,
-            plots.plot_tracking_errors,
-            {"title": "Fig. 2: tracking errors, joints 1-3, no disturbance"},
-        ),
-        ("fig3_load_torques.png", paper, plots.plot_load_torques, {}),
-        (
-            "fig4_tracking_error_with_load.png",
-            paper,
-            plots.plot_tracking_errors,
-            {"title": "Fig. 4: tracking errors, joints 1-3, with load torques"},
-        ),
-        (
-            "fig5_voltages.png",
-            paper,
-            plots.plot_voltages,
-            {"limits": motors.column("voltage_limit")},
-        ),
-        ("fig6_output_trajectory.png", paper, plots.plot_trajectory, {}),
-        (
-            "all_joints_tracking_error_with_load.png",
-            paper,
-            plots.plot_all_joints_errors,
-            {"joints": None},
-        ),
-    ]
-    for name, res, fn, kwargs in specs:
-        fig, _ = plots.figure_grid(res, fn, **kwargs)
+    for name, fig in make_figures(results, motors).items():
         atomic_savefig(fig, out / name, dpi=120)
         plots.close(fig)
         made[name] = name
