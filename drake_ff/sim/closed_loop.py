@@ -129,7 +129,12 @@ class ClosedLoop:
             current = g / (G * Km)
         self.motors.set_current(context, current)
         R = np.array(self.plant_motors.column("resistance"))
-        if hasattr(self.compensator, "set_state"):
+        if hasattr(self.compensator, "set_held_start"):
+            # A controller with its own held-start arithmetic (the exported C
+            # law's drake_ff_init): it gets the start angles and R i.
+            q_start = q0 if ic == "held" else np.zeros(n)
+            self.compensator.set_held_start(context, q_start, R * current)
+        elif hasattr(self.compensator, "set_state"):
             voltage = R * current
             if ic == "held" and np.any(q0 != 0.0):
                 # At rest, u = -K1 q0 + k0 (w - mu_z1 q0) must equal R i.

@@ -1,0 +1,9 @@
+# The compensator sampled at 1 kHz with saturation at half the motor file's
+# 60 V (30 V binds on joint 2) and back-calculation anti-windup: the sampled
+# law that `drake-ff export` writes as C (until the realistic scenario lands).
+#   drake-ff export --config examples/export.yaml --out results/controller --allow-uncertified
+robustness:
+  sample_rate: 1000.0
+  voltage_saturation: true
+  voltage_limit_scale: 0.5
+  anti_windup_time_constant: 0.005

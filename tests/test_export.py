@@ -1,0 +1,418 @@
+"""drake-ff export: the C law equals the Drake compensator, open loop and in the loop.
+
+Three independent evaluations of one sampled law are compared bit for bit:
+the Drake diagram (CompensatorVariant with a sample period), the law's
+plain-float reference (DiscreteLaw.step_once) and the compiled C code
+(through ctypes and through the shipped check_vectors.c driver). Tests that
+need a C compiler skip, with the reason, where there is none.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_ff.cli import main as cli_main
+from drake_ff.config import load_config
+from drake_ff.design import design_all
+from drake_ff.export import build
+from drake_ff.export.bindings import sampled_variant_law
+from drake_ff.export.emit_c import HEADER, SOURCE, emit
+from drake_ff.export.law import (
+    SCHEMA_VERSION,
+    Affine,
+    Assign,
+    Const,
+    DiscreteLaw,
+    Elementwise,
+    Program,
+    Vector,
+    from_json,
+)
+from drake_ff.export.writer import (
+    MANIFEST,
+    VECTORS,
+    export_folder,
+    load_law,
+    sampled_loop_poles,
+)
+from drake_ff.studies.robustness import CompensatorVariant
+from drake_ff.systems.compensator import holding_state
+
+ROOT = Path(__file__).resolve().parent.parent
+EXPORT_YAML = ROOT / "examples" / "export.yaml"
+
+needs_cc = pytest.mark.skipif(
+    build.find_compiler() is None, reason="no C compiler (set CC or install cc)"
+)
+
+
+def _variant_pair(design, limit):
+    h = 1e-3
+    variant = CompensatorVariant(design, voltage_limit=limit, sample_period=h)
+    law = sampled_variant_law(design, h, voltage_limit=limit)
+    return variant, law
+
+
+def _random_inputs(rng, n, count, scale):
+    return [
+        (rng.normal(size=3 * n) * scale, rng.normal(size=4 * n) * scale)
+        for _ in range(count)
+    ]
+
+
+@pytest.mark.parametrize("p", [1, 2])
+@pytest.mark.parametrize("saturate", [False, True])
+def test_reference_law_equals_drake_variant_bit_for_bit(motors, p, saturate):
+    design = design_all(motors, p=p)
+    n = len(design)
+    limit = np.full(n, 4.0) if saturate else None
+    variant, law = _variant_pair(design, limit)
+    ctx = variant.CreateDefaultContext()
+    rng = np.random.default_rng(10 + p)
+    q0, v_hold = rng.normal(size=n) * 0.1, rng.normal(size=n)
+    gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
+    variant.set_state(ctx, holding_state(design, v_hold + gain * q0))
+    state = law.initial_state(q0, v_hold)
+    clipped = 0
+    for measured, desired in _random_inputs(rng, n, 200, 0.02):
+        variant.GetInputPort("measured_state").FixValue(ctx, measured)
+        variant.GetInputPort("desired_state").FixValue(ctx, desired[: 3 * n])
+        variant.GetInputPort("desired_jerk").FixValue(ctx, desired[3 * n :])
+        ctx.SetDiscreteState(variant.EvalUniquePeriodicDiscreteUpdate(ctx))
+        u_drake = variant.GetOutputPort("voltage").Eval(ctx)
+        u_law = law.step_once(state, measured, desired)
+        np.testing.assert_array_equal(
+            u_law, u_drake, err_msg="reference law differs from the Drake variant"
+        )
+        clipped += int(np.count_nonzero(np.abs(u_drake) == 4.0))
+    if saturate:
+        assert 50 < clipped < 200 * n, f"saturation path not exercised ({clipped})"
+
+
+def _estimator_law(n=2, h=1e-3):
+    """A generic law using every operation: observer, friction, delay, clip."""
+    rng = np.random.default_rng(3)
+    ne = 2 * n
+    consts = [
+        Const("ae", rng.normal(size=(ne, ne)) * 0.3, "observer A", "test"),
+        Const("be", rng.normal(size=(ne, n + n)), "observer B on [y; u]", "test"),
+        Const("ce", rng.normal(size=(3 * n, ne)), "estimate C", "test"),
+        Const("ff", np.abs(rng.normal(size=n)) + 0.1, "friction level", "test"),
+        Const("vs", np.full(n, 0.05), "smoothing velocity", "test"),
+        Const("k", rng.normal(size=(n, 3 * n + 4 * n)), "gains", "test"),
+        Const("lim", np.full(n, 1.5), "limit", "test"),
+        Const("one", np.ones(n), "ones", "test"),
+    ]
+    states = [
+        Vector("xe", ne, "observer state"),
+        Vector("pipe", n, "delay register"),
+    ]
+    step = Program(
+        inputs=[Vector("measured", n, "angle"), Vector("desired", 4 * n, "desired")],
+        temporaries=[
+            Vector("est", 3 * n, "estimate"),
+            Vector("xen", ne, "next observer state"),
+            Vector("fr", n, "friction feedforward"),
+            Vector("raw", n, "raw"),
+            Vector("tot", n, "raw + friction"),
+            Vector("sat", n, "clipped"),
+        ],
+        outputs=[Vector("voltage", n, "applied")],
+        ops=[
+            Affine("est", [("ce", ["xe"])]),
+            Elementwise("fr", "tanh", "measured", "vs"),
+            Elementwise("fr", "mul", "ff", "fr"),
+            Affine("raw", [("k", ["est", "desired"])]),
+            Elementwise("tot", "add", "raw", "fr"),
+            Elementwise("sat", "clip", "tot", "lim"),
+            Affine("xen", [("ae", ["xe"]), ("be", ["measured", "sat"])]),
+            Elementwise("voltage", "copy", "pipe"),
+            Assign("xe", "xen"),
+            Assign("pipe", "sat"),
+        ],
+    )
+    init = Program(
+        inputs=[Vector("q0", n, "q0"), Vector("v_hold", n, "v")],
+        temporaries=[],
+        outputs=[],
+        ops=[Elementwise("pipe", "mul", "v_hold", "one")],
+    )
+    return DiscreteLaw(n, h, states, consts, init, step, description="generic")
+
+
+def _numpy_estimator_law(law, q0, v_hold, inputs):
+    """The same equations as matrices in numpy (an independent evaluation)."""
+    c = {k.name: k.array() for k in law.consts}
+    n = law.n
+    xe, pipe, out = np.zeros(2 * n), np.array(v_hold, dtype=float), []
+    for y, desired in inputs:
+        est = c["ce"] @ xe
+        fr = c["ff"] * np.tanh(y / c["vs"])
+        sat = np.clip(c["k"] @ np.concatenate([est, desired]) + fr, -1.5, 1.5)
+        out.append(pipe.copy())
+        xe = c["ae"] @ xe + c["be"] @ np.concatenate([y, sat])
+        pipe = sat
+    return np.array(out)
+
+
+def test_generic_law_matches_independent_numpy_evaluation():
+    law = _estimator_law()
+    rng = np.random.default_rng(4)
+    inputs = [(rng.normal(size=2) * 0.1, rng.normal(size=8)) for _ in range(100)]
+    state = law.initial_state(np.zeros(2), [0.3, -0.2])
+    ours = np.array([law.step_once(state, y, d) for y, d in inputs])
+    ref = _numpy_estimator_law(law, None, [0.3, -0.2], inputs)
+    np.testing.assert_allclose(ours, ref, rtol=1e-12, atol=1e-14)
+    assert np.count_nonzero(np.abs(ours) == 1.5) > 10, "clip never active"
+    # The delay register: the first output is v_hold, then sample k's at k + 1.
+    np.testing.assert_array_equal(ours[0], [0.3, -0.2])
+
+
+@needs_cc
+@pytest.mark.parametrize("which", ["variant_p1", "variant_p2", "generic"])
+def test_c_code_equals_reference_bit_for_bit(tmp_path, motors, which):
+    if which == "generic":
+        law = _estimator_law()
+        inputs = _random_inputs(np.random.default_rng(5), law.n, 300, 0.1)
+        inputs = [(m[: law.n], d) for m, d in inputs]
+    else:
+        design = design_all(motors, p=int(which[-1]))
+        _, law = _variant_pair(design, np.full(len(design), 4.0))
+        inputs = _random_inputs(np.random.default_rng(6), law.n, 300, 0.02)
+    for name, text in emit(law, "test").items():
+        (tmp_path / name).write_text(text)
+    c = build.build_library(tmp_path, law)
+    q0, v_hold = np.linspace(-0.1, 0.1, law.n), np.linspace(1.0, -1.0, law.n)
+    ref_state = law.initial_state(q0, v_hold)
+    flat = c.init(q0, v_hold)
+    np.testing.assert_array_equal(
+        flat, np.concatenate([ref_state[v.name] for v in law.states]), "init differs"
+    )
+    for k, (measured, desired) in enumerate(inputs):
+        u_ref = law.step_once(ref_state, measured, desired)
+        flat, u_c = c.step(flat, measured, desired)
+        np.testing.assert_array_equal(u_c, u_ref, err_msg=f"sample {k}")
+
+
+@needs_cc
+def test_flop_count_matches_the_generated_code(tmp_path, motors):
+    design = design_all(motors, p=2)
+    _, law = _variant_pair(design, np.full(len(design), 4.0))
+    text = emit(law, "test")[SOURCE]
+    body = text.split("void drake_ff_step", 1)[1]
+    f = law.flops()
+    # Counted from the C text, independently of the matrices.
+    assert body.count(" * ") == f["multiplications"], "multiplications"
+    assert body.count(" + ") + body.count(" - ") == f["additions"], "additions"
+    assert body.count(" < -") + body.count(" > ") == f["comparisons"], "comparisons"
+    assert f"#define DRAKE_FF_FLOPS_PER_STEP {f['total']}" in emit(law, "t")[HEADER]
+    # Bounded: per joint at most the dense blocks of one joint's rows.
+    n, p = len(design), design.p
+    dense = n * (p * p + p * 8 + p + (1 + 7)) * 2 + 4 * n
+    assert f["total"] <= dense, f"{f['total']} flops above the per-joint bound {dense}"
+
+
+def test_law_json_round_trip_is_exact(motors):
+    design = design_all(motors)
+    _, law = _variant_pair(design, np.full(len(design), 4.0))
+    data = json.loads(json.dumps(law.to_json()))
+    assert data["schema_version"] == SCHEMA_VERSION
+    back = from_json(data)
+    rng = np.random.default_rng(7)
+    s1, s2 = (
+        law.initial_state(np.zeros(6), np.ones(6)),
+        back.initial_state(np.zeros(6), np.ones(6)),
+    )
+    for measured, desired in _random_inputs(rng, 6, 50, 0.02):
+        np.testing.assert_array_equal(
+            law.step_once(s1, measured, desired), back.step_once(s2, measured, desired)
+        )
+
+
+def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
+    """As h -> 0 the sampled loop's poles tend to z = exp(s h) of the design.
+
+    The default design's poles are repeated (four at one value per joint),
+    which the O(h) emulation error splits by O(h^(1/4)); their sum (the log
+    of the determinant) is insensitive to the splitting and converges at
+    first order in h.
+    """
+    design = design_all(motors)
+    want = np.concatenate([d.outer_poles for d in design]).sum()
+    errors = []
+    for h in (1e-4, 1e-5):
+        z = sampled_loop_poles(sampled_variant_law(design, h), design)
+        z = z[np.abs(z) > 1e-6]  # the held-voltage register adds zeros
+        assert z.size == 4 * len(design), f"{z.size} non-zero poles at h = {h}"
+        assert np.max(np.abs(z)) < 1.0, f"unstable at h = {h}"
+        s = np.log(z.astype(complex)).sum() / h
+        errors.append(abs(s - want) / abs(want))
+    assert errors[1] < 1e-2, f"sum of poles off by {errors[1]:.3g} at h = 1e-5"
+    assert 5 < errors[0] / errors[1] < 20, f"not first order in h: {errors}"
+
+
+# --- The exported folder --------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "controller"
+    cfg = load_config(EXPORT_YAML)
+    summary = export_folder(cfg, out, allow_uncertified=True, check=False)
+    return out, summary
+
+
+def test_exported_folder_files_and_header(exported):
+    out, summary = exported
+    names = {p.name for p in out.iterdir()}
+    assert {HEADER, SOURCE, "controller.json", VECTORS, "README.md"} <= names
+    h = (out / HEADER).read_text()
+    c = (out / SOURCE).read_text()
+    for word in ("JOINT ORDER", "SIGN CONVENTION", "EXACTNESS", "COST"):
+        assert word in h, f"header lacks {word}"
+    assert "EXPORTED WITH --allow-uncertified" in h, "override not in the header"
+    includes = set(re.findall(r"#include [<\"](.+?)[>\"]", h + c))
+    assert includes <= {"math.h", HEADER}, f"includes beyond <math.h>: {includes}"
+    assert not re.search(r"\b(malloc|calloc|realloc|free)\b", c), "allocation"
+    # Every file-scope object is const: the only non-function definitions.
+    for m in re.finditer(r"^(?!void|\s|/|#|\{|\}|$)(.+)$", c, flags=re.M):
+        assert m.group(1).startswith("const double "), f"non-const global: {m.group(1)}"
+    data = json.loads((out / "controller.json").read_text())
+    assert data["schema_version"] == SCHEMA_VERSION
+    assert data["sample_period_s"] == 1e-3
+    assert data["flops_per_step"]["total"] == summary["flops_per_step"]["total"]
+
+
+@needs_cc
+def test_exported_c_compiles_without_warnings(exported, tmp_path):
+    out, _ = exported
+    cc = build.find_compiler()
+    for src in (SOURCE, build.DRIVER):
+        proc = subprocess.run(
+            [
+                cc,
+                *build.STRICT_FLAGS,
+                "-c",
+                str(out / src),
+                "-o",
+                str(tmp_path / "x.o"),
+            ],
+            capture_output=True,
+            text=True,
+        )
+        assert proc.returncode == 0 and proc.stderr == "", f"{src}: {proc.stderr}"
+    nm = shutil.which("nm")
+    if nm:
+        build.compile_c([out / SOURCE], tmp_path / "lib.so", shared=True)
+        syms = subprocess.run(
+            [nm, str(tmp_path / "lib.so")], capture_output=True, text=True
+        ).stdout
+        data = [
+            line.split()[-1]
+            for line in syms.splitlines()
+            if re.match(r"^\S+ [BDbdCcGgSs] ", line) and "DRAKE_FF" in line
+        ]
+        assert not data, f"writable data symbols: {data}"
+
+
+@needs_cc
+def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
+    out, summary = exported
+    exe = build.build_driver(out, tmp_path)
+    with open(out / VECTORS, "rb") as f:
+        proc = subprocess.run([str(exe)], stdin=f, capture_output=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr.decode()
+    computed = np.loadtxt(proc.stdout.decode().splitlines(), delimiter=",")
+    table = np.loadtxt(out / VECTORS, delimiter=",", skiprows=1)
+    expected = table[:, -6:]
+    assert computed.shape == expected.shape == (summary["rows"], 6)
+    rel = np.abs(computed - expected) / np.maximum(np.abs(expected), 1e-300)
+    assert rel.max() <= 1e-12, f"max relative difference {rel.max():.3g}"
+    assert np.count_nonzero(computed != expected) == 0, "voltages not bit-equal"
+    limit = load_law(out).const("voltage_limit").array()
+    clipped = np.count_nonzero(np.abs(expected) == limit)
+    assert clipped > 100, f"scenario never saturates ({clipped})"
+
+
+@needs_cc
+def test_software_in_the_loop_example_agrees_with_drake(tmp_path):
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "sil.py"),
+            "--out",
+            str(tmp_path / "c"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
+    diff = float(
+        re.search(r"max \|q_C - q_Drake\| over the run = (\S+)", proc.stdout)[1]
+    )
+    assert diff <= 1e-9, f"SIL trajectory differs by {diff} rad"
+    clipped = int(re.search(r"\((\d+) with a clipped voltage\)", proc.stdout)[1])
+    assert clipped > 0, "the SIL run never saturates"
+
+
+# --- Bad input ------------------------------------------------------------------
+
+
+def _cli(argv, capsys):
+    code = cli_main(argv)
+    err = capsys.readouterr().err.strip()
+    return code, err
+
+
+def test_export_refuses_continuous_time(tmp_path, capsys):
+    code, err = _cli(["export", "--out", str(tmp_path / "c")], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "robustness.sample_rate = 0.0" in err and "allowed" in err
+
+
+def test_export_refuses_uncertified_without_flag(tmp_path, capsys):
+    code, err = _cli(
+        ["export", "--config", str(EXPORT_YAML), "--out", str(tmp_path / "c")], capsys
+    )
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "certificate" in err and "--allow-uncertified" in err
+    assert not (tmp_path / "c").exists(), "a refused export wrote files"
+
+
+def test_export_refuses_unstable_design(tmp_path, capsys):
+    cfg = tmp_path / "slow.yaml"
+    # 50 Hz is far below the default design's bandwidth: the sampled loop is unstable.
+    cfg.write_text("robustness:\n  sample_rate: 50.0\n")
+    code, err = _cli(
+        ["export", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys
+    )
+    assert code == 2 and len(err.splitlines()) == 1, err
+    m = re.search(r"largest \|z\| = (\S+) >= 1", err)
+    assert m and float(m[1]) > 1.0, err
+
+
+def test_export_refuses_foreign_folder_and_reexports_its_own(
+    tmp_path, capsys, exported
+):
+    out, _ = exported
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("keep me")
+    argv = ["export", "--config", str(EXPORT_YAML), "--allow-uncertified", "--no-check"]
+    code, err = _cli([*argv, "--out", str(foreign)], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "notes.txt" in err and (foreign / "notes.txt").read_text() == "keep me"
+    # A folder a previous export wrote is accepted (its manifest lists the files).
+    assert (out / MANIFEST).is_file()
+    again = tmp_path / "again"
+    assert _cli([*argv, "--out", str(again)], capsys)[0] == 0
+    assert _cli([*argv, "--out", str(again)], capsys)[0] == 0, "re-export refused"
