@@ -25,6 +25,9 @@
 #       this size (a 200e-6 kg m^2 rotor for joints 1-3, 33e-6 for the wrist),
 #       chosen for this project. Replace them with measured values when you
 #       have them: everything downstream reads this file.
+# ENC:  assumed: 1000 lines with x4 quadrature decoding on every motor shaft; the
+#       PUMA560's incremental encoders had 250-1000 lines (arm-dependent), so 4000
+#       is the best case. Joint resolution 2 pi / (4000 |G|) = 2.1e-5 to 2.9e-5 rad.
 # W:    the wrist motors' R and Km are chosen so that the paper's own gains
 #       (Tables 1-2, models/paper_gains.yaml) give stable loops: Table 1 needs
 #       R/Km above about 56-67 ohm A/(N m) on joints 4-6 for the inner loop to
@@ -32,6 +35,7 @@
 #
 # Change log:
 # 2026-12-13  first version (drake_ff 0.1.0).
+# 2026-12-16  encoder_counts (assumed, ENC).
 joints:
   - name: joint1
     rotor_inertia: 200.0e-6            # Jm [kg m^2], [C94]
@@ -47,6 +51,7 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 4.0                 # |i| max [A], assumed = 0.9 N m / Km [RVC]
     speed_limit: 300.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC
   - name: joint2
     rotor_inertia: 200.0e-6            # Jm [kg m^2], [C94]
     viscous_friction: 0.817e-3         # Bm [N m s/rad], motor side, [C94]
@@ -61,6 +66,7 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 4.0                 # |i| max [A], 0.9 N m / Km [RVC]
     speed_limit: 300.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC
   - name: joint3
     rotor_inertia: 200.0e-6            # Jm [kg m^2], [C94]
     viscous_friction: 1.38e-3          # Bm [N m s/rad], motor side, [C94]
@@ -75,6 +81,7 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 4.0                 # |i| max [A], assumed = 0.9 N m / Km [RVC]
     speed_limit: 300.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC
   - name: joint4
     rotor_inertia: 33.0e-6             # Jm [kg m^2], [C94]
     viscous_friction: 71.2e-6          # Bm [N m s/rad], motor side, [C94]
@@ -89,6 +96,7 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed
     speed_limit: 400.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC
   - name: joint5
     rotor_inertia: 33.0e-6             # Jm [kg m^2], [C94]
     viscous_friction: 82.6e-6          # Bm [N m s/rad], motor side, [C94]
@@ -103,6 +111,7 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed
     speed_limit: 400.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC
   - name: joint6
     rotor_inertia: 33.0e-6             # Jm [kg m^2], [C94]
     viscous_friction: 36.7e-6          # Bm [N m s/rad], motor side, [C94]
@@ -117,3 +126,4 @@ joints:
     voltage_limit: 60.0                # |v| max [V], assumed amplifier supply
     current_limit: 2.0                 # |i| max [A], assumed
     speed_limit: 400.0                 # |motor speed| max [rad/s], assumed
+    encoder_counts: 4000               # counts per motor revolution [-], assumed, ENC

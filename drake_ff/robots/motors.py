@@ -60,6 +60,15 @@ class MotorParameters:
     current_limit: float
     # Largest motor speed magnitude, motor side [rad/s].
     speed_limit: float
+    # Incremental encoder on the motor shaft: counts per motor revolution
+    # (lines x 4 with quadrature) [-] (> 0). The joint angle is measured in
+    # steps of 2 pi / (encoder_counts |G|).
+    encoder_counts: float = 4000.0
+
+    @property
+    def encoder_resolution(self) -> float:
+        """Joint-angle step of the encoder, 2 pi / (counts |G|) [rad]."""
+        return 2.0 * math.pi / (self.encoder_counts * self.gear_ratio)
 
     def validate(self, where: str = "") -> None:
         """Raises ConfigError naming the joint, field, value and what is allowed."""
@@ -74,6 +83,7 @@ class MotorParameters:
             "voltage_limit",
             "current_limit",
             "speed_limit",
+            "encoder_counts",
         )
         for f in dataclasses.fields(self):
             value = getattr(self, f.name)

@@ -25,7 +25,7 @@ State (what a C implementation keeps between samples):
 Difference equations (the update at ``t_k``, every right-hand side evaluated
 with the values *before* the update, in this order)::
 
-    u_raw_k = C w_k + D y_k + F r_k                       (n)
+    u_raw_k = C w_k + D y_k + F r_k + f(y_k)              (n)
     u_k     = clip(u_raw_k, -V, +V)                       (per joint, V = limit)
     w_{k+1} = Ad w_k + Bd y_k + Ed (u_k - u_raw_k)        (back-calculation)
     a_{k+1} = r_k                                         (d = 1 only)
@@ -41,6 +41,16 @@ The matrices, for both designs, are returned by :func:`discrete_law` (and the
 system's :meth:`DiscreteCompensator.discrete_law`) as plain numpy arrays;
 :func:`step_law` is the same equations written out in numpy, the reference an
 exported C version must match.
+
+``f`` is the optional Coulomb-friction feedforward (zero without it), per
+joint ``f_j = g_j (T_up_j max(s_j, 0) + T_down_j min(s_j, 0))``, ``s_j =
+tanh(v_j / v_s)`` with ``v_j`` the previewed desired velocity
+``theta_d' + tau theta_d'' + tau^2/2 theta_d'''`` (tau below), ``T_up,
+T_down >= 0`` the joint-side Coulomb torques [N m] the design's motor file
+gives (for positive and negative joint speed), ``g = R / (|G| Km)`` [V/(N m)]
+the voltage that drives the current carrying that torque at standstill, and
+``v_s`` [rad/s] the smoothing velocity (law keys ``friction_up``,
+``friction_down``, ``friction_gain``, ``friction_velocity``).
 
 Feedforward preview
 -------------------
@@ -233,6 +243,7 @@ def discrete_law(
     anti_windup: bool = True,
     delay_pole=None,
     preview: bool = True,
+    friction=None,
 ) -> dict:
     """The matrices of the sampled law (module docstring), plain numpy.
 
@@ -251,6 +262,9 @@ def discrete_law(
         preview: sample the feedforward at the middle of the interval it is
             applied on, ``t_k + (d + 1/2) h`` (module docstring); False
             samples it at ``t_k``.
+        friction: None, or ``(T_up, T_down, v_s)``: per joint Coulomb torques
+            at the joint [N m] (>= 0) and the smoothing velocity [rad/s] of the
+            friction feedforward ``f`` (module docstring).
 
     Returns:
         ``{"period", "delay", "method", "n", "p", "Ad" (pn x pn), "Bd"
@@ -337,12 +351,86 @@ def discrete_law(
         "Ed": Ed,
         "limit": limit,
         "preview_s": tau,
+        **_friction_entries(design, friction),
         "anti_windup_time_constant": float(anti_windup_time_constant),
         "input_layout": "theta, theta', theta'', theta_d, theta_d', theta_d'', "
         "theta_d''' (n each)",
         "state_layout": "w (p n, joint-major), r (n, last computed voltage), "
         "a (n, applied voltage; d = 1 only)",
     }
+
+
+def _friction_entries(design: Design, friction) -> dict:
+    n = len(design)
+    if friction is None:
+        z = np.zeros(n)
+        return {
+            "friction_up": z,
+            "friction_down": z.copy(),
+            "friction_gain": z.copy(),
+            "friction_velocity": 1.0,
+        }
+    up, down, vs = friction
+    up = np.broadcast_to(np.asarray(up, dtype=float), (n,)).copy()
+    down = np.broadcast_to(np.asarray(down, dtype=float), (n,)).copy()
+    if not (np.all(up >= 0) and np.all(down >= 0) and vs > 0):
+        raise DesignError(
+            f"friction feedforward up = {up.tolist()}, down = {down.tolist()}, "
+            f"velocity = {vs!r}; allowed: torques >= 0 [N m], velocity > 0 [rad/s]"
+        )
+    gain = np.array(
+        [
+            d.motor.resistance / (d.motor.gear_ratio * d.motor.torque_constant)
+            for d in design
+        ]
+    )
+    return {
+        "friction_up": up,
+        "friction_down": down,
+        "friction_gain": gain,
+        "friction_velocity": float(vs),
+    }
+
+
+def friction_voltage(law: dict, y) -> np.ndarray:
+    """The friction feedforward f(y_k) [V] of the module docstring (numpy)."""
+    n = law["n"]
+    y = np.asarray(y, dtype=float)
+    tau = law["preview_s"]
+    v = y[4 * n : 5 * n] + tau * y[5 * n : 6 * n] + 0.5 * tau**2 * y[6 * n : 7 * n]
+    s = np.tanh(v / law["friction_velocity"])
+    return law["friction_gain"] * (
+        law["friction_up"] * np.maximum(s, 0.0)
+        + law["friction_down"] * np.minimum(s, 0.0)
+    )
+
+
+def _friction_system(law: dict):
+    """SymbolicVectorSystem y_k (7n) -> f(y_k) (n), the same expression."""
+    from pydrake.symbolic import Variable, tanh
+    from pydrake.symbolic import max as sym_max
+    from pydrake.symbolic import min as sym_min
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    n, tau = law["n"], law["preview_s"]
+    y = [Variable(f"y{i}") for i in range(7 * n)]
+    out = []
+    for j in range(n):
+        v = y[4 * n + j] + tau * y[5 * n + j] + 0.5 * tau**2 * y[6 * n + j]
+        s = tanh(v / law["friction_velocity"])
+        g = float(law["friction_gain"][j])
+        out.append(
+            g * float(law["friction_up"][j]) * sym_max(s, 0.0)
+            + g * float(law["friction_down"][j]) * sym_min(s, 0.0)
+        )
+    # Drake 1.51's stateless SymbolicVectorSystem fails in
+    # DoCalcTimeDerivatives, so it carries one constant dummy state.
+    dummy = Variable("unused")
+    system = SymbolicVectorSystem(
+        state=[dummy], dynamics=[0.0 * dummy], input=y, output=out
+    )
+    system.set_name("friction_feedforward")
+    return system
 
 
 def preview_matrix(n: int, tau: float) -> np.ndarray:
@@ -373,6 +461,8 @@ def step_law(law: dict, w, r, a, y):
         on ``[t_k, t_{k+1})``.
     """
     u_raw = law["C"] @ w + law["D"] @ y + law["F"] @ r
+    if np.any(law["friction_gain"]):
+        u_raw = u_raw + friction_voltage(law, y)
     u = np.clip(u_raw, -law["limit"], law["limit"])
     w_next = law["Ad"] @ w + law["Bd"] @ y + law["Ed"] @ (u - u_raw)
     if law["delay"]:
@@ -434,6 +524,7 @@ class DiscreteCompensator(Diagram):
         anti_windup: False: no back-calculation (for comparison).
         delay_pole: s-plane pole of the discrete design's delay state [1/s].
         preview: advance the feedforward to the middle of its hold interval.
+        friction: ``(T_up, T_down, v_s)`` for the Coulomb feedforward, or None.
     """
 
     def __init__(
@@ -449,6 +540,7 @@ class DiscreteCompensator(Diagram):
         anti_windup: bool = True,
         delay_pole=None,
         preview: bool = True,
+        friction=None,
     ):
         super().__init__()
         law = discrete_law(
@@ -462,6 +554,7 @@ class DiscreteCompensator(Diagram):
             anti_windup=anti_windup,
             delay_pole=delay_pole,
             preview=preview,
+            friction=friction,
         )
         self._law = law
         self.design, self.sample_period, self.delay = design, float(period), delay
@@ -486,13 +579,19 @@ class DiscreteCompensator(Diagram):
         )
         b.Connect(int_in.get_output_port(), integ.get_input_port())
         hold = b.AddNamedSystem("computed_voltage", ZeroOrderHold(period, n))
-        raw_in = b.AddNamedSystem("law_inputs", Multiplexer([p * n, 7 * n, n]))
+        with_friction = bool(np.any(law["friction_gain"]))
+        sizes = [p * n, 7 * n, n] + ([n] if with_friction else [])
+        raw_in = b.AddNamedSystem("law_inputs", Multiplexer(sizes))
         b.Connect(integ.get_output_port(), raw_in.get_input_port(0))
         b.Connect(y, raw_in.get_input_port(1))
         b.Connect(hold.get_output_port(), raw_in.get_input_port(2))
-        raw = b.AddNamedSystem(
-            "raw_voltage", MatrixGain(np.hstack([law["C"], law["D"], law["F"]]))
-        )
+        gains = [law["C"], law["D"], law["F"]]
+        if with_friction:
+            fric = b.AddSystem(_friction_system(law))
+            b.Connect(y, fric.get_input_port())
+            b.Connect(fric.get_output_port(), raw_in.get_input_port(3))
+            gains.append(np.eye(n))
+        raw = b.AddNamedSystem("raw_voltage", MatrixGain(np.hstack(gains)))
         b.Connect(raw_in.get_output_port(), raw.get_input_port())
         u = raw.get_output_port()
         if np.all(np.isfinite(law["limit"])):

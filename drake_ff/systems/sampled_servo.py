@@ -1,0 +1,87 @@
+"""The servo card: encoder sensing feeding the sampled compensator.
+
+One Diagram with the compensator's ports, so it drops into
+:func:`drake_ff.sim.closed_loop.build_closed_loop` as a ``controller``: the
+``measured_state`` input takes the plant's true ``[q; q'; q'']``, which the
+optional :class:`~drake_ff.systems.encoder.EncoderSensing` turns into what the
+card measures (quantized angle, estimated velocity and acceleration), and the
+:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator` samples at
+the same instants (both read the signals of ``t_k``, the observer's output
+already includes the sample of ``t_k``).
+"""
+
+from __future__ import annotations
+
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import PassThrough
+
+from drake_ff.systems.discrete_compensator import DiscreteCompensator
+
+
+class SampledServo(Diagram):
+    """Sensing (optional) and the sampled compensator, same ports as the paper's.
+
+    .. pydrake_system::
+
+        name: SampledServo
+        input_ports:
+        - measured_state
+        - desired_state
+        - desired_jerk
+        output_ports:
+        - voltage
+        - sensed_state
+
+    ``sensed_state`` is what the compensator reads, ``[q; q'; q'']`` as
+    measured (3n), meaningful at the sample instants.
+
+    Args:
+        compensator: a DiscreteCompensator.
+        sensing: an EncoderSensing at the same period, or None (the
+            compensator then samples the true state).
+    """
+
+    def __init__(self, compensator: DiscreteCompensator, sensing=None):
+        super().__init__()
+        b = DiagramBuilder()
+        b.AddSystem(compensator)
+        if sensing is not None:
+            if abs(sensing.period - compensator.sample_period) > 1e-15:
+                raise ValueError(
+                    f"sensing period {sensing.period} differs from the "
+                    f"compensator's {compensator.sample_period}"
+                )
+            b.AddSystem(sensing)
+            b.ExportInput(sensing.GetInputPort("true_state"), "measured_state")
+            b.Connect(
+                sensing.GetOutputPort("measured_state"),
+                compensator.GetInputPort("measured_state"),
+            )
+            sensed = sensing.GetOutputPort("measured_state")
+        else:
+            n = len(compensator.design)
+            split = b.AddNamedSystem("true_state", PassThrough(3 * n))
+            b.ExportInput(split.get_input_port(), "measured_state")
+            b.Connect(
+                split.get_output_port(), compensator.GetInputPort("measured_state")
+            )
+            sensed = split.get_output_port()
+        b.ExportInput(compensator.GetInputPort("desired_state"), "desired_state")
+        b.ExportInput(compensator.GetInputPort("desired_jerk"), "desired_jerk")
+        b.ExportOutput(compensator.GetOutputPort("voltage"), "voltage")
+        b.ExportOutput(sensed, "sensed_state")
+        b.BuildInto(self)
+        self.set_name("sampled_servo")
+        self.compensator, self.sensing = compensator, sensing
+        self.design = compensator.design
+        self.sample_period = compensator.sample_period
+        self.num_states = compensator.num_states
+
+    def discrete_law(self) -> dict:
+        return self.compensator.discrete_law()
+
+    def set_state(self, diagram_context, w_continuous) -> None:
+        """Holding start (see DiscreteCompensator.set_state); observer at rest."""
+        self.compensator.set_state(diagram_context, w_continuous)
+        if self.sensing is not None:
+            self.sensing.set_state(diagram_context, [0.0] * self.sensing.num_joints)
