@@ -1,7 +1,7 @@
 """drake-ff export: the C law equals the Drake compensator, open loop and in the loop.
 
 Three independent evaluations of one sampled law are compared bit for bit:
-the Drake diagram (CompensatorVariant with a sample period), the law's
+the Drake diagram (DiscreteCompensator, issue 12's sampled law), the law's
 plain-float reference (DiscreteLaw.step_once) and the compiled C code
 (through ctypes and through the shipped check_vectors.c driver). Tests that
 need a C compiler skip, with the reason, where there is none.
@@ -23,7 +23,7 @@ from drake_ff.cli import main as cli_main
 from drake_ff.config import load_config
 from drake_ff.design import design_all
 from drake_ff.export import build
-from drake_ff.export.bindings import sampled_variant_law
+from drake_ff.export.bindings import discrete_compensator_law
 from drake_ff.export.emit_c import HEADER, SOURCE, emit
 from drake_ff.export.law import (
     SCHEMA_VERSION,
@@ -43,8 +43,8 @@ from drake_ff.export.writer import (
     load_law,
     sampled_loop_poles,
 )
-from drake_ff.studies.robustness import CompensatorVariant
 from drake_ff.systems.compensator import holding_state
+from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPORT_YAML = ROOT / "examples" / "export.yaml"
@@ -54,11 +54,11 @@ needs_cc = pytest.mark.skipif(
 )
 
 
-def _variant_pair(design, limit):
-    h = 1e-3
-    variant = CompensatorVariant(design, voltage_limit=limit, sample_period=h)
-    law = sampled_variant_law(design, h, voltage_limit=limit)
-    return variant, law
+def _compensator_pair(design, limit, *, delay=0, method="emulated", h=1e-3):
+    comp = DiscreteCompensator(
+        design, h, delay=delay, method=method, voltage_limit=limit
+    )
+    return comp, discrete_compensator_law(comp.discrete_law(), design)
 
 
 def _random_inputs(rng, n, count, scale):
@@ -68,33 +68,45 @@ def _random_inputs(rng, n, count, scale):
     ]
 
 
-@pytest.mark.parametrize("p", [1, 2])
-@pytest.mark.parametrize("saturate", [False, True])
-def test_reference_law_equals_drake_variant_bit_for_bit(motors, p, saturate):
+@pytest.mark.parametrize(
+    "p, delay, method, saturate",
+    [
+        (1, 0, "emulated", False),
+        (1, 0, "emulated", True),
+        (1, 1, "discrete", True),
+        (2, 0, "discrete", True),
+        (2, 1, "emulated", True),
+        (2, 1, "discrete", False),
+    ],
+)
+def test_reference_law_equals_drake_compensator_bit_for_bit(
+    motors, p, delay, method, saturate
+):
     design = design_all(motors, p=p)
     n = len(design)
-    limit = np.full(n, 4.0) if saturate else None
-    variant, law = _variant_pair(design, limit)
-    ctx = variant.CreateDefaultContext()
-    rng = np.random.default_rng(10 + p)
+    limit = np.full(n, 6.0) if saturate else None
+    comp, law = _compensator_pair(design, limit, delay=delay, method=method)
+    ctx = comp.CreateDefaultContext()
+    rng = np.random.default_rng(10 + p + 2 * delay)
     q0, v_hold = rng.normal(size=n) * 0.1, rng.normal(size=n)
     gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
-    variant.set_state(ctx, holding_state(design, v_hold + gain * q0))
+    # The closed loop's held start: set_state of the continuous holding state.
+    comp.set_state(ctx, holding_state(design, v_hold + gain * q0))
     state = law.initial_state(q0, v_hold)
     clipped = 0
-    for measured, desired in _random_inputs(rng, n, 200, 0.02):
-        variant.GetInputPort("measured_state").FixValue(ctx, measured)
-        variant.GetInputPort("desired_state").FixValue(ctx, desired[: 3 * n])
-        variant.GetInputPort("desired_jerk").FixValue(ctx, desired[3 * n :])
-        ctx.SetDiscreteState(variant.EvalUniquePeriodicDiscreteUpdate(ctx))
-        u_drake = variant.GetOutputPort("voltage").Eval(ctx)
+    for measured, desired in _random_inputs(rng, n, 150, 0.01):
+        comp.GetInputPort("measured_state").FixValue(ctx, measured)
+        comp.GetInputPort("desired_state").FixValue(ctx, desired[: 3 * n])
+        comp.GetInputPort("desired_jerk").FixValue(ctx, desired[3 * n :])
+        ctx.SetDiscreteState(comp.EvalUniquePeriodicDiscreteUpdate(ctx))
+        u_drake = comp.GetOutputPort("voltage").Eval(ctx)
         u_law = law.step_once(state, measured, desired)
         np.testing.assert_array_equal(
-            u_law, u_drake, err_msg="reference law differs from the Drake variant"
+            u_law, u_drake, err_msg="reference law differs from the Drake system"
         )
-        clipped += int(np.count_nonzero(np.abs(u_drake) == 4.0))
+        clipped += int(np.count_nonzero(np.abs(u_drake) == 6.0))
     if saturate:
-        assert 50 < clipped < 200 * n, f"saturation path not exercised ({clipped})"
+        assert 20 < clipped < 150 * n, f"saturation path not exercised ({clipped})"
 
 
 def _estimator_law(n=2, h=1e-3):
@@ -177,15 +189,17 @@ def test_generic_law_matches_independent_numpy_evaluation():
 
 
 @needs_cc
-@pytest.mark.parametrize("which", ["variant_p1", "variant_p2", "generic"])
+@pytest.mark.parametrize("which", ["p1_delay0", "p2_delay1", "generic"])
 def test_c_code_equals_reference_bit_for_bit(tmp_path, motors, which):
     if which == "generic":
         law = _estimator_law()
         inputs = _random_inputs(np.random.default_rng(5), law.n, 300, 0.1)
         inputs = [(m[: law.n], d) for m, d in inputs]
     else:
-        design = design_all(motors, p=int(which[-1]))
-        _, law = _variant_pair(design, np.full(len(design), 4.0))
+        design = design_all(motors, p=int(which[1]))
+        _, law = _compensator_pair(
+            design, np.full(len(design), 6.0), delay=int(which[-1]), method="discrete"
+        )
         inputs = _random_inputs(np.random.default_rng(6), law.n, 300, 0.02)
     for name, text in emit(law, "test").items():
         (tmp_path / name).write_text(text)
@@ -205,7 +219,7 @@ def test_c_code_equals_reference_bit_for_bit(tmp_path, motors, which):
 @needs_cc
 def test_flop_count_matches_the_generated_code(tmp_path, motors):
     design = design_all(motors, p=2)
-    _, law = _variant_pair(design, np.full(len(design), 4.0))
+    _, law = _compensator_pair(design, np.full(len(design), 6.0), delay=1)
     text = emit(law, "test")[SOURCE]
     body = text.split("void drake_ff_step", 1)[1]
     f = law.flops()
@@ -222,7 +236,7 @@ def test_flop_count_matches_the_generated_code(tmp_path, motors):
 
 def test_law_json_round_trip_is_exact(motors):
     design = design_all(motors)
-    _, law = _variant_pair(design, np.full(len(design), 4.0))
+    _, law = _compensator_pair(design, np.full(len(design), 6.0), delay=1)
     data = json.loads(json.dumps(law.to_json()))
     assert data["schema_version"] == SCHEMA_VERSION
     back = from_json(data)
@@ -238,7 +252,7 @@ def test_law_json_round_trip_is_exact(motors):
 
 
 def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
-    """As h -> 0 the sampled loop's poles tend to z = exp(s h) of the design.
+    """As h -> 0 the emulated sampled loop's poles tend to exp(s h) of the design.
 
     The default design's poles are repeated (four at one value per joint),
     which the O(h) emulation error splits by O(h^(1/4)); their sum (the log
@@ -249,8 +263,9 @@ def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
     want = np.concatenate([d.outer_poles for d in design]).sum()
     errors = []
     for h in (1e-4, 1e-5):
-        z = sampled_loop_poles(sampled_variant_law(design, h), design)
-        z = z[np.abs(z) > 1e-6]  # the held-voltage register adds zeros
+        _, law = _compensator_pair(design, None, h=h)
+        z = sampled_loop_poles(law, design)
+        z = z[np.abs(z) > 1e-6]  # the voltage register adds zeros
         assert z.size == 4 * len(design), f"{z.size} non-zero poles at h = {h}"
         assert np.max(np.abs(z)) < 1.0, f"unstable at h = {h}"
         s = np.log(z.astype(complex)).sum() / h

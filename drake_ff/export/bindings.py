@@ -1,25 +1,12 @@
-"""Discrete laws of drake_ff's sampled controllers, in their Drake order.
+"""The discrete law of drake_ff's sampled compensator, in its Drake order.
 
-Each function here reads a Drake controller's own matrices and writes its
-sample-to-sample arithmetic as a :class:`~drake_ff.export.law.DiscreteLaw`,
+:func:`discrete_compensator_law` reads the matrices of
+:class:`drake_ff.systems.discrete_compensator.DiscreteCompensator` (its
+``discrete_law()``, the module's documented difference equations) and writes
+its sample-to-sample arithmetic as a :class:`~drake_ff.export.law.DiscreteLaw`,
 operation by operation in the order the Drake blocks evaluate it, so that
-the C code computes the same bits.
-
-:func:`sampled_variant_law` is the sampled compensator of the robustness
-studies (:class:`drake_ff.studies.robustness.CompensatorVariant` with a
-sample period): ZOH-discretized integrators, a ZeroOrderHold on the raw
-voltage, a Saturation after it and back-calculation anti-windup. In that
-diagram all discrete states update together at ``t_k`` from the values
-before the update, so at sample ``k``::
-
-    aw_k     = sat(h_k) - h_k              (h_k: the raw voltage held from k-1)
-    w_{k+1}  = Ad w_k + Bd [y_k; aw_k]
-    h_{k+1}  = [I, D] [C w_k; y_k]         (the raw voltage of sample k)
-    u_k      = sat(h_{k+1})                applied on [t_k, t_{k+1})
-
-with ``y = [theta, theta', theta'' (measured); theta_d, theta_d', theta_d'';
-theta_d''']``. The anti-windup correction therefore acts one sample late, as
-in the Drake diagram it is proven equal to.
+the C code computes the same bits. Nothing is re-derived: every matrix is the
+system's own.
 """
 
 from __future__ import annotations
@@ -37,7 +24,6 @@ from drake_ff.export.law import (
     Program,
     Vector,
 )
-from drake_ff.systems.compensator import compensator_matrices
 
 DESIGN_SRC = "drake_ff.design (pole placement of the configured design)"
 MOTOR_SRC = "the motor file (models/puma560_motors.yaml unless configured)"
@@ -52,40 +38,107 @@ def _desired_vector(n: int) -> Vector:
     )
 
 
-def _init_program(design: Design, law_states: list) -> tuple[Program, list]:
-    """The held start of drake_ff's closed loop (set_initial_conditions).
+def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
+    """The C law of :class:`drake_ff.systems.discrete_compensator.DiscreteCompensator`.
 
-    ``voltage = v_hold + (K1 + k0 mu_z1) q0`` is what the law must output at
-    rest at ``q0`` with the desired trajectory at rest at zero; the first
-    integrator state of each joint is ``voltage / k0`` (holding_state), the
-    others zero, and the held raw voltage ``k0 w``.
+    ``law`` is its ``discrete_law()`` (the matrices of the module's
+    difference equations). Per sample, in the Drake diagram's order::
+
+        u_raw = [C, D, F] @ [w; y; r]        (one MatrixGain, row by row)
+        u     = clip(u_raw, -V, V)           (Saturation; none if V is inf)
+        aw    = u - u_raw                    (MatrixGain [I, -I])
+        w'    = Ad w + [Bd, Ed] @ [y; aw]    (the integrators' LinearSystem)
+        a'    = r                            (d = 1: the second ZeroOrderHold)
+        r'    = u                            (the first ZeroOrderHold)
+
+    and the applied voltage is ``u`` (d = 0) or the old ``r`` (d = 1). The
+    held start is the system's ``set_state`` of the continuous holding
+    state: ``v = k0 (voltage / k0)``, ``w_1 = ((1 - F_jj) v) / C_j1``,
+    ``r = a = v``.
+
+    Raises:
+        ConfigError: a law with a feature the binding does not know (a
+            non-zero friction feedforward), so nothing is exported that the
+            C code would not reproduce.
     """
-    n, p = len(design), design.p
-    gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
+    n, p, h, delay = law["n"], law["p"], law["period"], law["delay"]
+    for key in ("friction_up", "friction_down", "friction_gain"):
+        if key in law and np.any(np.asarray(law[key]) != 0):
+            raise ConfigError(
+                f"discrete_law()[{key!r}] is non-zero: the friction feedforward "
+                "is not bound to the C export yet; allowed: a law without it"
+            )
+    limit = np.asarray(law["limit"], dtype=float)
+    saturate = bool(np.all(np.isfinite(limit)))
+    src = (
+        f"drake_ff.systems.discrete_compensator.discrete_law (method "
+        f"{law['method']!r}, h = {h:g} s, delay {delay})"
+    )
     k0 = np.array([d.k0 for d in design])
+    gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
+    one_minus_f = np.zeros(n)
+    c_first = np.ones(n)
     scatter = np.zeros((p * n, n))
     for j in range(n):
-        scatter[p * j, j] = 1.0
+        c = law["C"][j, p * j]
+        if c != 0.0:
+            one_minus_f[j] = 1.0 - law["F"][j, j]
+            c_first[j] = c
+            scatter[p * j, j] = 1.0
+    states = [
+        Vector("w", p * n, "integrator states, joint-major [w_1 (w_1'), ..]"),
+        Vector("r", n, "last computed (clipped) voltage u_{k-1} [V]"),
+    ]
+    if delay:
+        states.append(Vector("a", n, "voltage being applied, u_{k-2} [V]"))
     consts = [
+        Const("sample_period", h, "sample period h [s]", "configuration"),
+        Const("ad", law["Ad"], "integrators' state matrix Ad", src),
+        Const(
+            "bd_ed",
+            np.hstack([law["Bd"], law["Ed"]]),
+            "[Bd, Ed]: integrators' input matrix on [y (7n); u - u_raw (n)] "
+            "(Ed: back-calculation anti-windup on every integrator state, "
+            f"T_t = {law['anti_windup_time_constant']:g} s)",
+            src,
+        ),
+        Const(
+            "cdf",
+            np.hstack([law["C"], law["D"], law["F"]]),
+            "[C, D, F]: u_raw = C w + D y + F r [V] (D holds the state "
+            "feedback and the previewed model-inverse feedforward, "
+            f"tau = {law.get('preview_s', 0.0):g} s)",
+            src,
+        ),
         Const(
             "hold_gain",
             gain,
-            "K1 + k0 mu_z1 per joint [V/rad]: the law's static gain on a "
-            "constant angle error at rest",
+            "K1 + k0 mu_z1 per joint [V/rad]: the continuous law's gain on a "
+            "constant angle error at rest (the held start)",
             DESIGN_SRC,
         ),
         Const(
             "k0", k0, "k0 per joint [-]: the inner loop's reference gain", DESIGN_SRC
         ),
         Const(
+            "one_minus_f",
+            one_minus_f,
+            "1 - F_jj per joint (0 where C_j1 = 0)",
+            src,
+        ),
+        Const("c_first", c_first, "C_j1: the gain of each joint's first state", src),
+        Const(
             "init_scatter",
             scatter,
-            "places w_j = voltage_j / k0_j into the first integrator state of "
-            "each joint (the others start at 0)",
-            "the state layout of drake_ff.systems.compensator",
+            "places each joint's first integrator state (the others start at 0)",
+            "the state layout of discrete_law (joint-major)",
         ),
     ]
-    program = Program(
+    if saturate:
+        consts.append(
+            Const("voltage_limit", limit, "|v| limit per joint [V]", MOTOR_SRC)
+        )
+    init = Program(
         inputs=[
             Vector("q0", n, "joint angles at the held start [rad]"),
             Vector(
@@ -97,119 +150,45 @@ def _init_program(design: Design, law_states: list) -> tuple[Program, list]:
         ],
         temporaries=[
             Vector("g", n, "hold_gain * q0 [V]"),
-            Vector("v0", n, "voltage the law outputs at the start [V]"),
-            Vector("w0", n, "first integrator state per joint [V]"),
+            Vector("v0", n, "continuous law's start voltage [V]"),
+            Vector("wc", n, "continuous law's first state v0 / k0"),
+            Vector("v", n, "start voltage k0 wc [V]"),
+            Vector("fv", n, "(1 - F) v [V]"),
+            Vector("w1", n, "first integrator state per joint"),
         ],
         outputs=[],
         ops=[
             Elementwise("g", "mul", "hold_gain", "q0"),
             Elementwise("v0", "add", "v_hold", "g"),
-            Elementwise("w0", "div", "v0", "k0"),
-            Affine("w", [("init_scatter", ["w0"])]),
-            Elementwise("held", "mul", "k0", "w0"),
-        ],
-    )
-    return program, consts
-
-
-def sampled_variant_law(
-    design: Design,
-    sample_period: float,
-    *,
-    voltage_limit=None,
-    anti_windup_time_constant: float = 0.005,
-    motor_source: str = MOTOR_SRC,
-) -> DiscreteLaw:
-    """The law of ``CompensatorVariant(design, sample_period=h, ...)``.
-
-    Args:
-        design: the design the variant is built from.
-        sample_period: h [s] (> 0).
-        voltage_limit: per-joint |v| limit [V], or None (no saturation).
-        anti_windup_time_constant: T_t [s] of the back-calculation.
-        motor_source: where the voltage limit comes from (for the comments).
-    """
-    from drake_ff.studies.robustness import _zoh_discretize
-
-    if not sample_period > 0:
-        raise ConfigError(
-            f"sample_period = {sample_period!r}; allowed: > 0 [s] (a "
-            "continuous-time compensator has no discrete law to export)"
-        )
-    n, p = len(design), design.p
-    A, B, C, D = compensator_matrices(design)
-    saturate = voltage_limit is not None
-    Baw = np.zeros((p * n, n))
-    if saturate:
-        for j, d in enumerate(design):
-            Baw[p * j + p - 1, j] = 1.0 / (d.k0 * anti_windup_time_constant)
-    Ad, Bd = _zoh_discretize(A, np.hstack([B, Baw]), sample_period)
-    raw = np.hstack([np.eye(n), D])
-    states = [
-        Vector("w", p * n, "integrator states [w_1 (w_1'), ..., w_n (w_n')]"),
-        Vector("held", n, "raw (unsaturated) voltage of the previous sample [V]"),
-    ]
-    init, init_consts = _init_program(design, states)
-    consts = [
-        Const("sample_period", sample_period, "sample period h [s]", "configuration"),
-        Const(
-            "ad",
-            Ad,
-            "integrators' discrete state matrix, expm(A h)",
-            "compensator_matrices(design), zero-order hold at h",
-        ),
-        Const(
-            "bd",
-            Bd if saturate else Bd[:, : 7 * n],
-            "integrators' discrete input matrix on [measured (3n); desired (4n)"
-            + ("; anti-windup (n)]" if saturate else "]")
-            + ", zero-order hold at h",
-            "compensator_matrices(design) and the anti-windup gains "
-            "1/(k0 T_t) on each joint's last integrator",
-        ),
-        Const("c", C, "output matrix of the integrators [V per state]", DESIGN_SRC),
-        Const(
-            "raw",
-            raw,
-            "[I, D]: raw voltage = C w + D [measured; desired] [V]",
-            "compensator_matrices(design): the feedforward and static feedback",
-        ),
-    ] + init_consts
-    temps = [
-        Vector("wn", p * n, "next integrator state"),
-        Vector("cw", n, "C w [V]"),
-        Vector("raw_v", n, "unsaturated voltage of this sample [V]"),
-    ]
-    ops = []
-    bd_inputs = ["measured", "desired"]
-    if saturate:
-        lim = np.asarray(voltage_limit, dtype=float).reshape(-1)
-        if lim.shape != (n,) or not np.all(lim > 0):
-            raise ConfigError(
-                f"voltage_limit = {lim.tolist()}; allowed: {n} numbers > 0 [V]"
-            )
-        consts.append(
-            Const("voltage_limit", lim, "|v| limit per joint [V]", motor_source)
-        )
-        temps = [
-            Vector("sat_prev", n, "saturated held voltage [V]"),
-            Vector("aw", n, "anti-windup signal sat(h) - h [V]"),
-        ] + temps
-        ops += [
-            Elementwise("sat_prev", "clip", "held", "voltage_limit"),
-            Elementwise("aw", "sub", "sat_prev", "held"),
+            Elementwise("wc", "div", "v0", "k0"),
+            Elementwise("v", "mul", "k0", "wc"),
+            Elementwise("fv", "mul", "one_minus_f", "v"),
+            Elementwise("w1", "div", "fv", "c_first"),
+            Affine("w", [("init_scatter", ["w1"])]),
+            Elementwise("r", "copy", "v"),
         ]
-        bd_inputs.append("aw")
-    ops += [
-        Affine("wn", [("ad", ["w"]), ("bd", bd_inputs)]),
-        Affine("cw", [("c", ["w"])]),
-        Affine("raw_v", [("raw", ["cw", "measured", "desired"])]),
+        + ([Elementwise("a", "copy", "v")] if delay else []),
+    )
+    temps = [
+        Vector("u_raw", n, "unclipped voltage [V]"),
+        Vector("u", n, "clipped voltage of this sample [V]"),
+        Vector("aw", n, "anti-windup signal u - u_raw [V]"),
+        Vector("wn", p * n, "next integrator state"),
     ]
+    ops = [Affine("u_raw", [("cdf", ["w", "measured", "desired", "r"])])]
     if saturate:
-        ops.append(Elementwise("voltage", "clip", "raw_v", "voltage_limit"))
+        ops.append(Elementwise("u", "clip", "u_raw", "voltage_limit"))
     else:
-        ops.append(Elementwise("voltage", "copy", "raw_v"))
-    ops += [Assign("w", "wn"), Assign("held", "raw_v")]
+        ops.append(Elementwise("u", "copy", "u_raw"))
+    ops += [
+        Elementwise("aw", "sub", "u", "u_raw"),
+        Affine("wn", [("ad", ["w"]), ("bd_ed", ["measured", "desired", "aw"])]),
+        Elementwise("voltage", "copy", "r" if delay else "u"),
+        Assign("w", "wn"),
+    ]
+    if delay:
+        ops.append(Assign("a", "r"))
+    ops.append(Assign("r", "u"))
     step = Program(
         inputs=[
             Vector(
@@ -221,27 +200,45 @@ def sampled_variant_law(
             _desired_vector(n),
         ],
         temporaries=temps,
-        outputs=[Vector("voltage", n, "armature voltages to apply until k+1 [V]")],
+        outputs=[
+            Vector(
+                "voltage",
+                n,
+                "armature voltages to apply until the next sample [V]"
+                + (
+                    " (computed at the previous sample: one-sample delay)"
+                    if delay
+                    else ""
+                ),
+            )
+        ],
         ops=ops,
     )
     return DiscreteLaw(
         n=n,
-        sample_period=sample_period,
+        sample_period=h,
         states=states,
         consts=consts,
         init=init,
         step=step,
         description=(
-            "The paper's robust feedforward compensator sampled at h with "
-            "zero-order hold (drake_ff.studies.robustness.CompensatorVariant)"
-            + (", saturation and back-calculation anti-windup" if saturate else "")
-            + "; measured theta, theta', theta'' are inputs (no estimator)."
+            "The paper's robust feedforward compensator as a sampled-data law "
+            f"(drake_ff.systems.discrete_compensator, {law['method']} design) at "
+            f"h = {h:g} s with a computation delay of {delay} sample(s)"
+            + (
+                ", saturation and back-calculation anti-windup on every "
+                "integrator state"
+                if saturate
+                else ""
+            )
+            + "."
         ),
         facts={
             "joint_names": [d.name for d in design],
             "p": p,
-            "anti_windup_time_constant_s": anti_windup_time_constant
-            if saturate
-            else None,
+            "method": law["method"],
+            "delay_samples": delay,
+            "preview_s": law.get("preview_s", 0.0),
+            "anti_windup_time_constant_s": law["anti_windup_time_constant"],
         },
     )

@@ -17,36 +17,65 @@ import numpy as np
 from drake_ff.config import Config
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError
-from drake_ff.export.bindings import sampled_variant_law
+from drake_ff.export.bindings import discrete_compensator_law
 from drake_ff.export.law import DiscreteLaw
 from drake_ff.sim.closed_loop import build_closed_loop, simulate
 from drake_ff.systems.c_controller import CController, SampleProbe
 
 
+def _section(cfg: Config) -> dict:
+    """The sampled-loop settings of a configuration, by meaning.
+
+    Read through one function so that the export follows the configuration's
+    layout in one place: ``rate`` [Hz], ``delay`` [samples], ``method``,
+    ``saturate``, ``limit_scale``, ``anti_windup_time_constant`` [s] and
+    ``sensing`` (True when noise or an acceleration estimate is configured).
+    """
+    from drake_ff.studies.robustness import _needs_sensing
+
+    r = cfg.robustness
+    return {
+        "rate": r.sample_rate,
+        "rate_field": "robustness.sample_rate",
+        "delay": int(getattr(r, "computation_delay", 0)),
+        "method": getattr(r, "discrete_method", "emulated"),
+        "saturate": r.voltage_saturation,
+        "limit_scale": r.voltage_limit_scale,
+        "anti_windup_time_constant": r.anti_windup_time_constant,
+        "sensing": _needs_sensing(r),
+    }
+
+
 def sample_period_of(cfg: Config) -> float:
     """The configured sample period h [s]; refuses a continuous-time loop."""
-    rate = cfg.robustness.sample_rate
-    if not rate > 0:
+    s = _section(cfg)
+    if not s["rate"] > 0:
         raise ConfigError(
-            f"robustness.sample_rate = {rate!r}: a continuous-time compensator "
+            f"{s['rate_field']} = {s['rate']!r}: a continuous-time compensator "
             "has no sample period to export; allowed: a rate > 0 [Hz] (e.g. "
             "1000.0)"
         )
-    return 1.0 / rate
+    return 1.0 / s["rate"]
 
 
 def controller_and_law(cfg: Config, design: Design | None = None):
     """``(build_kwargs, law)``: the Drake loop's arguments and its discrete law.
 
+    The Drake controller is the sampled compensator of
+    :class:`drake_ff.systems.discrete_compensator.DiscreteCompensator` at the
+    configured period, delay and design method; the plant side (mismatch,
+    friction) is the configuration's, as every study builds it.
+
     Raises:
         ConfigError: a continuous-time configuration, or one whose sensing
             (noise, acceleration estimate) is not part of the exportable law.
     """
-    from drake_ff.studies.robustness import _needs_sensing, build_kwargs
+    from drake_ff.studies.robustness import build_kwargs
+    from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
     h = sample_period_of(cfg)
-    r = cfg.robustness
-    if _needs_sensing(r):
+    s = _section(cfg)
+    if s["sensing"]:
         raise ConfigError(
             "robustness sensing (angle/velocity noise or the filtered "
             "acceleration estimate) is simulated upstream of the sampled law "
@@ -57,18 +86,19 @@ def controller_and_law(cfg: Config, design: Design | None = None):
     kwargs.pop("notes")
     design = kwargs["design"]
     limit = None
-    if r.voltage_saturation:
+    if s["saturate"]:
         # The controller's limit is the nominal motor file's, as in build_kwargs.
-        limit = np.array([d.motor.voltage_limit for d in design]) * (
-            r.voltage_limit_scale
-        )
-    law = sampled_variant_law(
+        limit = np.array([d.motor.voltage_limit for d in design]) * s["limit_scale"]
+    controller = DiscreteCompensator(
         design,
         h,
+        delay=s["delay"],
+        method=s["method"],
         voltage_limit=limit,
-        anti_windup_time_constant=r.anti_windup_time_constant,
+        anti_windup_time_constant=s["anti_windup_time_constant"],
     )
-    return kwargs, law
+    kwargs["controller"] = controller
+    return kwargs, discrete_compensator_law(controller.discrete_law(), design)
 
 
 @dataclass
