@@ -1,26 +1,18 @@
 """The Meshcat animation: its content, and the exported page in a real browser.
 
-The browser test opens ``animation.html`` in headless Chromium (Debian's
-``chromium`` package; WebGL through SwiftShader, in software), drives it over
-the Chrome DevTools Protocol (a few messages over a websocket, with tornado's
-client, which dask[distributed] already installs), waits until the robot's
-meshes are in the three.js scene, takes a screenshot, and checks that the
-page raised no JavaScript error and that the robot's blue pixels are there.
-Without a browser it skips with the reason.
+The browser test opens ``animation.html`` in headless Chromium (the
+``browser`` fixture of conftest.py: Debian's ``chromium`` package, WebGL
+through SwiftShader, driven over the Chrome DevTools Protocol), waits until
+the robot's meshes are in the three.js scene, takes a screenshot, and checks
+that the page raised no JavaScript error and that the robot's blue pixels are
+there. Without a browser it skips with the reason.
 """
 
 from __future__ import annotations
 
-import asyncio
-import base64
 import io as stdio
 import json
-import shutil
-import subprocess
-import time
-import urllib.request
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -35,26 +27,6 @@ from drake_ff.robots.puma560.plant import make_plant
 #: Simulated time [s] of the recorded test run: long enough for the arm to
 #: move visibly (theta_d(0.5) = 0.25 rad), short enough to stay fast.
 DURATION = 0.5
-BROWSERS = ("chromium", "chromium-browser", "google-chrome")
-#: Flags of a headless Chromium with software WebGL and no network chatter.
-CHROMIUM_FLAGS = (
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--use-angle=swiftshader",
-    "--enable-unsafe-swiftshader",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-dev-shm-usage",
-    "--remote-debugging-port=0",
-)
-WINDOW = (800, 600)
-#: Seconds the browser may take to start and to load the scene.
-START_TIMEOUT_S = 30.0
-LOAD_TIMEOUT_S = 60.0
 #: Counts the robot's meshes (under Meshcat's "visualizer" prefix) and the
 #: path lines (under "drake_ff") in the three.js scene; null before the viewer
 #: exists.
@@ -165,139 +137,6 @@ def test_animate_command_writes_page_and_metadata(tmp_path, capsys):
 # --- the browser ---------------------------------------------------------
 
 
-def find_browser() -> str | None:
-    for name in BROWSERS:
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
-
-
-class PageReport:
-    """What the browser saw: JavaScript errors, scene counts, a screenshot."""
-
-    def __init__(self, errors, scene, png: bytes, load_s: float):
-        self.errors = errors
-        self.scene = scene
-        self.png = png
-        self.load_s = load_s
-
-
-async def _drive(ws_url: str, page_url: str, wait_for_scene: bool) -> PageReport:
-    from tornado.websocket import websocket_connect
-
-    conn = await websocket_connect(ws_url, max_message_size=64 << 20)
-    events = []
-    counter = iter(range(1, 1 << 30))
-
-    async def call(method, **params):
-        my_id = next(counter)
-        await conn.write_message(
-            json.dumps({"id": my_id, "method": method, "params": params})
-        )
-        while True:
-            raw = await asyncio.wait_for(conn.read_message(), LOAD_TIMEOUT_S)
-            if raw is None:
-                raise RuntimeError(f"DevTools closed the connection during {method}")
-            msg = json.loads(raw)
-            if msg.get("id") == my_id:
-                if "error" in msg:
-                    raise RuntimeError(f"{method}: {msg['error']}")
-                return msg.get("result", {})
-            events.append(msg)
-
-    try:
-        for domain in ("Runtime", "Log", "Page"):
-            await call(f"{domain}.enable")
-        await call(
-            "Emulation.setDeviceMetricsOverride",
-            width=WINDOW[0],
-            height=WINDOW[1],
-            deviceScaleFactor=1,
-            mobile=False,
-        )
-        start = time.monotonic()
-        await call("Page.navigate", url=page_url)
-        scene = None
-        while time.monotonic() - start < LOAD_TIMEOUT_S:
-            result = await call(
-                "Runtime.evaluate", expression=SCENE_PROBE, returnByValue=True
-            )
-            scene = result.get("result", {}).get("value")
-            if not wait_for_scene or (scene and scene["meshes"] >= N_VISUALS):
-                break
-            await asyncio.sleep(0.2)
-        load_s = time.monotonic() - start
-        # Let the render loop draw a few frames of the loaded scene.
-        await asyncio.sleep(1.0)
-        shot = await call("Page.captureScreenshot", format="png")
-        # Any error the last frames raised arrives before this reply.
-        await call("Runtime.evaluate", expression="1")
-    finally:
-        conn.close()
-    return PageReport(_errors(events), scene, base64.b64decode(shot["data"]), load_s)
-
-
-def _errors(events) -> list[str]:
-    out = []
-    for e in events:
-        method, params = e.get("method"), e.get("params", {})
-        if method == "Runtime.exceptionThrown":
-            d = params["exceptionDetails"]
-            out.append(d.get("exception", {}).get("description") or d.get("text"))
-        elif method == "Runtime.consoleAPICalled" and params.get("type") in (
-            "error",
-            "assert",
-        ):
-            out.append(
-                " ".join(
-                    str(a.get("value", a.get("description"))) for a in params["args"]
-                )
-            )
-        elif method == "Log.entryAdded" and params["entry"].get("level") == "error":
-            out.append(params["entry"].get("text", ""))
-    return out
-
-
-def open_in_browser(
-    browser: str, page: Path, profile: Path, wait_for_scene: bool = True
-) -> PageReport:
-    """Loads ``page`` in headless Chromium; returns what it saw."""
-    pytest.importorskip("tornado", reason="tornado (from dask[distributed]) drives CDP")
-    log_file = (profile / "chromium.log").open("wb")
-    proc = subprocess.Popen(
-        [browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", "about:blank"],
-        stdout=subprocess.DEVNULL,
-        stderr=log_file,
-    )
-    try:
-        # Chromium writes its DevTools port into the profile once it listens.
-        port_file = profile / "DevToolsActivePort"
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while not (port_file.exists() and port_file.read_text().strip()):
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(
-                    f"{browser} did not start (status {proc.poll()}); "
-                    f"see {log_file.name}"
-                )
-            time.sleep(0.1)
-        port = int(port_file.read_text().split()[0])
-        with urllib.request.urlopen(
-            f"http://127.0.0.1:{port}/json/list", timeout=10
-        ) as r:
-            targets = json.load(r)
-        ws_url = next(t["webSocketDebuggerUrl"] for t in targets if t["type"] == "page")
-        return asyncio.run(_drive(ws_url, page.resolve().as_uri(), wait_for_scene))
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        log_file.close()
-
-
 def blue_pixels(png: bytes) -> int:
     """Pixels clearly bluer than grey (the arm's links; the background is grey)."""
     from PIL import Image
@@ -307,29 +146,22 @@ def blue_pixels(png: bytes) -> int:
     return int(np.count_nonzero((b > r + 60) & (b > g + 30)))
 
 
-@pytest.fixture(scope="module")
-def browser():
-    path = find_browser()
-    if path is None:
-        pytest.skip(
-            "no headless Chromium on PATH (tried "
-            f"{', '.join(BROWSERS)}); install it with 'apt-get install chromium' "
-            "(.ci/run does) to run the browser test"
-        )
-    return path
-
-
 @pytest.mark.browser
 def test_page_renders_the_robot_in_chromium(browser, animation, tmp_path):
-    report = open_in_browser(browser, animation.html_path, tmp_path)
+    report = browser.open(
+        animation.html_path,
+        tmp_path,
+        probe=SCENE_PROBE,
+        ready=lambda scene: bool(scene) and scene["meshes"] >= N_VISUALS,
+    )
     (tmp_path / "screenshot.png").write_bytes(report.png)
     assert report.errors == [], f"JavaScript errors: {report.errors}"
-    assert report.scene is not None, "the page never created the Meshcat viewer"
-    assert report.scene["meshes"] == N_VISUALS, (
-        f"{report.scene['meshes']} robot meshes in the scene after "
+    assert report.value is not None, "the page never created the Meshcat viewer"
+    assert report.value["meshes"] == N_VISUALS, (
+        f"{report.value['meshes']} robot meshes in the scene after "
         f"{report.load_s:.1f} s; the model has {N_VISUALS} visual geometries"
     )
-    assert report.scene["lines"] == 2, f"{report.scene['lines']} end-effector paths"
+    assert report.value["lines"] == 2, f"{report.value['lines']} end-effector paths"
     n_blue = blue_pixels(report.png)
     assert n_blue > MIN_BLUE_PIXELS, (
         f"only {n_blue} robot-blue pixels in the screenshot ({tmp_path}/screenshot.png)"
@@ -347,7 +179,7 @@ def test_browser_harness_catches_errors_and_blank_pages(browser, tmp_path):
         "setTimeout(() => missingFunction(), 10);"
         "</script></body></html>"
     )
-    report = open_in_browser(browser, page, tmp_path, wait_for_scene=False)
+    report = browser.open(page, tmp_path, probe=SCENE_PROBE)
     text = " | ".join(report.errors)
     assert len(report.errors) >= 2, f"errors seen: {report.errors}"
     assert "deliberate console error" in text, text

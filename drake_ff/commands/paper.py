@@ -2,8 +2,11 @@
 
 Runs the "no-load" and "paper" scenarios with the default design (or the
 configuration's), writes Figs. 2-6 as PNG files, results.npz and summary.json
-of each scenario, and report.md, which sets the measured figures beside the
-paper's claims.
+of each scenario, report.md, which sets the measured figures beside the
+paper's claims, animation.html (the paper run in Meshcat; --no-animation
+skips it) and report.html: one self-contained page to open in a browser, with
+the claims, the scenarios side by side, the figures, the design and its
+stability margins, and a link to the animation.
 
 Before the runs, each scenario's trajectory is checked against the joint,
 speed, voltage and current limits (warnings, or an error with --strict): the
@@ -37,6 +40,11 @@ def register(sub) -> None:
     add_config_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     add_strict_option(p)
+    p.add_argument(
+        "--no-animation",
+        action="store_true",
+        help="do not record DIR/animation.html (saves a run and 2-3 MB)",
+    )
     p.set_defaults(func=run)
 
 
@@ -77,12 +85,34 @@ def run(args) -> int:
     atomic_write_text(
         out / "report.md", paper.report_markdown(design, motors, results, figures)
     )
+    animation = (
+        "not recorded (--no-animation)"
+        if args.no_animation
+        else _record_animation(configs["paper"], out)
+    )
+    atomic_write_text(
+        out / "report.html",
+        paper.report_html(design, motors, results, figures, animation=animation),
+    )
     worst = max(results["paper"].summary()["max_abs_tracking_error"])
     log.info(
-        "paper scenario: max |theta - theta_d| = %.3e rad (paper: %.4f rad); "
-        "figures and report.md in %s",
+        "paper scenario: max |theta - theta_d| = %.3e rad (paper: %.4f rad); open %s",
         worst,
         paper.PAPER_ERROR_BOUND,
-        out,
+        out / "report.html",
     )
     return 0
+
+
+def _record_animation(cfg, out) -> str:
+    """Writes out/animation.html; returns its name, or why there is none."""
+    from drake_ff.output.animation import HTML_NAME, record_animation
+
+    try:
+        record_animation(cfg, out)
+    except (RuntimeError, OSError) as e:
+        # A machine without a free local port still gets its report.
+        reason = f"recording failed: {type(e).__name__}: {e}".splitlines()[0]
+        log.warning("warning: animation %s", reason)
+        return reason
+    return HTML_NAME

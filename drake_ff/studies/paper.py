@@ -76,17 +76,61 @@ def make_figures(results: dict, motors) -> dict:
     return made
 
 
+def figure_caption(fig) -> str:
+    """A figure's title: its suptitle, else its first axes' title."""
+    if fig._suptitle is not None:
+        return fig._suptitle.get_text()
+    return fig.axes[0].get_title()
+
+
 def write_figures(out: Path, results: dict, motors) -> dict:
-    """Figs. 2-6 and the all-joints figure as PNG files; returns {name: name}."""
+    """Figs. 2-6 and the all-joints figure as PNG files.
+
+    Returns:
+        {file name: {"caption": the figure's title, "png": the PNG bytes}},
+        in the order of ``FIGURES`` (report.html embeds the same bytes).
+    """
     from drake_ff.output import plots
-    from drake_ff.output.files import atomic_savefig
+    from drake_ff.output.files import atomic_write_bytes
+    from drake_ff.output.report import png_of
 
     made = {}
     for name, fig in make_figures(results, motors).items():
-        atomic_savefig(fig, out / name, dpi=120)
+        png = png_of(fig, dpi=120)
+        atomic_write_bytes(out / name, png)
+        made[name] = {"caption": figure_caption(fig), "png": png}
         plots.close(fig)
-        made[name] = name
     return made
+
+
+def report_html(
+    design, motors, results: dict, figures: dict, *, animation=None, margins=None
+) -> str:
+    """report.html: the claims, the scenarios, the figures, the design, margins.
+
+    Args:
+        figures: as :func:`write_figures` returns.
+        animation, margins: as for :func:`report_sections`.
+    """
+    from drake_ff.output.files import git_revision, package_versions
+    from drake_ff.output.report import render
+
+    versions = package_versions()
+    meta = ", ".join(
+        f"{k} {versions[k]}" for k in ("drake_ff", "drake") if versions.get(k)
+    )
+    revision = git_revision()
+    if revision:
+        meta += f"; git {revision[:12]}"
+    sections = report_sections(
+        design,
+        motors,
+        results,
+        {f["caption"]: f["png"] for f in figures.values()},
+        animation=animation,
+        margins=margins,
+    )
+    return render("drake_ff: the paper's results reproduced", sections, meta=meta)
 
 
 def claims(design, motors, results) -> list[dict]:
@@ -183,6 +227,249 @@ def report_markdown(design, motors, results, figure_names) -> str:
     ]
     lines += [f"- ![{n}]({n})" for n in figure_names]
     return "\n".join(lines) + "\n"
+
+
+#: Rows of the scenario table: (label, summary key, unit).
+SCENARIO_ROWS = (
+    ("max |theta - theta_d|", "max_abs_tracking_error", "rad"),
+    ("max |theta - theta_d|, t >= 0.1 s", "max_abs_tracking_error_after_start", "rad"),
+    ("RMS tracking error", "rms_tracking_error", "rad"),
+    ("max |v|", "max_abs_voltage", "V"),
+    ("max |i|", "max_abs_current", "A"),
+)
+
+
+def _claim_rows(claims_list) -> tuple[list, list]:
+    rows, verdicts = [], []
+    for c in claims_list:
+        measured = c["measured"]
+        if isinstance(measured, list):
+            measured = max(measured)
+            what = "max over the joints"
+        else:
+            what = ""
+        rows.append(
+            [
+                c["claim"],
+                c.get("paper"),
+                measured,
+                c.get("limit") and max(c["limit"]),
+                what,
+                "holds" if c["holds"] else "does not hold",
+            ]
+        )
+        verdicts.append(bool(c["holds"]))
+    return rows, verdicts
+
+
+def scenario_table(results: dict) -> dict:
+    """The worst joint of each figure, one column per scenario (``results``' order)."""
+    summaries = {name: res.summary() for name, res in results.items()}
+    rows = []
+    for label, key, unit in SCENARIO_ROWS:
+        values = [summaries[n][key] for n in results]
+        rows.append(
+            [f"{label} [{unit}], worst joint", *(max(v) if v else None for v in values)]
+        )
+    rows.append(["integrator steps", *(summaries[n]["steps"] for n in results)])
+    rows.append(["wall time [s]", *(summaries[n]["wall_time_s"] for n in results)])
+    return {"columns": ["", *results], "rows": rows}
+
+
+def joint_error_table(results: dict, joint_names) -> dict:
+    """Max |theta - theta_d| [rad] per joint, one column per scenario."""
+    errors = {n: res.summary()["max_abs_tracking_error"] for n, res in results.items()}
+    return {
+        "columns": ["joint", *(f"{n}: max |theta - theta_d| [rad]" for n in results)],
+        "rows": [
+            [joint, *(errors[n][j] for n in results)]
+            for j, joint in enumerate(joint_names)
+        ],
+    }
+
+
+def design_table(design) -> dict:
+    """Poles and gains of every joint."""
+    rows = []
+    for d in design:
+        rows.append(
+            [
+                d.name,
+                d.p,
+                _poles_text(d.outer_poles),
+                _poles_text(d.inner_poles),
+                [float(v) for v in np.ravel(d.K)],
+                float(d.k0),
+                [float(v) for v in np.ravel(d.mu)],
+            ]
+        )
+    return {
+        "columns": [
+            "joint",
+            "p",
+            "outer poles [1/s]",
+            "inner poles [1/s]",
+            "K",
+            "k0",
+            "mu",
+        ],
+        "rows": rows,
+    }
+
+
+def _poles_text(poles) -> str:
+    """Poles as "4 x -300" for repeated ones, else listed."""
+    poles = np.asarray(poles, complex)
+    parts = []
+    for z in sorted(set(np.round(poles, 6).tolist()), key=lambda z: (z.real, z.imag)):
+        count = int(np.sum(np.isclose(poles, z, rtol=1e-6, atol=0)))
+        text = f"{z.real:.4g}" if abs(z.imag) < 1e-9 else f"{z.real:.4g}{z.imag:+.4g}j"
+        parts.append(f"{count} x {text}" if count > 1 else text)
+    return ", ".join(parts)
+
+
+def margins_table(margins_rotors, margins_arm) -> dict:
+    """Continuous-loop margins per joint, rotors only and with the arm at rest."""
+    rows = []
+    for a, b in zip(margins_rotors, margins_arm, strict=True):
+        ca, cb = a["cases"][0], b["cases"][0]
+        rows.append(
+            [
+                a["name"],
+                ca["phase_margin_deg"],
+                ca["upper_gain_margin_db"],
+                ca["lower_gain_margin_db"],
+                ca["delay_margin_s"] and 1e3 * ca["delay_margin_s"],
+                cb["phase_margin_deg"],
+                cb["upper_gain_margin_db"],
+                cb["lower_gain_margin_db"],
+            ]
+        )
+    return {
+        "columns": [
+            "joint",
+            "PM [deg]",
+            "upper GM [dB]",
+            "lower GM [dB]",
+            "delay margin [ms]",
+            "PM with arm [deg]",
+            "upper GM with arm [dB]",
+            "lower GM with arm [dB]",
+        ],
+        "rows": rows,
+    }
+
+
+def report_sections(
+    design, motors, results: dict, figures: dict, *, animation=None, margins=None
+) -> list[dict]:
+    """The sections of report.html (see :mod:`drake_ff.output.report`).
+
+    Args:
+        design, motors, results: as for :func:`claims`; ``results`` may hold
+            any scenarios (each becomes a column of the scenario table).
+        figures: {caption: PNG bytes}, in the order shown.
+        animation: file name of the animation page beside the report, or a
+            one-line reason why there is none.
+        margins: ``(rotors only, with the arm at rest)`` from
+            :func:`drake_ff.studies.analysis.margins`, or None to compute them.
+    """
+    if margins is None:
+        from drake_ff.studies import analysis
+
+        margins = (
+            analysis.margins(design, sample_rates=()),
+            analysis.margins(
+                design,
+                sample_rates=(),
+                extra_inertia=analysis.arm_inertia_at_rest(motors),
+            ),
+        )
+    checked = claims(design, motors, results)
+    claim_rows, verdicts = _claim_rows(checked)
+    paper = results["paper"]
+    worst = checked[0]["measured"]
+    verdict = (
+        f"{PAPER_ERROR_BOUND / worst:.3g}x below the paper's {PAPER_ERROR_BOUND} rad"
+        if checked[0]["holds"]
+        else f"above the paper's {PAPER_ERROR_BOUND} rad"
+    )
+    held = sum(verdicts)
+    sections = [
+        {
+            "text": f"With the load torques the worst tracking error is "
+            f"{worst:.2g} rad, {verdict}; {held} of the {len(verdicts)} claims "
+            "below hold."
+        },
+        {
+            "text": "All six joints follow eq. (32), theta_d = a (1 - cos(pi t / T)), "
+            f"for {paper.t[-1]:.2f} s from rest at q = 0 (initial condition "
+            f"'{paper.info.get('initial_condition')}'; integrator "
+            f"{paper.info.get('integrator')} at accuracy "
+            f"{paper.info.get('accuracy')}). Motor parameters: "
+            "models/puma560_motors.yaml (R, L, the wrist Km and all limits are "
+            "assumed). The figures below are this project's, not the paper's."
+        },
+        {"heading": "The paper's claims"},
+        {
+            "table": {
+                "columns": [
+                    "claim",
+                    "paper",
+                    "measured",
+                    "limit",
+                    "",
+                    "verdict",
+                ],
+                "rows": claim_rows,
+                "verdicts": verdicts,
+            }
+        },
+        {"heading": "Scenarios side by side"},
+        {"table": scenario_table(results)},
+        {"table": joint_error_table(results, motors.names)},
+        {"heading": "Animation"},
+    ]
+    if animation and animation.endswith(".html"):
+        sections.append(
+            {
+                "link": {
+                    "href": animation,
+                    "text": "Open the animation: the PUMA560 following the "
+                    "trajectory in Meshcat (plays offline)",
+                }
+            }
+        )
+    else:
+        why = animation or "not recorded"
+        sections.append(
+            {
+                "text": f"No animation beside this report ({why}); "
+                "'drake-ff animate --out DIR' writes one."
+            }
+        )
+    sections.append({"heading": "Figures"})
+    for caption, png in figures.items():
+        sections.append({"figure": {"png": png, "caption": caption}})
+    sections += [
+        {"heading": "The design"},
+        {
+            "text": "Every design is verified by the characteristic polynomials of "
+            "A - B K and Lambda - psi mu. The nominal closed loop has exactly the "
+            "outer poles as eigenvalues; the inner poles only split the same "
+            "controller into K and mu."
+        },
+        {"table": design_table(design)},
+        {"heading": "Stability margins"},
+        {
+            "text": "The loop broken at each motor's voltage input, continuous "
+            "compensator: on the rotor alone, and with the arm's inertia at q = 0 "
+            "added to the joint. '-' where the loop has no such crossing (no "
+            "upper gain margin: stable for any gain increase)."
+        },
+        {"table": margins_table(*margins)},
+    ]
+    return sections
 
 
 def paper_tables(literal_joint5: bool = False) -> dict:
