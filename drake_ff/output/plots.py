@@ -123,9 +123,9 @@ def plot_voltages(results, joints=None, ax=None, limits=None, number=None):
     what = "armature voltages v"
     if limits is not None:
         vmax = max(limits[j] for j in joints)
-        ax.axhline(vmax, color="k", ls=":", lw=1)
+        ax.axhline(vmax, color="k", ls=":", lw=1, label=f"limit +-{vmax:g} V")
         ax.axhline(-vmax, color="k", ls=":", lw=1)
-        what += f" (dotted: the +-{vmax:g} V limit)"
+        ax.legend(loc="best", fontsize=8)
     ax.set_ylabel("armature voltage v [V]")
     ax.set_title(_title(results, what, joints, number))
     return ax

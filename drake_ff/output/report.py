@@ -37,7 +37,8 @@ th { background: #f3f3f3; }
 td:first-child, th:first-child { text-align: left; }
 tr.holds td.verdict { color: #0a6b1f; font-weight: 600; }
 tr.fails td.verdict { color: #b00020; font-weight: 600; }
-figure { margin: 1.2em 0; }
+div.figures { display: grid; grid-template-columns: 1fr 1fr; gap: 1em; }
+figure { margin: 0.6em 0; }
 figure img { max-width: 100%; border: 1px solid #eee; }
 figcaption { color: #444; font-size: 0.9em; }
 a.animation { font-size: 1.1em; font-weight: 600; }
@@ -111,7 +112,12 @@ def _link(spec: dict) -> str:
 def render(title: str, sections: list[dict], meta: str = "") -> str:
     """The page: ``title``, an optional line of ``meta`` data, the sections."""
     body = []
+    in_grid = False
     for s in sections:
+        # Consecutive figures share a two-column grid.
+        if ("figure" in s) != in_grid:
+            body.append('<div class="figures">' if not in_grid else "</div>")
+            in_grid = not in_grid
         if "heading" in s:
             body.append(f"<h2>{html.escape(s['heading'])}</h2>")
         elif "text" in s:
@@ -124,6 +130,8 @@ def render(title: str, sections: list[dict], meta: str = "") -> str:
             body.append(_link(s["link"]))
         else:
             raise ValueError(f"unknown report section {sorted(s)}")
+    if in_grid:
+        body.append("</div>")
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         f"<title>{html.escape(title)}</title><style>{STYLE}</style></head><body>"
