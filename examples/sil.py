@@ -24,19 +24,22 @@ import numpy as np
 
 from drake_ff.config import load_config
 from drake_ff.export.build import build_library, find_compiler
-from drake_ff.export.runs import controller_and_law, record_run, sil_run
+from drake_ff.export.runs import FULL_SERVO, controller_and_law, record_run, sil_run
 from drake_ff.export.writer import export_folder, load_law
 
 HERE = Path(__file__).resolve().parent
 
 
-def simulate(*, config=HERE / "export.yaml", out=None, duration=None) -> dict:
+def simulate(
+    *, config=HERE / "export.yaml", out=None, duration=None, servo=None
+) -> dict:
     """Exports, compiles, and runs the all-Drake and the C-in-the-loop runs.
 
     Args:
         config: configuration file (a sampled one).
         out: folder for the export (a temporary one when None).
         duration: simulated time [s]; default the configuration's.
+        servo: ServoSettings fields beyond the configuration (FULL_SERVO).
 
     Returns:
         ``{"max_angle_diff_rad", "max_voltage_diff_v", "samples",
@@ -49,13 +52,12 @@ def simulate(*, config=HERE / "export.yaml", out=None, duration=None) -> dict:
         cfg = replace(cfg, **{"simulation.duration": duration})
     with tempfile.TemporaryDirectory(prefix="drake_ff_sil_") as tmp:
         folder = Path(out) if out is not None else Path(tmp) / "controller"
-        export_folder(cfg, folder, allow_uncertified=True, check=False)
+        export_folder(cfg, folder, allow_uncertified=True, check=False, servo=servo)
         law = load_law(folder)
         controller = build_library(folder, law, build_dir=Path(tmp))
-        kwargs, _ = controller_and_law(cfg)
-        drake = record_run(cfg, kwargs, law)
-        kwargs, _ = controller_and_law(cfg)
-        sil = sil_run(cfg, kwargs, controller)
+        # Two fresh builds: a Drake system belongs to one diagram only.
+        drake = record_run(cfg, controller_and_law(cfg, **(servo or {})))
+        sil = sil_run(cfg, controller_and_law(cfg, **(servo or {})), controller)
     if drake.q.shape != sil.q.shape or not np.array_equal(drake.t, sil.t):
         # Different step sequences: compare on the Drake run's times.
         q_sil = np.column_stack(
@@ -89,11 +91,22 @@ def main() -> int:
     parser.add_argument("--config", type=Path, default=HERE / "export.yaml")
     parser.add_argument("--out", type=Path, default=None, help="export folder")
     parser.add_argument("--duration", type=float, default=None, help="[s]")
+    parser.add_argument(
+        "--full-servo",
+        action="store_true",
+        help="one sample of delay, the encoder with its observer and the friction "
+        "feedforward on top of the configuration",
+    )
     args = parser.parse_args()
     if find_compiler() is None:
         print("sil: no C compiler (set CC or install cc)", file=sys.stderr)
         return 2
-    r = simulate(config=args.config, out=args.out, duration=args.duration)
+    r = simulate(
+        config=args.config,
+        out=args.out,
+        duration=args.duration,
+        servo=FULL_SERVO if args.full_servo else None,
+    )
     print(f"samples: {r['samples']} ({r['saturated_samples']} with a clipped voltage)")
     print(f"max |q_C - q_Drake| over the run = {r['max_angle_diff_rad']:.3g} rad")
     print(f"max |u_C - u_Drake| at the samples = {r['max_voltage_diff_v']:.3g} V")

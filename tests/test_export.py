@@ -9,6 +9,7 @@ need a C compiler skip, with the reason, where there is none.
 
 from __future__ import annotations
 
+import ctypes
 import json
 import re
 import shutil
@@ -36,6 +37,7 @@ from drake_ff.export.law import (
     Vector,
     from_json,
 )
+from drake_ff.export.runs import FULL_SERVO
 from drake_ff.export.writer import (
     MANIFEST,
     VECTORS,
@@ -281,7 +283,11 @@ def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
 def exported(tmp_path_factory):
     out = tmp_path_factory.mktemp("export") / "controller"
     cfg = load_config(EXPORT_YAML)
-    summary = export_folder(cfg, out, allow_uncertified=True, check=False)
+    # Everything the export binds: delay, encoder and observer, friction
+    # feedforward, saturation with anti-windup.
+    summary = export_folder(
+        cfg, out, allow_uncertified=True, check=False, servo=FULL_SERVO
+    )
     return out, summary
 
 
@@ -352,9 +358,23 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
     rel = np.abs(computed - expected) / np.maximum(np.abs(expected), 1e-300)
     assert rel.max() <= 1e-12, f"max relative difference {rel.max():.3g}"
     assert np.count_nonzero(computed != expected) == 0, "voltages not bit-equal"
-    limit = load_law(out).const("voltage_limit").array()
+    law = load_law(out)
+    limit = law.const("voltage_limit").array()
     clipped = np.count_nonzero(np.abs(expected) == limit)
     assert clipped > 100, f"scenario never saturates ({clipped})"
+    # The law reads the counted angle: every one a whole number of counts,
+    # and drake_ff_angle_from_counts gives it back bit for bit.
+    res = law.const("encoder_resolution").array()
+    angles = table[:, 2 + 12 : 2 + 12 + 6]
+    counts = np.round(angles / res)
+    np.testing.assert_allclose(angles / res, counts, rtol=0, atol=1e-6)
+    lib = ctypes.CDLL(str(build.build_library(out, law, build_dir=tmp_path).path))
+    c_counts = (ctypes.c_long * 6)()
+    c_angle = (ctypes.c_double * 6)()
+    for row, k in zip(angles[::97], counts[::97], strict=True):
+        c_counts[:] = [int(x) for x in k]
+        lib.drake_ff_angle_from_counts(c_counts, c_angle)
+        np.testing.assert_array_equal(np.array(c_angle[:]), row)
 
 
 @needs_cc

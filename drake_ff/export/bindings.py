@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from drake_ff.design import Design
-from drake_ff.errors import ConfigError
 from drake_ff.export.law import (
     Affine,
     Assign,
@@ -38,38 +37,101 @@ def _desired_vector(n: int) -> Vector:
     )
 
 
-def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
-    """The C law of :class:`drake_ff.systems.discrete_compensator.DiscreteCompensator`.
+def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
+    """Consts, temporaries and ops of the Coulomb feedforward ``f(y)``.
 
-    ``law`` is its ``discrete_law()`` (the matrices of the module's
-    difference equations). Per sample, in the Drake diagram's order::
+    As the Drake system's SymbolicVectorSystem evaluates it: ``v = theta_d'
+    + tau theta_d'' + (tau^2 / 2) jerk`` (a sum in variable order),
+    ``s = tanh(v / v_s)``, ``f = (g T_up) max(s, 0) + (g T_down) min(s, 0)``
+    (the products of constants folded first, as in the expression).
+    """
+    tau = law["preview_s"]
+    preview = np.zeros((n, 4 * n))
+    for j in range(n):
+        preview[j, n + j] = 1.0
+        preview[j, 2 * n + j] = tau
+        preview[j, 3 * n + j] = 0.5 * tau**2
+    g = np.asarray(law["friction_gain"], dtype=float)
+    src = "the motor file's Coulomb friction (Tc+, Tc-) and R / (|G| Km)"
+    consts = [
+        Const(
+            "friction_preview",
+            preview,
+            "previewed desired velocity v = theta_d' + tau theta_d'' + "
+            f"tau^2/2 jerk [rad/s], tau = {tau:g} s",
+            "discrete_law preview",
+        ),
+        Const(
+            "friction_velocity",
+            np.full(n, float(law["friction_velocity"])),
+            "smoothing velocity v_s of tanh(v / v_s) [rad/s]",
+            "configuration",
+        ),
+        Const(
+            "friction_up_v",
+            g * np.asarray(law["friction_up"], dtype=float),
+            "R T_up / (|G| Km) [V]: voltage against Coulomb friction for "
+            "positive joint speed",
+            src,
+        ),
+        Const(
+            "friction_down_v",
+            g * np.asarray(law["friction_down"], dtype=float),
+            "R T_down / (|G| Km) [V]: the same for negative joint speed",
+            src,
+        ),
+    ]
+    temps = [
+        Vector("fv", n, "previewed desired velocity [rad/s]"),
+        Vector("fs", n, "tanh(v / v_s) [-]"),
+        Vector("fp", n, "max(s, 0)"),
+        Vector("fm", n, "min(s, 0)"),
+        Vector("fa", n, "up part [V]"),
+        Vector("fb", n, "down part [V]"),
+        Vector("fric", n, "friction feedforward f [V]"),
+    ]
+    ops = [
+        Affine("fv", [("friction_preview", ["desired"])]),
+        Elementwise("fs", "tanh", "fv", "friction_velocity"),
+        Elementwise("fp", "max0", "fs"),
+        Elementwise("fm", "min0", "fs"),
+        Elementwise("fa", "mul", "friction_up_v", "fp"),
+        Elementwise("fb", "mul", "friction_down_v", "fm"),
+        Elementwise("fric", "add", "fa", "fb"),
+    ]
+    return consts, temps, ops
 
-        u_raw = [C, D, F] @ [w; y; r]        (one MatrixGain, row by row)
-        u     = clip(u_raw, -V, V)           (Saturation; none if V is inf)
-        aw    = u - u_raw                    (MatrixGain [I, -I])
-        w'    = Ad w + [Bd, Ed] @ [y; aw]    (the integrators' LinearSystem)
-        a'    = r                            (d = 1: the second ZeroOrderHold)
-        r'    = u                            (the first ZeroOrderHold)
 
-    and the applied voltage is ``u`` (d = 0) or the old ``r`` (d = 1). The
-    held start is the system's ``set_state`` of the continuous holding
-    state: ``v = k0 (voltage / k0)``, ``w_1 = ((1 - F_jj) v) / C_j1``,
-    ``r = a = v``.
+def discrete_compensator_law(law: dict, design: Design, sensing=None) -> DiscreteLaw:
+    """The C law of the sampled servo (issue 12): observer and compensator.
 
-    Raises:
-        ConfigError: a law with a feature the binding does not know (a
-            non-zero friction feedforward), so nothing is exported that the
-            C code would not reproduce.
+    ``law`` is the DiscreteCompensator's ``discrete_law()`` (the module's
+    difference equations); ``sensing`` its
+    :class:`~drake_ff.systems.encoder.EncoderSensing`, or None. Per sample,
+    in the Drake diagram's order::
+
+        e     = Co xo + Do q_meas             (observer output: q'_hat, q''_hat)
+        f     = friction feedforward (y)       (when the law has it)
+        u_raw = [C, D, F, I] @ [w; y; r; f]   (one MatrixGain, row by row)
+        u     = clip(u_raw, -V, V)            (Saturation; none if V is inf)
+        aw    = u - u_raw                     (MatrixGain [I, -I])
+        w'    = Ad w + [Bd, Ed] @ [y; aw]     (the integrators' LinearSystem)
+        xo'   = Ao xo + Bo q_meas             (the observer's LinearSystem)
+        a'    = r                             (d = 1: the second ZeroOrderHold)
+        r'    = u                             (the first ZeroOrderHold)
+
+    with ``y = [q_meas; e; desired]`` (with sensing) or ``[theta; theta';
+    theta''; desired]`` (without), and the applied voltage ``u`` (d = 0) or
+    the old ``r`` (d = 1). The encoder's count itself (``q_meas = res *
+    count``) and the noise before it are the sensor, not the law: the C step
+    takes the counted angle. The held start is the system's ``set_state`` of
+    the continuous holding state: ``v = k0 (voltage / k0)``, ``w_1 = ((1 -
+    F_jj) v) / C_j1``, ``r = a = v``; the observer starts at rest at ``q0``.
     """
     n, p, h, delay = law["n"], law["p"], law["period"], law["delay"]
-    for key in ("friction_up", "friction_down", "friction_gain"):
-        if key in law and np.any(np.asarray(law[key]) != 0):
-            raise ConfigError(
-                f"discrete_law()[{key!r}] is non-zero: the friction feedforward "
-                "is not bound to the C export yet; allowed: a law without it"
-            )
     limit = np.asarray(law["limit"], dtype=float)
     saturate = bool(np.all(np.isfinite(limit)))
+    friction = "friction_gain" in law and bool(np.any(law["friction_gain"]))
     src = (
         f"drake_ff.systems.discrete_compensator.discrete_law (method "
         f"{law['method']!r}, h = {h:g} s, delay {delay})"
@@ -91,6 +153,7 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
     ]
     if delay:
         states.append(Vector("a", n, "voltage being applied, u_{k-2} [V]"))
+    gains = [law["C"], law["D"], law["F"]] + ([np.eye(n)] if friction else [])
     consts = [
         Const("sample_period", h, "sample period h [s]", "configuration"),
         Const("ad", law["Ad"], "integrators' state matrix Ad", src),
@@ -104,10 +167,13 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
         ),
         Const(
             "cdf",
-            np.hstack([law["C"], law["D"], law["F"]]),
-            "[C, D, F]: u_raw = C w + D y + F r [V] (D holds the state "
-            "feedback and the previewed model-inverse feedforward, "
-            f"tau = {law.get('preview_s', 0.0):g} s)",
+            np.hstack(gains),
+            "[C, D, F"
+            + (", I" if friction else "")
+            + "]: u_raw = C w + D y + F r"
+            + (" + f" if friction else "")
+            + " [V] (D holds the state feedback and the previewed "
+            f"model-inverse feedforward, tau = {law.get('preview_s', 0.0):g} s)",
             src,
         ),
         Const(
@@ -117,15 +183,8 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
             "constant angle error at rest (the held start)",
             DESIGN_SRC,
         ),
-        Const(
-            "k0", k0, "k0 per joint [-]: the inner loop's reference gain", DESIGN_SRC
-        ),
-        Const(
-            "one_minus_f",
-            one_minus_f,
-            "1 - F_jj per joint (0 where C_j1 = 0)",
-            src,
-        ),
+        Const("k0", k0, "k0 per joint [-]: inner-loop reference gain", DESIGN_SRC),
+        Const("one_minus_f", one_minus_f, "1 - F_jj per joint (0 where C_j1 = 0)", src),
         Const("c_first", c_first, "C_j1: the gain of each joint's first state", src),
         Const(
             "init_scatter",
@@ -138,6 +197,96 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
         consts.append(
             Const("voltage_limit", limit, "|v| limit per joint [V]", MOTOR_SRC)
         )
+    temps, ops, init_ops, facts = [], [], [], {}
+    if sensing is not None:
+        obs = sensing._obs
+        osrc = (
+            "drake_ff.systems.encoder.observer_matrices (current-form "
+            f"Luenberger observer, bandwidth {sensing.bandwidth:g} rad/s)"
+        )
+        obs_init = np.zeros((3 * n, n))
+        for j in range(n):
+            obs_init[3 * j, j] = 1.0
+        consts += [
+            Const("obs_a", obs.A(), "observer state matrix (joint-major x_bar)", osrc),
+            Const("obs_b", obs.B(), "observer input matrix on q_meas", osrc),
+            Const(
+                "obs_c",
+                obs.C(),
+                "observer output matrix: [q'_hat (n); q''_hat (n)]",
+                osrc,
+            ),
+            Const("obs_d", obs.D(), "observer feedthrough of q_meas", osrc),
+            Const(
+                "obs_init",
+                obs_init,
+                "observer at rest at q0: x_bar = [q0, 0, 0] per joint",
+                "the state layout of EncoderSensing",
+            ),
+            Const(
+                "encoder_resolution",
+                np.asarray(sensing.resolution, dtype=float),
+                "joint angle per encoder count 2 pi / (counts |G|) [rad]",
+                "the motor file's encoder_counts and gear_ratio",
+            ),
+        ]
+        states.append(Vector("xo", 3 * n, "observer prediction x_bar, joint-major"))
+        temps += [
+            Vector("est", 2 * n, "[q'_hat (n) rad/s; q''_hat (n) rad/s^2]"),
+            Vector("xon", 3 * n, "next observer state"),
+        ]
+        ops.append(Affine("est", [("obs_c", ["xo"]), ("obs_d", ["measured"])]))
+        init_ops.append(Affine("xo", [("obs_init", ["q0"])]))
+        y = ["measured", "est", "desired"]
+        measured = Vector(
+            "measured",
+            n,
+            "counted joint angle q_meas = resolution * count [rad] (see "
+            "drake_ff_angle_from_counts)",
+        )
+        facts["encoder_resolution_rad"] = np.asarray(sensing.resolution).tolist()
+        facts["observer_bandwidth_rad_s"] = sensing.bandwidth
+    else:
+        y = ["measured", "desired"]
+        measured = Vector(
+            "measured",
+            3 * n,
+            "[theta (n) rad; theta' (n) rad/s; theta'' (n) rad/s^2], "
+            "stacked by quantity",
+        )
+    if friction:
+        fc, ft, fo = _friction_ops(law, n)
+        consts += fc
+        temps += ft
+        ops += fo
+    temps += [
+        Vector("u_raw", n, "unclipped voltage [V]"),
+        Vector("u", n, "clipped voltage of this sample [V]"),
+        Vector("aw", n, "anti-windup signal u - u_raw [V]"),
+        Vector("wn", p * n, "next integrator state"),
+    ]
+    ops.append(
+        Affine("u_raw", [("cdf", ["w", *y, "r"] + (["fric"] if friction else []))])
+    )
+    if saturate:
+        ops.append(Elementwise("u", "clip", "u_raw", "voltage_limit"))
+    else:
+        ops.append(Elementwise("u", "copy", "u_raw"))
+    ops += [
+        Elementwise("aw", "sub", "u", "u_raw"),
+        Affine("wn", [("ad", ["w"]), ("bd_ed", [*y, "aw"])]),
+    ]
+    if sensing is not None:
+        ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", ["measured"])]))
+    ops += [
+        Elementwise("voltage", "copy", "r" if delay else "u"),
+        Assign("w", "wn"),
+    ]
+    if sensing is not None:
+        ops.append(Assign("xo", "xon"))
+    if delay:
+        ops.append(Assign("a", "r"))
+    ops.append(Assign("r", "u"))
     init = Program(
         inputs=[
             Vector("q0", n, "joint angles at the held start [rad]"),
@@ -153,7 +302,7 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
             Vector("v0", n, "continuous law's start voltage [V]"),
             Vector("wc", n, "continuous law's first state v0 / k0"),
             Vector("v", n, "start voltage k0 wc [V]"),
-            Vector("fv", n, "(1 - F) v [V]"),
+            Vector("fv0", n, "(1 - F) v [V]"),
             Vector("w1", n, "first integrator state per joint"),
         ],
         outputs=[],
@@ -162,58 +311,34 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
             Elementwise("v0", "add", "v_hold", "g"),
             Elementwise("wc", "div", "v0", "k0"),
             Elementwise("v", "mul", "k0", "wc"),
-            Elementwise("fv", "mul", "one_minus_f", "v"),
-            Elementwise("w1", "div", "fv", "c_first"),
+            Elementwise("fv0", "mul", "one_minus_f", "v"),
+            Elementwise("w1", "div", "fv0", "c_first"),
             Affine("w", [("init_scatter", ["w1"])]),
             Elementwise("r", "copy", "v"),
         ]
-        + ([Elementwise("a", "copy", "v")] if delay else []),
+        + ([Elementwise("a", "copy", "v")] if delay else [])
+        + init_ops,
     )
-    temps = [
-        Vector("u_raw", n, "unclipped voltage [V]"),
-        Vector("u", n, "clipped voltage of this sample [V]"),
-        Vector("aw", n, "anti-windup signal u - u_raw [V]"),
-        Vector("wn", p * n, "next integrator state"),
-    ]
-    ops = [Affine("u_raw", [("cdf", ["w", "measured", "desired", "r"])])]
-    if saturate:
-        ops.append(Elementwise("u", "clip", "u_raw", "voltage_limit"))
-    else:
-        ops.append(Elementwise("u", "copy", "u_raw"))
-    ops += [
-        Elementwise("aw", "sub", "u", "u_raw"),
-        Affine("wn", [("ad", ["w"]), ("bd_ed", ["measured", "desired", "aw"])]),
-        Elementwise("voltage", "copy", "r" if delay else "u"),
-        Assign("w", "wn"),
-    ]
-    if delay:
-        ops.append(Assign("a", "r"))
-    ops.append(Assign("r", "u"))
     step = Program(
-        inputs=[
-            Vector(
-                "measured",
-                3 * n,
-                "[theta (n) rad; theta' (n) rad/s; theta'' (n) rad/s^2], "
-                "stacked by quantity",
-            ),
-            _desired_vector(n),
-        ],
+        inputs=[measured, _desired_vector(n)],
         temporaries=temps,
         outputs=[
             Vector(
                 "voltage",
                 n,
                 "armature voltages to apply until the next sample [V]"
-                + (
-                    " (computed at the previous sample: one-sample delay)"
-                    if delay
-                    else ""
-                ),
+                + (" (computed at the previous sample)" if delay else ""),
             )
         ],
         ops=ops,
     )
+    parts = []
+    if sensing is not None:
+        parts.append("an observer of velocity and acceleration from the encoder")
+    if friction:
+        parts.append("Coulomb friction feedforward")
+    if saturate:
+        parts.append("saturation with back-calculation anti-windup")
     return DiscreteLaw(
         n=n,
         sample_period=h,
@@ -225,12 +350,7 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
             "The paper's robust feedforward compensator as a sampled-data law "
             f"(drake_ff.systems.discrete_compensator, {law['method']} design) at "
             f"h = {h:g} s with a computation delay of {delay} sample(s)"
-            + (
-                ", saturation and back-calculation anti-windup on every "
-                "integrator state"
-                if saturate
-                else ""
-            )
+            + (": " + ", ".join(parts) if parts else "")
             + "."
         ),
         facts={
@@ -240,5 +360,6 @@ def discrete_compensator_law(law: dict, design: Design) -> DiscreteLaw:
             "delay_samples": delay,
             "preview_s": law.get("preview_s", 0.0),
             "anti_windup_time_constant_s": law["anti_windup_time_constant"],
+            **facts,
         },
     )

@@ -77,6 +77,7 @@ class CController:
 
     def __init__(self, library: Path, law):
         self.law = law
+        self.path = Path(library)
         self._lib = ctypes.CDLL(str(library))
         fields = [(v.name, ctypes.c_double * v.size) for v in law.states]
         self.State = type("drake_ff_state", (ctypes.Structure,), {"_fields_": fields})

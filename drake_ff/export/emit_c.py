@@ -118,6 +118,10 @@ def _elementwise_lines(op: Elementwise, names: _Names) -> list[str]:
             )
         elif op.op == "tanh":
             lines.append(f"    {out} = tanh({a} / {b});")
+        elif op.op == "max0":
+            lines.append(f"    {out} = ({a} < 0.0) ? 0.0 : {a};")
+        elif op.op == "min0":
+            lines.append(f"    {out} = (0.0 < {a}) ? 0.0 : {a};")
         elif op.op == "copy":
             lines.append(f"    {out} = {a};")
         else:
@@ -221,6 +225,15 @@ def emit(law: DiscreteLaw, preamble: str) -> dict[str, str]:
         h += _comment("\n".join(doc))
         h.append(_signature(law, which) + ";")
         h.append("")
+    counts = _counts_function(law)
+    if counts:
+        h += _comment(
+            "drake_ff_angle_from_counts: joint angle [rad] from encoder counts "
+            "in the joint's positive direction (motor_direction * the motor "
+            "shaft's counts, zero at the reference pose): resolution * count, "
+            "the encoder of the simulation."
+        )
+        h += [counts[0] + ";", ""]
     h += ["#endif /* DRAKE_FF_CONTROLLER_H */", ""]
 
     c = _comment(
@@ -241,7 +254,23 @@ def emit(law: DiscreteLaw, preamble: str) -> dict[str, str]:
         c += body
         c.append("}")
         c.append("")
+    if counts:
+        c += counts + [""]
     return {HEADER: "\n".join(h), SOURCE: "\n".join(c)}
+
+
+def _counts_function(law: DiscreteLaw) -> list[str]:
+    """``drake_ff_angle_from_counts`` when the law reads an encoder angle."""
+    if not any(c.name == "encoder_resolution" for c in law.consts):
+        return []
+    n = law.n
+    res = f"{PREFIX}ENCODER_RESOLUTION"
+    return [
+        f"void drake_ff_angle_from_counts(const long counts[{n}], double angle[{n}])",
+        "{",
+        *[f"    angle[{j}] = {res}[{j}] * (double)counts[{j}];" for j in range(n)],
+        "}",
+    ]
 
 
 def matrix_nonzeros(law: DiscreteLaw) -> dict:

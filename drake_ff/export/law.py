@@ -94,7 +94,8 @@ class Elementwise:
 
     ``op`` is one of ``add``, ``sub``, ``mul``, ``div`` (``a op b``),
     ``clip`` (``a`` limited to ``[-b, b]``: ``b`` a const of limits > 0),
-    ``tanh`` (``tanh(a / b)``) and ``copy`` (``a``). ``a`` and ``b`` name
+    ``tanh`` (``tanh(a / b)``), ``max0`` (``max(a, 0)``), ``min0``
+    (``min(a, 0)``) and ``copy`` (``a``). ``a`` and ``b`` name
     vectors or constants of the same size.
     """
 
@@ -112,7 +113,7 @@ class Assign:
     value: str
 
 
-OPS = ("add", "sub", "mul", "div", "clip", "tanh", "copy")
+OPS = ("add", "sub", "mul", "div", "clip", "tanh", "max0", "min0", "copy")
 
 
 @dataclass
@@ -319,6 +320,8 @@ class DiscreteLaw:
                     div += size
                 elif op.op == "clip":
                     cmp += 2 * size
+                elif op.op in ("max0", "min0"):
+                    cmp += size
                 elif op.op == "tanh":
                     div += size
                     calls += size
@@ -399,6 +402,9 @@ _ELEMENTWISE = {
     "div": lambda a, b: a / b,
     "clip": _clip,
     "tanh": lambda a, b: math.tanh(a / b),
+    # std::max(a, 0.0) and std::min(a, 0.0), as Drake's symbolic max and min.
+    "max0": lambda a, b: 0.0 if a < 0.0 else a,
+    "min0": lambda a, b: 0.0 if 0.0 < a else a,
     "copy": lambda a, b: a,
 }
 

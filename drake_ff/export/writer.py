@@ -402,6 +402,7 @@ def export_folder(
     design: Design | None = None,
     allow_uncertified: bool = False,
     check: bool = True,
+    servo: dict | None = None,
 ) -> dict:
     """Writes the exported folder (module docstring); returns its summary.
 
@@ -412,6 +413,8 @@ def export_folder(
         allow_uncertified: export a design that is unstable or uncertified;
             the reasons are written at the top of the header.
         check: compile and replay the vectors when a compiler is present.
+        servo: :class:`~drake_ff.export.runs.ServoSettings` fields that the
+            configuration does not name (delay, encoder, friction feedforward).
 
     Raises:
         ConfigError: continuous time, a foreign output folder, bad options.
@@ -420,8 +423,8 @@ def export_folder(
     from drake_ff.export.runs import controller_and_law, record_run
 
     out = Path(out)
-    kwargs, law = controller_and_law(cfg, design)
-    design = kwargs["design"]
+    built = controller_and_law(cfg, design, **(servo or {}))
+    law, design = built.law, built.design
     cert = certify(cfg, design, law)
     if not (cert["stable"] and cert["certified"]) and not allow_uncertified:
         raise DesignError(
@@ -430,7 +433,7 @@ def export_folder(
             "header)"
         )
     check_out_dir(out)
-    run = record_run(cfg, kwargs, law)
+    run = record_run(cfg, built)
     limits = None
     try:
         limits = law.const("voltage_limit").array()
@@ -448,6 +451,9 @@ def export_folder(
             "allow_uncertified": overridden,
             "design": design.to_json(),
             "config": to_dict(cfg),
+            "servo_settings": {
+                k: v for k, v in vars(built.settings).items() if k != "unsupported"
+            },
             "test_vectors": {
                 "file": VECTORS,
                 "rows": len(run.vectors["t"]),

@@ -53,6 +53,7 @@ class CController(LeafSystem):
         self._c = controller
         n, ns = law.n, controller.state_size
         self._n, self._ns = n, ns
+        self.num_joints = n
         self.sample_period = law.sample_period
         self._measured = self.DeclareVectorInputPort(
             "measured_state", controller.n_measured
