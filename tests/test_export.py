@@ -37,7 +37,7 @@ from drake_ff.export.law import (
     Vector,
     from_json,
 )
-from drake_ff.export.runs import FULL_SERVO
+from drake_ff.export.runs import FULL_SERVO, controller_and_law
 from drake_ff.export.writer import (
     MANIFEST,
     VECTORS,
@@ -451,3 +451,15 @@ def test_export_refuses_foreign_folder_and_reexports_its_own(
     again = tmp_path / "again"
     assert _cli([*argv, "--out", str(again)], capsys)[0] == 0
     assert _cli([*argv, "--out", str(again)], capsys)[0] == 0, "re-export refused"
+
+
+@needs_cc
+def test_bench_times_the_exported_step_and_counts_its_flops():
+    from drake_ff.studies.bench import c_step_figures
+
+    cfg = load_config(EXPORT_YAML)
+    out = c_step_figures(cfg)
+    law = controller_and_law(cfg, **FULL_SERVO).law
+    assert out["flops_per_step"] == law.flops(), "bench flops differ from the law's"
+    assert 0 < out["ns_per_call"] < 1e6, f"implausible time {out['ns_per_call']} ns"
+    assert len(out["runs_ns"]) == 5

@@ -12,8 +12,10 @@ monitors off:
 
 and reports speedup_vs_scipy, ratio_to_floor, the real-time factor,
 max_deviation_rad (of all three from a DOP853 1e-10 reference), the pure-Python
-compensator variant's ratio, a derivative-cost profile, and how the wall time
-grows with the simulated duration (2, 4, 8 s) and the integrator accuracy.
+compensator variant's ratio, a derivative-cost profile, how the wall time
+grows with the simulated duration (2, 4, 8 s) and the integrator accuracy,
+and the processor time of one call of the exported C controller's step
+(drake-ff export's full sampled servo; median of 5 loops of 200000 calls).
 
 Each phase logs one line on stderr as it starts (with the seconds elapsed),
 also into a file or a pipe, so a run of about a minute is never silent; -q

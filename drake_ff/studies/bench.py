@@ -518,6 +518,7 @@ def run_bench(
     durations=SCALING_DURATIONS,
     accuracies=SCALING_ACCURACIES,
     python_variant: bool = True,
+    c_step: bool = True,
     progress=None,
 ) -> dict:
     """Measures the three simulations and returns the figures (JSON-ready).
@@ -530,6 +531,8 @@ def run_bench(
         durations: simulated durations [s] of the scaling table.
         accuracies: integrator accuracies of the scaling table.
         python_variant: also time the pure-Python compensator variant.
+        c_step: also time one call of the exported C controller
+            (:func:`c_step_figures`; skipped without a C compiler).
         progress: optional ``f(message)`` called before each stage.
 
     Raises:
@@ -663,6 +666,10 @@ def run_bench(
             else np.inf
         )
 
+    if c_step:
+        say("exported C controller step")
+        out["c_step"] = c_step_figures(cfg)
+
     if scaling:
         out["scaling"] = scaling_tables(
             cfg,
@@ -703,6 +710,30 @@ def run_bench(
         "max_deviation_rad": out["max_deviation_rad"]
         <= TARGETS["max_deviation_rad_max"],
     }
+    return out
+
+
+def c_step_figures(cfg: Config) -> dict:
+    """Time per call and flops of the exported C step (drake_ff.export.timing).
+
+    The law timed is the full sampled servo of issue 12 that ``drake-ff
+    export`` writes: the configuration's design at its sample rate (1 kHz when
+    it is continuous), saturation at the motor file's limit, one sample of
+    delay, the encoder observer and the friction feedforward.
+    """
+    from drake_ff.config import replace
+    from drake_ff.export.runs import FULL_SERVO, controller_and_law
+    from drake_ff.export.timing import time_step
+
+    r = cfg.robustness
+    rate = r.sample_rate if r.sample_rate > 0 else 1000.0
+    scfg = replace(
+        cfg,
+        **{"robustness.sample_rate": rate, "robustness.voltage_saturation": True},
+    )
+    law = controller_and_law(scfg, **FULL_SERVO).law
+    out = time_step(law)
+    out["law"] = law.description
     return out
 
 
@@ -794,6 +825,16 @@ def format_report(out: dict) -> str:
             f"  pure-Python compensator variant {out['python_compensator_s'] * 1e3:.1f}"
             f" ms, {out['python_compensator_ratio']:.2f}x drake_ff"
         )
+    c = out.get("c_step")
+    if c is not None:
+        if "skipped" in c:
+            lines.append(f"  exported C step: skipped ({c['skipped']})")
+        else:
+            lines.append(
+                f"  exported C step {c['ns_per_call']:.0f} ns per call "
+                f"({c['flops_per_step']['total']} flops, {c['calls']} calls, "
+                "median of 5)"
+            )
     prof = out["profile"]
     lines.append(
         f"  derivative: drake_ff {prof['drake_ff_derivative_us']:.1f} us, floor "
