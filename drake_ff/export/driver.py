@@ -27,8 +27,6 @@ DRIVER_C = r"""/*
 #define N DRAKE_FF_N_JOINTS
 #define NCOL (2 + 2 * N + DRAKE_FF_N_MEASURED + DRAKE_FF_N_DESIRED + N)
 
-static char line[1 << 16];
-
 static int parse(char *text, double *values)
 {
     int count = 0;
@@ -52,6 +50,7 @@ static int parse(char *text, double *values)
 
 int main(void)
 {
+    static char line[1 << 16];
     drake_ff_state s;
     double v[NCOL];
     double u[N];

@@ -161,8 +161,9 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
             f"the sampled loop on the design's motor models is unstable "
             f"(largest |z| = {radius:.6g} >= 1 at h = {law.sample_period:g} s)"
         )
+    certificate = None
     try:
-        from drake_ff.studies import certificate  # noqa: F401
+        from drake_ff.studies.certificate import certificate_for
     except ImportError:
         certified = False
         reasons.append(
@@ -170,12 +171,22 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
             "part of this drake_ff"
         )
     else:
-        certified = False
-        reasons.append("the robustness certificate is not bound to export yet")
+        c = certificate_for(cfg, design, linearize=False)
+        certified = bool(c["ok"])
+        certificate = {"ok": certified, "problems": list(c.get("problems", []))}
+        if not certified:
+            shown = certificate["problems"][:3]
+            more = len(certificate["problems"]) - len(shown)
+            reasons.append(
+                "the robustness certificate fails: "
+                + "; ".join(shown)
+                + (f" (+{more} more)" if more > 0 else "")
+            )
     return {
         "stable": stable,
         "spectral_radius": radius,
         "certified": certified and stable,
+        "certificate": certificate,
         "reasons": reasons,
     }
 
@@ -292,7 +303,9 @@ def readme(law: DiscreteLaw, design: Design, limits, check, overridden) -> str:
     measured = (
         "theta (n), theta' (n), theta'' (n) [rad, rad/s, rad/s^2]"
         if nm == 3 * n
-        else "theta (n) [rad]"
+        else "the counted joint angles (n) [rad]: `drake_ff_angle_from_counts(counts, "
+        "measured)` from the encoder counts in each joint's positive direction; "
+        "the law estimates the velocity and acceleration itself"
     )
     proof = (
         "not run at export (no C compiler)"
