@@ -10,6 +10,9 @@ given sample rate (:func:`sampled_margins`).
 
 from __future__ import annotations
 
+import dataclasses
+from dataclasses import dataclass
+
 import numpy as np
 
 from drake_ff.design import Design
@@ -130,3 +133,267 @@ def sampled_margins(
                         | m
                     )
     return rows
+
+
+# --- The realistic servo scenario ------------------------------------------------
+
+#: Effects of the realistic scenario, in the order the budget reports them:
+#: (name, label, the ServoOptions changes that switch the effect OFF).
+EFFECTS = (
+    ("delay", "one sample of computation delay", {"delay": 0}),
+    ("sampling", "1 kHz sampling (off: 10 kHz)", {"sample_rate": 10000.0}),
+    ("encoder", "encoder counts + observer (off: exact samples)", {"encoder": False}),
+    ("noise", "angle noise (1 count std)", {"angle_noise_counts": 0.0}),
+    ("friction", "Coulomb friction, file values", {"friction": False}),
+    (
+        "friction_ff",
+        "friction feedforward (a compensation)",
+        {"friction_feedforward": False},
+    ),
+    ("saturation", "voltage limit (motor file)", {"voltage_saturation": False}),
+    (
+        "warm_motor",
+        "warm motor R +30 %, Km -5 %",
+        {"resistance_scale": 1.0, "torque_constant_scale": 1.0},
+    ),
+)
+
+
+@dataclass(frozen=True)
+class ServoOptions:
+    """What the servo card and the real plant add to the ideal loop.
+
+    Every field in SI units; :data:`REALISTIC` is the issue's scenario.
+    """
+
+    # Compensator (and encoder/observer) sample rate [Hz] (> 0).
+    sample_rate: float = 1000.0
+    # Computation delay [samples]: 0 or 1.
+    delay: int = 1
+    # "discrete" (designed for the sampled, delayed plant) or "emulated".
+    method: str = "discrete"
+    # Encoder counting and the observer on (False: the exact state sampled).
+    encoder: bool = True
+    # Encoder lines per motor revolution (x4 quadrature); 0 = the motor file's
+    # encoder_counts.
+    encoder_lines: float = 0.0
+    # Observer bandwidth w_o [rad/s] (> 0).
+    observer_bandwidth: float = 1000.0
+    # Angle noise std in encoder counts, per joint (>= 0), seeded.
+    angle_noise_counts: float = 1.0
+    noise_seed: int = 0
+    # Clip at the motor file's voltage limit, back-calculation anti-windup.
+    voltage_saturation: bool = True
+    anti_windup_time_constant: float = 0.005
+    # Coulomb friction in the plant (motor file's Tc+, Tc-), scaled with Bm.
+    friction: bool = True
+    friction_scale: float = 1.0
+    # Half width of the friction ramp through zero speed [rad/s], plant and
+    # feedforward alike.
+    friction_velocity: float = 0.01
+    # The compensator's Coulomb feedforward from the motor file's values.
+    friction_feedforward: bool = True
+    # Warm motor: the simulated R and Km = Kb scaled (the design keeps the file's).
+    resistance_scale: float = 1.3
+    torque_constant_scale: float = 0.95
+
+    def validate(self, where: str = "servo") -> None:
+        from drake_ff.errors import ConfigError
+
+        for name in (
+            "sample_rate",
+            "observer_bandwidth",
+            "anti_windup_time_constant",
+            "friction_velocity",
+            "resistance_scale",
+            "torque_constant_scale",
+        ):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and np.isfinite(v) and v > 0):
+                raise ConfigError(f"{where}.{name} = {v!r}; allowed: a number > 0")
+        for name in ("encoder_lines", "angle_noise_counts", "friction_scale"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and np.isfinite(v) and v >= 0):
+                raise ConfigError(f"{where}.{name} = {v!r}; allowed: a number >= 0")
+        if self.delay not in (0, 1):
+            raise ConfigError(f"{where}.delay = {self.delay!r}; allowed: 0 or 1")
+        if self.method not in ("discrete", "emulated"):
+            raise ConfigError(
+                f"{where}.method = {self.method!r}; allowed: discrete, emulated"
+            )
+
+    def replace(self, **changes) -> ServoOptions:
+        out = dataclasses.replace(self, **changes)
+        out.validate()
+        return out
+
+
+#: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
+#: encoder (x4), one count of noise, saturation at the motor file's limit, the
+#: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %).
+REALISTIC = ServoOptions(encoder_lines=1000.0)
+
+#: Integrator settings of servo runs: RK3 with its step capped at half a
+#: sample and the error control effectively off (accuracy 1), logs once per
+#: sample. On the realistic scenario without noise this keeps q within
+#: 1.3e-6 rad of an RK3 run at accuracy 1e-5 with 0.1 ms steps, at a third
+#: of the steps of the default settings (the 1 kHz voltage steps make the
+#: error control shrink every step).
+SERVO_SIMULATION = {
+    "simulation.integrator": "runge_kutta3",
+    "simulation.accuracy": 1.0,
+}
+
+
+def servo_simulation(cfg, opts: ServoOptions):
+    """``cfg`` with :data:`SERVO_SIMULATION` (max step h/2, logs every h)."""
+    from drake_ff.config import replace
+
+    h = 1.0 / opts.sample_rate
+    return replace(
+        cfg,
+        **SERVO_SIMULATION,
+        **{"simulation.max_step": 0.5 * h, "simulation.log_period": h},
+    )
+
+
+def build_servo_kwargs(
+    cfg, opts: ServoOptions, controller: str = "robust_feedforward", *, design=None
+) -> dict:
+    """``build_closed_loop`` arguments of one controller on the real servo.
+
+    The paper's compensator runs as the sampled law
+    (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`,
+    ``opts.method``); the baselines run sampled at the same rate and delay
+    (:class:`~drake_ff.systems.sampled_servo.SampledController`), all behind
+    the same encoder and observer and the same voltage clip.
+    """
+    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.systems import baselines
+    from drake_ff.systems.discrete_compensator import DiscreteCompensator
+    from drake_ff.systems.encoder import EncoderSensing, encoder_resolutions
+    from drake_ff.systems.friction import CoulombFriction, coulomb_torques
+    from drake_ff.systems.sampled_servo import SampledController, SampledServo
+
+    opts.validate()
+    nominal = motors_for(cfg)
+    design = design_for(cfg, nominal) if design is None else design
+    n = len(nominal)
+    h = 1.0 / opts.sample_rate
+    plant_motors = nominal.replace(
+        resistance=opts.resistance_scale,
+        torque_constant=opts.torque_constant_scale,
+        back_emf_constant=opts.torque_constant_scale,
+        coulomb_friction_positive=opts.friction_scale,
+        coulomb_friction_negative=opts.friction_scale,
+        viscous_friction=opts.friction_scale,
+    )
+    sensing = None
+    if opts.encoder:
+        counts = 4.0 * opts.encoder_lines if opts.encoder_lines else None
+        res = encoder_resolutions(nominal, counts)
+        sensing = EncoderSensing(
+            res,
+            h,
+            bandwidth=opts.observer_bandwidth,
+            noise_std=opts.angle_noise_counts * res,
+            seed=opts.noise_seed,
+            duration=cfg.simulation.duration,
+        )
+    limit = (
+        np.array(nominal.column("voltage_limit")) if opts.voltage_saturation else None
+    )
+    if controller in ("robust_feedforward", "feedforward_only"):
+        feedback = controller == "robust_feedforward"
+        up, down = coulomb_torques(nominal)
+        comp = DiscreteCompensator(
+            design,
+            h,
+            delay=opts.delay,
+            method=opts.method if feedback else "emulated",
+            feedback=feedback,
+            voltage_limit=limit,
+            anti_windup_time_constant=opts.anti_windup_time_constant,
+            friction=(up, down, opts.friction_velocity)
+            if opts.friction_feedforward
+            else None,
+        )
+        ctrl = SampledServo(comp, sensing)
+    else:
+        model_plant = None
+        if controller == "computed_torque":
+            kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
+            model_plant = make_plant(nominal, kind=kind)
+        inner = baselines.make_controller(controller, design, model_plant=model_plant)
+        ctrl = SampledController(
+            inner, h, delay=opts.delay, sensing=sensing, voltage_limit=limit
+        )
+    ctrl.set_name(controller)
+    hooks = []
+    if opts.friction:
+
+        def add_friction(builder, plant, scene_graph):
+            f = builder.AddSystem(CoulombFriction(plant_motors, opts.friction_velocity))
+            builder.Connect(plant.get_state_output_port(), f.get_input_port())
+            builder.Connect(
+                f.get_output_port(), plant.get_applied_generalized_force_input_port()
+            )
+
+        hooks.append(add_friction)
+    if baselines.needs_current(ctrl):
+        hooks.append(baselines.connect_current(ctrl))
+
+    def extend(builder, plant, scene_graph):
+        for hook in hooks:
+            hook(builder, plant, scene_graph)
+
+    return {
+        "design": design,
+        "plant_motors": plant_motors,
+        "controller": ctrl,
+        "extend": extend,
+        "sample_period": h,
+        "num_joints": n,
+    }
+
+
+def run_servo_case(
+    cfg,
+    opts: ServoOptions,
+    controller: str = "robust_feedforward",
+    *,
+    design=None,
+    keep_results: bool = False,
+):
+    """One run on the real servo; a CaseResult (diverged when the guard stops it).
+
+    The run uses :func:`servo_simulation` settings and the divergence guard
+    (angle, speed, current and voltage envelopes).
+    """
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.guard import DivergenceGuard
+    from drake_ff.studies.robustness import CaseResult
+
+    run_cfg = servo_simulation(cfg, opts)
+    kwargs = build_servo_kwargs(run_cfg, opts, controller, design=design)
+    kwargs.pop("sample_period"), kwargs.pop("num_joints")
+    loop = build_closed_loop(run_cfg, **kwargs)
+    guard = DivergenceGuard(loop)
+    try:
+        res = simulate(run_cfg, loop=loop, monitors=(guard,))
+    except RuntimeError as e:
+        return CaseResult(
+            summary={}, max_error=float("inf"), diverged=True, notes=[str(e)]
+        )
+    s = res.summary()
+    err = float(np.max(s["max_abs_tracking_error"]))
+    diverged = bool(res.partial) or not np.isfinite(err)
+    notes = [guard.stop["message"]] if guard.stop else []
+    return CaseResult(
+        summary=s,
+        max_error=float("inf") if diverged else err,
+        diverged=diverged,
+        notes=notes,
+        results=res if keep_results else None,
+    )

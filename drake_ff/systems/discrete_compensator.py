@@ -42,15 +42,15 @@ system's :meth:`DiscreteCompensator.discrete_law`) as plain numpy arrays;
 :func:`step_law` is the same equations written out in numpy, the reference an
 exported C version must match.
 
-``f`` is the optional Coulomb-friction feedforward (zero without it), per
-joint ``f_j = g_j (T_up_j max(s_j, 0) + T_down_j min(s_j, 0))``, ``s_j =
-tanh(v_j / v_s)`` with ``v_j`` the previewed desired velocity
-``theta_d' + tau theta_d'' + tau^2/2 theta_d'''`` (tau below), ``T_up,
-T_down >= 0`` the joint-side Coulomb torques [N m] the design's motor file
-gives (for positive and negative joint speed), ``g = R / (|G| Km)`` [V/(N m)]
-the voltage that drives the current carrying that torque at standstill, and
-``v_s`` [rad/s] the smoothing velocity (law keys ``friction_up``,
-``friction_down``, ``friction_gain``, ``friction_velocity``).
+``f`` is the optional Coulomb-friction feedforward (zero without it). Per
+joint ``f_j = g_j (T_up_j max(s_j, 0) + T_down_j min(s_j, 0))`` with the
+ramp ``s_j = clip(v_j / v_s, -1, 1)`` through zero speed, ``v_j`` the
+previewed desired velocity ``theta_d' + tau theta_d'' + tau^2/2 theta_d'''``
+(tau below), ``T_up, T_down >= 0`` the joint-side Coulomb torques [N m] of
+the design's motor file (for positive and negative joint speed), ``g = R /
+(|G| Km)`` [V/(N m)] the voltage that drives the current carrying that torque
+at standstill, and ``v_s`` [rad/s] the ramp's half width (law keys
+``friction_up``, ``friction_down``, ``friction_gain``, ``friction_velocity``).
 
 Feedforward preview
 -------------------
@@ -398,39 +398,40 @@ def friction_voltage(law: dict, y) -> np.ndarray:
     y = np.asarray(y, dtype=float)
     tau = law["preview_s"]
     v = y[4 * n : 5 * n] + tau * y[5 * n : 6 * n] + 0.5 * tau**2 * y[6 * n : 7 * n]
-    s = np.tanh(v / law["friction_velocity"])
+    s = np.clip(v / law["friction_velocity"], -1.0, 1.0)
     return law["friction_gain"] * (
         law["friction_up"] * np.maximum(s, 0.0)
         + law["friction_down"] * np.minimum(s, 0.0)
     )
 
 
-def _friction_system(law: dict):
-    """SymbolicVectorSystem y_k (7n) -> f(y_k) (n), the same expression."""
-    from pydrake.symbolic import Variable, tanh
-    from pydrake.symbolic import max as sym_max
-    from pydrake.symbolic import min as sym_min
-    from pydrake.systems.primitives import SymbolicVectorSystem
+def _add_friction(b: DiagramBuilder, law: dict, y):
+    """Adds f(y_k) (module docstring) from C++ blocks; returns its output port.
 
-    n, tau = law["n"], law["preview_s"]
-    y = [Variable(f"y{i}") for i in range(7 * n)]
-    out = []
+    ``[v/v_s; v/v_s]`` (a MatrixGain on y, the preview folded in), clipped to
+    ``[0, 1]`` and ``[-1, 0]`` (one Saturation: ``max(s, 0)`` and
+    ``min(s, 0)`` of the ramp ``s``), weighted by ``g T_up`` and ``g T_down``.
+    """
+    n, tau, vs = law["n"], law["preview_s"], law["friction_velocity"]
+    pick = np.zeros((2 * n, 7 * n))
     for j in range(n):
-        v = y[4 * n + j] + tau * y[5 * n + j] + 0.5 * tau**2 * y[6 * n + j]
-        s = tanh(v / law["friction_velocity"])
-        g = float(law["friction_gain"][j])
-        out.append(
-            g * float(law["friction_up"][j]) * sym_max(s, 0.0)
-            + g * float(law["friction_down"][j]) * sym_min(s, 0.0)
-        )
-    # Drake 1.51's stateless SymbolicVectorSystem fails in
-    # DoCalcTimeDerivatives, so it carries one constant dummy state.
-    dummy = Variable("unused")
-    system = SymbolicVectorSystem(
-        state=[dummy], dynamics=[0.0 * dummy], input=y, output=out
+        for r in (j, n + j):
+            pick[r, _xd(j, 1, n)] = 1.0 / vs
+            pick[r, _xd(j, 2, n)] = tau / vs
+            pick[r, _jerk(j, n)] = 0.5 * tau**2 / vs
+    ramp_in = b.AddNamedSystem("friction_ramp_input", MatrixGain(pick))
+    b.Connect(y, ramp_in.get_input_port())
+    lower = np.concatenate([np.zeros(n), -np.ones(n)])
+    upper = np.concatenate([np.ones(n), np.zeros(n)])
+    ramp = b.AddNamedSystem("friction_ramp", Saturation(lower, upper))
+    b.Connect(ramp_in.get_output_port(), ramp.get_input_port())
+    g = law["friction_gain"]
+    weights = np.hstack(
+        [np.diag(g * law["friction_up"]), np.diag(g * law["friction_down"])]
     )
-    system.set_name("friction_feedforward")
-    return system
+    out = b.AddNamedSystem("friction_feedforward", MatrixGain(weights))
+    b.Connect(ramp.get_output_port(), out.get_input_port())
+    return out.get_output_port()
 
 
 def preview_matrix(n: int, tau: float) -> np.ndarray:
@@ -587,9 +588,7 @@ class DiscreteCompensator(Diagram):
         b.Connect(hold.get_output_port(), raw_in.get_input_port(2))
         gains = [law["C"], law["D"], law["F"]]
         if with_friction:
-            fric = b.AddSystem(_friction_system(law))
-            b.Connect(y, fric.get_input_port())
-            b.Connect(fric.get_output_port(), raw_in.get_input_port(3))
+            b.Connect(_add_friction(b, law, y), raw_in.get_input_port(3))
             gains.append(np.eye(n))
         raw = b.AddNamedSystem("raw_voltage", MatrixGain(np.hstack(gains)))
         b.Connect(raw_in.get_output_port(), raw.get_input_port())

@@ -9,7 +9,7 @@ Per joint, at the sample instants ``t_k = k h`` (SI units, joint side):
   true angle *before* the count, so every measured angle is an integer
   multiple of ``res``::
 
-      q_meas_k = res * floor((q(t_k) + n_k) / res + 1/2)
+      q_meas_k = res * round((q(t_k) + n_k) / res)      (halves rounded up)
 
 - velocity and acceleration are estimated from ``q_meas`` alone by a
   kinematic Luenberger observer (a triple integrator, the jerk unknown) in
@@ -40,13 +40,13 @@ feeds the controller).
 from __future__ import annotations
 
 import numpy as np
-from pydrake.symbolic import Variable, floor
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     LinearSystem,
+    MatrixGain,
     Multiplexer,
-    SymbolicVectorSystem,
     TrajectorySource,
+    WrapToSystem,
 )
 from pydrake.trajectories import PiecewisePolynomial
 
@@ -139,21 +139,26 @@ def observer_noise_gains(period: float, bandwidth: float, steps: int = 4000):
     }
 
 
-def _quantizer(resolution: np.ndarray, n: int):
-    """SymbolicVectorSystem: ``[q (n); qd; qdd; noise (n)] -> res round((q+n)/res)``."""
-    x = [Variable(f"y{i}") for i in range(4 * n)]
-    out = [
-        float(resolution[j]) * floor((x[j] + x[3 * n + j]) / float(resolution[j]) + 0.5)
-        for j in range(n)
-    ]
-    # Drake 1.51's stateless SymbolicVectorSystem fails in
-    # DoCalcTimeDerivatives, so it carries one constant dummy state.
-    dummy = Variable("unused")
-    system = SymbolicVectorSystem(
-        state=[dummy], dynamics=[0.0 * dummy], input=x, output=out
-    )
-    system.set_name("encoder_counts")
-    return system
+def _add_counter(b: DiagramBuilder, resolution: np.ndarray, n: int, inputs):
+    """Adds the count ``res round((q + noise) / res)``; returns its output port.
+
+    From C++ blocks: ``x = q + noise`` (a MatrixGain on ``[q; q'; q''; noise]``),
+    ``WrapToSystem`` into ``[-res/2, res/2)``, and ``x - wrap(x)``, which is
+    the nearest multiple of ``res`` (halves rounded up).
+    """
+    eye, zero = np.eye(n), np.zeros((n, n))
+    add = b.AddNamedSystem("shaft_angle", MatrixGain(np.hstack([eye, zero, zero, eye])))
+    b.Connect(inputs, add.get_input_port())
+    wrap = b.AddNamedSystem("count_remainder", WrapToSystem(n))
+    for j in range(n):
+        wrap.set_interval(j, -0.5 * float(resolution[j]), 0.5 * float(resolution[j]))
+    b.Connect(add.get_output_port(), wrap.get_input_port())
+    both = b.AddNamedSystem("count_inputs", Multiplexer([n, n]))
+    b.Connect(add.get_output_port(), both.get_input_port(0))
+    b.Connect(wrap.get_output_port(), both.get_input_port(1))
+    count = b.AddNamedSystem("encoder_counts", MatrixGain(np.hstack([eye, -eye])))
+    b.Connect(both.get_output_port(), count.get_input_port())
+    return count.get_output_port()
 
 
 class EncoderSensing(Diagram):
@@ -225,12 +230,11 @@ class EncoderSensing(Diagram):
         mux = b.AddNamedSystem("encoder_inputs", Multiplexer([3 * n, n]))
         b.Connect(noise.get_output_port(), mux.get_input_port(1))
         b.ExportInput(mux.get_input_port(0), "true_state")
-        quant = b.AddSystem(_quantizer(res, n))
-        b.Connect(mux.get_output_port(), quant.get_input_port())
+        counts = _add_counter(b, res, n, mux.get_output_port())
         obs = b.AddNamedSystem("observer", LinearSystem(A, B, C, D, period))
-        b.Connect(quant.get_output_port(), obs.get_input_port())
+        b.Connect(counts, obs.get_input_port())
         out = b.AddNamedSystem("measured", Multiplexer([n, 2 * n]))
-        b.Connect(quant.get_output_port(), out.get_input_port(0))
+        b.Connect(counts, out.get_input_port(0))
         b.Connect(obs.get_output_port(), out.get_input_port(1))
         b.ExportOutput(out.get_output_port(), "measured_state")
         b.BuildInto(self)

@@ -85,3 +85,63 @@ class SampledServo(Diagram):
         self.compensator.set_state(diagram_context, w_continuous)
         if self.sensing is not None:
             self.sensing.set_state(diagram_context, [0.0] * self.sensing.num_joints)
+
+
+class SampledController(Diagram):
+    """Any continuous controller run as a sampled one (for the baselines).
+
+    Same ports as ``inner`` (``measured_state``, ``desired_state``,
+    ``desired_jerk``, optional ``current`` -> ``voltage``). Delay 0: the
+    inner controller sees the signals continuously and its voltage is sampled
+    at ``t_k`` and held (a ZeroOrderHold). Delay 1: every input is sampled and
+    held too, so the inner controller computes from the sample of ``t_k`` and
+    the output hold applies that voltage at ``t_{k+1}`` (Drake updates both
+    holds at ``t_k`` from the values before the update). A continuous state
+    inside (computed torque's current-loop integral) then integrates held
+    inputs, which is the zero-order-hold discretization of that integral.
+    Optional ``sensing`` (an EncoderSensing at the same period) in front of
+    ``measured_state`` and a symmetric clip at ``voltage_limit`` [V].
+    """
+
+    def __init__(
+        self, inner, period: float, *, delay: int = 0, sensing=None, voltage_limit=None
+    ):
+        import numpy as np
+        from pydrake.systems.primitives import Saturation, ZeroOrderHold
+
+        super().__init__()
+        if delay not in (0, 1):
+            raise ValueError(f"delay = {delay!r}; allowed: 0 or 1 samples")
+        b = DiagramBuilder()
+        b.AddSystem(inner)
+        names = [
+            nm
+            for nm in ("measured_state", "desired_state", "desired_jerk", "current")
+            if inner.HasInputPort(nm)
+        ]
+        for nm in names:
+            port = inner.GetInputPort(nm)
+            if delay:
+                hold = b.AddNamedSystem(
+                    f"{nm}_sample", ZeroOrderHold(period, port.size())
+                )
+                b.Connect(hold.get_output_port(), port)
+                port = hold.get_input_port()
+            if nm == "measured_state" and sensing is not None:
+                b.AddSystem(sensing)
+                b.Connect(sensing.GetOutputPort("measured_state"), port)
+                port = sensing.GetInputPort("true_state")
+            b.ExportInput(port, nm)
+        u = inner.GetOutputPort("voltage")
+        hold = b.AddNamedSystem("voltage_hold", ZeroOrderHold(period, u.size()))
+        b.Connect(u, hold.get_input_port())
+        u = hold.get_output_port()
+        if voltage_limit is not None:
+            lim = np.asarray(voltage_limit, dtype=float)
+            sat = b.AddNamedSystem("saturation", Saturation(-lim, lim))
+            b.Connect(u, sat.get_input_port())
+            u = sat.get_output_port()
+        b.ExportOutput(u, "voltage")
+        b.BuildInto(self)
+        self.set_name(f"sampled_{inner.get_name()}")
+        self.inner, self.sample_period, self.delay = inner, float(period), delay

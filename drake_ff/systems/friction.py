@@ -1,0 +1,76 @@
+"""Coulomb friction of the joints as C++ blocks (no symbolic evaluation per step).
+
+Per joint, at the joint (``T_up``, ``T_down`` >= 0 the joint-side magnitudes
+for positive and negative joint speed, from the motor file's Tc+ and Tc-
+through :func:`coulomb_torques`)::
+
+    tau_f = -(T_up max(s, 0) + T_down min(s, 0)),   s = clip(qdot / v_s, -1, 1)
+
+a linear ramp of half width ``v_s`` [rad/s] through zero speed (the sign
+function made continuous, which the integrator needs). Sign rule: the motor
+turns at ``motor_direction |G| qdot``; Tc+ applies when that speed is
+positive, so for ``motor_direction = -1`` the two values swap. The viscous
+part ``G^2 Bm`` is the plant's joint damping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import MatrixGain, Saturation
+
+from drake_ff.robots.motors import MotorSet
+
+
+def coulomb_torques(motors: MotorSet) -> tuple[np.ndarray, np.ndarray]:
+    """Joint-side Coulomb magnitudes ``(T_up, T_down)`` [N m], both >= 0."""
+    up, down = [], []
+    for m in motors:
+        pos, neg = m.coulomb_friction_positive, -m.coulomb_friction_negative
+        if m.motor_direction < 0:
+            pos, neg = neg, pos
+        up.append(m.gear_ratio * pos)
+        down.append(m.gear_ratio * neg)
+    return np.array(up), np.array(down)
+
+
+class CoulombFriction(Diagram):
+    """Plant state ``[q; qdot]`` (2n) in, joint friction torque [N m] (n) out.
+
+    .. pydrake_system::
+
+        name: CoulombFriction
+        input_ports:
+        - state
+        output_ports:
+        - friction_torque
+
+    Args:
+        motors: the simulated motors (their Coulomb values and directions).
+        ramp_velocity: ``v_s`` [rad/s] (> 0).
+    """
+
+    def __init__(self, motors: MotorSet, ramp_velocity: float):
+        super().__init__()
+        if not ramp_velocity > 0:
+            raise ValueError(f"ramp_velocity = {ramp_velocity!r}; allowed: > 0 [rad/s]")
+        n = len(motors)
+        up, down = coulomb_torques(motors)
+        pick = np.zeros((2 * n, 2 * n))
+        for j in range(n):
+            pick[j, n + j] = pick[n + j, n + j] = 1.0 / ramp_velocity
+        b = DiagramBuilder()
+        scaled = b.AddNamedSystem("speed_ratio", MatrixGain(pick))
+        lower = np.concatenate([np.zeros(n), -np.ones(n)])
+        upper = np.concatenate([np.ones(n), np.zeros(n)])
+        ramp = b.AddNamedSystem("ramp", Saturation(lower, upper))
+        torque = b.AddNamedSystem(
+            "torque", MatrixGain(-np.hstack([np.diag(up), np.diag(down)]))
+        )
+        b.Connect(scaled.get_output_port(), ramp.get_input_port())
+        b.Connect(ramp.get_output_port(), torque.get_input_port())
+        b.ExportInput(scaled.get_input_port(), "state")
+        b.ExportOutput(torque.get_output_port(), "friction_torque")
+        b.BuildInto(self)
+        self.set_name("coulomb_friction")
+        self.up, self.down, self.ramp_velocity = up, down, ramp_velocity
