@@ -147,16 +147,29 @@ def _drive(system, n, h, steps, rng):
 
 
 @pytest.mark.parametrize(
-    "p, delay, method",
-    [(1, 0, "emulated"), (2, 1, "emulated"), (1, 1, "discrete"), (2, 0, "discrete")],
+    "p, delay, method, friction",
+    [
+        (1, 0, "emulated", False),
+        (2, 1, "emulated", False),
+        (1, 1, "discrete", True),
+        (2, 0, "discrete", False),
+    ],
 )
-def test_drake_system_follows_the_difference_equations(motors, p, delay, method):
+def test_drake_system_follows_the_difference_equations(
+    motors, p, delay, method, friction
+):
     """The C++-block system and step_law agree at every sample (saturating)."""
     h, steps = 1e-3, 60
     design = design_all(motors, p=p)
     n = len(design)
+    fric = (np.linspace(5.0, 20.0, n), np.linspace(8.0, 3.0, n), 0.01)
     comp = DiscreteCompensator(
-        design, h, delay=delay, method=method, voltage_limit=np.full(n, 3.0)
+        design,
+        h,
+        delay=delay,
+        method=method,
+        voltage_limit=np.full(n, 3.0),
+        friction=fric if friction else None,
     )
     law = comp.discrete_law()
     ys, applied = _drive(comp, n, h, steps, np.random.default_rng(7))

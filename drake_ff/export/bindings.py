@@ -40,32 +40,35 @@ def _desired_vector(n: int) -> Vector:
 def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
     """Consts, temporaries and ops of the Coulomb feedforward ``f(y)``.
 
-    As the Drake system's SymbolicVectorSystem evaluates it: ``v = theta_d'
-    + tau theta_d'' + (tau^2 / 2) jerk`` (a sum in variable order),
-    ``s = tanh(v / v_s)``, ``f = (g T_up) max(s, 0) + (g T_down) min(s, 0)``
-    (the products of constants folded first, as in the expression).
+    As the Drake system's C++ blocks evaluate it: ``x = (1/v_s) theta_d' +
+    (tau/v_s) theta_d'' + (tau^2 / (2 v_s)) jerk`` (one MatrixGain row, a sum
+    in variable order), the ramp ``s = clip(x, -1, 1)`` (a Saturation),
+    ``f = (g T_up) max(s, 0) + (g T_down) min(s, 0)`` (a MatrixGain on the
+    two clipped copies).
     """
     tau = law["preview_s"]
-    preview = np.zeros((n, 4 * n))
+    vs = float(law["friction_velocity"])
+    ramp = np.zeros((n, 4 * n))
     for j in range(n):
-        preview[j, n + j] = 1.0
-        preview[j, 2 * n + j] = tau
-        preview[j, 3 * n + j] = 0.5 * tau**2
+        ramp[j, n + j] = 1.0 / vs
+        ramp[j, 2 * n + j] = tau / vs
+        ramp[j, 3 * n + j] = 0.5 * tau**2 / vs
     g = np.asarray(law["friction_gain"], dtype=float)
     src = "the motor file's Coulomb friction (Tc+, Tc-) and R / (|G| Km)"
     consts = [
         Const(
-            "friction_preview",
-            preview,
-            "previewed desired velocity v = theta_d' + tau theta_d'' + "
-            f"tau^2/2 jerk [rad/s], tau = {tau:g} s",
-            "discrete_law preview",
+            "friction_ramp",
+            ramp,
+            "previewed desired velocity over the ramp half width, v / v_s, "
+            f"v = theta_d' + tau theta_d'' + tau^2/2 jerk, tau = {tau:g} s, "
+            f"v_s = {vs:g} rad/s",
+            "discrete_law preview and friction_velocity",
         ),
         Const(
-            "friction_velocity",
-            np.full(n, float(law["friction_velocity"])),
-            "smoothing velocity v_s of tanh(v / v_s) [rad/s]",
-            "configuration",
+            "friction_unit",
+            np.ones(n),
+            "ramp limits +-1 [-]",
+            "module docstring",
         ),
         Const(
             "friction_up_v",
@@ -82,8 +85,8 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
         ),
     ]
     temps = [
-        Vector("fv", n, "previewed desired velocity [rad/s]"),
-        Vector("fs", n, "tanh(v / v_s) [-]"),
+        Vector("fv", n, "v / v_s [-]"),
+        Vector("fs", n, "clip(v / v_s, -1, 1) [-]"),
         Vector("fp", n, "max(s, 0)"),
         Vector("fm", n, "min(s, 0)"),
         Vector("fa", n, "up part [V]"),
@@ -91,8 +94,8 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
         Vector("fric", n, "friction feedforward f [V]"),
     ]
     ops = [
-        Affine("fv", [("friction_preview", ["desired"])]),
-        Elementwise("fs", "tanh", "fv", "friction_velocity"),
+        Affine("fv", [("friction_ramp", ["desired"])]),
+        Elementwise("fs", "clip", "fv", "friction_unit"),
         Elementwise("fp", "max0", "fs"),
         Elementwise("fm", "min0", "fs"),
         Elementwise("fa", "mul", "friction_up_v", "fp"),
