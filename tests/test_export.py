@@ -463,3 +463,71 @@ def test_bench_times_the_exported_step_and_counts_its_flops():
     assert out["flops_per_step"] == law.flops(), "bench flops differ from the law's"
     assert 0 < out["ns_per_call"] < 1e6, f"implausible time {out['ns_per_call']} ns"
     assert len(out["runs_ns"]) == 5
+
+
+@needs_cc
+def test_c_controller_system_ports_start_and_one_update(tmp_path, motors):
+    """The SIL LeafSystem: ports, the held start, one periodic update = the law."""
+    from drake_ff.systems.c_controller import CController
+
+    design = design_all(motors)
+    n = len(design)
+    _, law = _compensator_pair(design, np.full(n, 6.0), delay=1)
+    for name, text in emit(law, "test").items():
+        (tmp_path / name).write_text(text)
+    system = CController(build.build_library(tmp_path, law))
+    sizes = {
+        system.get_input_port(i).get_name(): system.get_input_port(i).size()
+        for i in range(system.num_input_ports())
+    }
+    assert sizes == {"measured_state": 3 * n, "desired_state": 3 * n, "desired_jerk": n}
+    assert system.GetOutputPort("voltage").size() == n
+    ctx = system.CreateDefaultContext()
+    v_hold = np.linspace(-1.0, 2.0, n)
+    system.set_held_start(ctx, np.zeros(n), v_hold)
+    np.testing.assert_array_equal(system.GetOutputPort("voltage").Eval(ctx), v_hold)
+    rng = np.random.default_rng(8)
+    ref = law.initial_state(np.zeros(n), v_hold)
+    for measured, desired in _random_inputs(rng, n, 5, 0.01):
+        system.GetInputPort("measured_state").FixValue(ctx, measured)
+        system.GetInputPort("desired_state").FixValue(ctx, desired[: 3 * n])
+        system.GetInputPort("desired_jerk").FixValue(ctx, desired[3 * n :])
+        ctx.SetDiscreteState(system.EvalUniquePeriodicDiscreteUpdate(ctx))
+        np.testing.assert_array_equal(
+            system.GetOutputPort("voltage").Eval(ctx),
+            law.step_once(ref, measured, desired),
+        )
+    attr = system.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert attr.period_sec() == law.sample_period and attr.offset_sec() == 0.0
+
+
+def _bad_law(**change):
+    law = _estimator_law()
+    data = law.to_json()
+    for path, value in change.items():
+        target = data
+        keys = path.split(".")
+        for k in keys[:-1]:
+            target = target[int(k)] if k.isdigit() else target[k]
+        target[keys[-1]] = value
+    return data
+
+
+@pytest.mark.parametrize(
+    "change, words",
+    [
+        ({"sample_period_s": 0.0}, "sample_period = 0.0"),
+        ({"sample_period_s": float("nan")}, "sample_period = nan"),
+        ({"schema_version": 99}, "schema_version = 99"),
+        ({"constants.0.value": [[1.0, 2.0]]}, "ae has shape (1, 2)"),
+        ({"constants.3.value": [float("inf"), 1.0]}, "ff has non-finite"),
+        ({"step.ops.0.terms": [{"matrix": "ae", "vectors": ["nope"]}]}, "'nope'"),
+        ({"step.ops.1.op": "sqrt"}, "op 'sqrt'"),
+    ],
+)
+def test_bad_laws_are_refused_with_the_field(change, words):
+    from drake_ff.errors import ConfigError
+
+    with pytest.raises(ConfigError) as e:
+        from_json(_bad_law(**change))
+    assert words in str(e.value), str(e.value)

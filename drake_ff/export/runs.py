@@ -64,9 +64,16 @@ class ServoSettings:
 
 
 #: The servo of issue 12 with everything the export binds switched on: one
-#: sample of computation delay, the motor file's encoder with its observer,
-#: and the Coulomb friction feedforward (until the configuration names them).
-FULL_SERVO = {"delay": 1, "encoder_counts": 0, "friction_velocity": 0.01}
+#: sample of computation delay, the motor file's encoder with its observer
+#: (angle noise of 2e-5 rad before the count, about one count of joint 1,
+#: assumed), and the Coulomb friction feedforward (until the configuration
+#: names them).
+FULL_SERVO = {
+    "delay": 1,
+    "encoder_counts": 0,
+    "angle_noise_std": 2e-5,
+    "friction_velocity": 0.01,
+}
 
 
 def settings(cfg: Config, **overrides) -> ServoSettings:
