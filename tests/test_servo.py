@@ -78,3 +78,40 @@ def test_sampled_baseline_applies_the_previous_sample(default_design):
         pd = kp * e + kd * ed
         want = pd if delay == 0 else np.vstack([np.zeros((1, n)), pd[:-1]])
         assert np.allclose(applied, want, rtol=1e-12, atol=1e-12)
+
+
+#: The 0.1.0 default outer poles, spelled out so the divergence tests keep an
+#: unstable case whatever the default design becomes.
+POLES_010 = [[-300.0] * 4, [-200.0] * 4, [-200.0] * 4] + [[-150.0] * 4] * 3
+
+
+def test_run_case_flags_a_run_that_leaves_the_current_envelope():
+    """0.1.0 poles sampled at 300 Hz: flagged by the guard, not only by |q|."""
+    from drake_ff.config import Config, replace
+    from drake_ff.studies.robustness import run_case
+
+    cfg = replace(
+        Config(),
+        **{"design.outer_poles": POLES_010, "robustness.sample_rate": 300.0},
+    )
+    r = run_case(cfg)
+    assert r.diverged and not r.meets_bound
+    assert any("left the envelope" in note for note in r.notes), r.notes
+
+
+def test_servo_run_flags_voltage_divergence():
+    """Emulated 0.1.0 poles at 300 Hz, one sample of delay, no clip: stopped."""
+    from drake_ff.config import Config, replace
+    from drake_ff.studies.servo import REALISTIC, run_servo_case
+
+    cfg = replace(Config(), **{"design.outer_poles": POLES_010})
+    opts = REALISTIC.replace(
+        sample_rate=300.0,
+        method="emulated",
+        voltage_saturation=False,
+        encoder=False,
+        friction=False,
+    )
+    r = run_servo_case(cfg, opts)
+    assert r.diverged
+    assert any("left the envelope" in note for note in r.notes), r.notes

@@ -534,11 +534,17 @@ def run_case(
     keep_results: bool = False,
 ) -> CaseResult:
     """Simulates one configuration with one controller; never raises on divergence."""
+    from drake_ff.sim.guard import DivergenceGuard
+
     kwargs = build_kwargs(cfg, controller, design=design)
     notes = kwargs.pop("notes")
     loop = build_closed_loop(cfg, **kwargs)
+    # The guard stops a run whose voltage, current or speed leaves its
+    # envelope (10x the motor file's limits), not only its angle: 0.1.0
+    # reported an unstable sampled run at 20.7 kV as not diverged.
+    guard = DivergenceGuard(loop)
     try:
-        res = simulate(cfg, loop=loop, monitors=(divergence_monitor(loop),))
+        res = simulate(cfg, loop=loop, monitors=(guard, divergence_monitor(loop)))
     except RuntimeError as e:
         # The integrator gives up on a run that blows up between monitor calls.
         log.debug("run failed: %s", e)
@@ -548,6 +554,8 @@ def run_case(
     s = res.summary()
     err = float(np.max(s["max_abs_tracking_error"]))
     diverged = bool(res.partial) or not np.isfinite(err)
+    if guard.stop is not None:
+        notes = [*notes, guard.stop["message"]]
     return CaseResult(
         summary=s,
         max_error=float("inf") if diverged else err,

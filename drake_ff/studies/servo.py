@@ -137,27 +137,6 @@ def sampled_margins(
 
 # --- The realistic servo scenario ------------------------------------------------
 
-#: Effects of the realistic scenario, in the order the budget reports them:
-#: (name, label, the ServoOptions changes that switch the effect OFF).
-EFFECTS = (
-    ("delay", "one sample of computation delay", {"delay": 0}),
-    ("sampling", "1 kHz sampling (off: 10 kHz)", {"sample_rate": 10000.0}),
-    ("encoder", "encoder counts + observer (off: exact samples)", {"encoder": False}),
-    ("noise", "angle noise (1 count std)", {"angle_noise_counts": 0.0}),
-    ("friction", "Coulomb friction, file values", {"friction": False}),
-    (
-        "friction_ff",
-        "friction feedforward (a compensation)",
-        {"friction_feedforward": False},
-    ),
-    ("saturation", "voltage limit (motor file)", {"voltage_saturation": False}),
-    (
-        "warm_motor",
-        "warm motor R +30 %, Km -5 %",
-        {"resistance_scale": 1.0, "torque_constant_scale": 1.0},
-    ),
-)
-
 
 @dataclass(frozen=True)
 class ServoOptions:
@@ -397,3 +376,171 @@ def run_servo_case(
         notes=notes,
         results=res if keep_results else None,
     )
+
+
+# --- Studies on the realistic scenario -------------------------------------------
+
+#: The effects of the realistic scenario, in the order the budget reports them:
+#: ``(name, label, changes that switch it off, changes that switch it on
+#: alone on the ideal servo)``.
+EFFECTS = (
+    (
+        "delay",
+        "one sample of computation delay",
+        {"delay": 0},
+        {"delay": 1, "sample_rate": 1000.0},
+    ),
+    (
+        "sampling",
+        "1 kHz sampling (off: 10 kHz)",
+        {"sample_rate": 10000.0},
+        {"sample_rate": 1000.0},
+    ),
+    (
+        "encoder",
+        "1000-line encoder + observer (off: exact samples)",
+        {"encoder": False},
+        {"encoder": True},
+    ),
+    (
+        "noise",
+        "angle noise, 1 count std",
+        {"angle_noise_counts": 0.0},
+        {"encoder": True, "angle_noise_counts": 1.0},
+    ),
+    (
+        "friction",
+        "Coulomb friction (motor file)",
+        {"friction": False},
+        {"friction": True},
+    ),
+    (
+        "friction_ff",
+        "friction feedforward (a compensation)",
+        {"friction_feedforward": False},
+        {"friction_feedforward": True},
+    ),
+    (
+        "saturation",
+        "voltage limit (motor file)",
+        {"voltage_saturation": False},
+        {"voltage_saturation": True},
+    ),
+    (
+        "warm_motor",
+        "warm motor: R +30 %, Km -5 %",
+        {"resistance_scale": 1.0, "torque_constant_scale": 1.0},
+        {"resistance_scale": 1.3, "torque_constant_scale": 0.95},
+    ),
+)
+
+
+def ideal_servo(opts: ServoOptions = None) -> ServoOptions:
+    """Every effect of :data:`EFFECTS` off (10 kHz, exact samples, no delay)."""
+    opts = REALISTIC if opts is None else opts
+    changes = {}
+    for _, _, off, _ in EFFECTS:
+        changes.update(off)
+    return opts.replace(**changes)
+
+
+def _row(case) -> dict:
+    s = case.summary
+    return {
+        "max_error_rad": case.max_error,
+        "max_error_per_joint_rad": s.get("max_abs_tracking_error"),
+        "max_abs_voltage_v": s.get("max_abs_voltage"),
+        "max_abs_current_a": s.get("max_abs_current"),
+        "diverged": case.diverged,
+        "notes": case.notes,
+    }
+
+
+def effect_budget(cfg, opts: ServoOptions = None, *, design=None) -> dict:
+    """The realistic scenario with each effect off in turn, and each alone.
+
+    Returns:
+        ``{"realistic": row, "ideal_servo": row, "effects": [{"name",
+        "label", "without": row, "alone": row}]}`` with rows of max errors
+        per joint [rad], peak voltages [V] and currents [A].
+    """
+    from drake_ff.sim.closed_loop import design_for
+
+    opts = REALISTIC if opts is None else opts
+    design = design_for(cfg) if design is None else design
+    ideal = ideal_servo(opts)
+    out = {
+        "realistic": _row(run_servo_case(cfg, opts, design=design)),
+        "ideal_servo": _row(run_servo_case(cfg, ideal, design=design)),
+        "effects": [],
+    }
+    for name, label, off, on in EFFECTS:
+        out["effects"].append(
+            {
+                "name": name,
+                "label": label,
+                "without": _row(
+                    run_servo_case(cfg, opts.replace(**off), design=design)
+                ),
+                "alone": _row(run_servo_case(cfg, ideal.replace(**on), design=design)),
+            }
+        )
+    return out
+
+
+def friction_study(
+    cfg, opts: ServoOptions = None, *, scales=(0.5, 1.0, 1.5), design=None
+) -> list[dict]:
+    """The plant's friction at ``scales`` x the file's, feedforward on and off.
+
+    The feedforward always uses the file's values (1x): a compensation that
+    helps only when its model is exact would show here.
+    """
+    from drake_ff.sim.closed_loop import design_for
+
+    opts = REALISTIC if opts is None else opts
+    design = design_for(cfg) if design is None else design
+    rows = []
+    for scale in scales:
+        for ff in (True, False):
+            o = opts.replace(friction_scale=scale, friction_feedforward=ff)
+            rows.append(
+                {"friction_scale": scale, "feedforward": ff}
+                | _row(run_servo_case(cfg, o, design=design))
+            )
+    return rows
+
+
+def seed_study(cfg, opts: ServoOptions = None, *, seeds=range(5), design=None):
+    """The realistic scenario for several noise seeds; the worst figures."""
+    from drake_ff.sim.closed_loop import design_for, motors_for
+
+    opts = REALISTIC if opts is None else opts
+    design = design_for(cfg) if design is None else design
+    motors = motors_for(cfg)
+    vlim = np.array(motors.column("voltage_limit"))
+    ilim = np.array(motors.column("current_limit"))
+    rows = []
+    for seed in seeds:
+        r = _row(run_servo_case(cfg, opts.replace(noise_seed=int(seed)), design=design))
+        rows.append({"seed": int(seed)} | r)
+    done = [r for r in rows if not r["diverged"]]
+    worst_err = (
+        np.max([r["max_error_per_joint_rad"] for r in done], axis=0) if done else None
+    )
+    worst_v = np.max([r["max_abs_voltage_v"] for r in done], axis=0) if done else None
+    worst_i = np.max([r["max_abs_current_a"] for r in done], axis=0) if done else None
+    return {
+        "runs": rows,
+        "diverged": len(rows) - len(done),
+        "worst_error_per_joint_rad": None if worst_err is None else worst_err.tolist(),
+        "worst_error_rad": None if worst_err is None else float(worst_err.max()),
+        "worst_voltage_v": None if worst_v is None else worst_v.tolist(),
+        "worst_current_a": None if worst_i is None else worst_i.tolist(),
+        "voltage_limit_v": vlim.tolist(),
+        "current_limit_a": ilim.tolist(),
+        "voltages_within_limits": bool(
+            worst_v is not None and np.all(worst_v <= vlim * (1 + 1e-9))
+        ),
+        "currents_within_limits": bool(worst_i is not None and np.all(worst_i <= ilim)),
+    }
