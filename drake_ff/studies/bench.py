@@ -519,6 +519,7 @@ def run_bench(
     accuracies=SCALING_ACCURACIES,
     python_variant: bool = True,
     c_step: bool = True,
+    realistic: bool = True,
     progress=None,
 ) -> dict:
     """Measures the three simulations and returns the figures (JSON-ready).
@@ -533,6 +534,9 @@ def run_bench(
         python_variant: also time the pure-Python compensator variant.
         c_step: also time one call of the exported C controller
             (:func:`c_step_figures`; skipped without a C compiler).
+        realistic: also time issue 12's realistic servo scenario
+            (:func:`drake_ff.studies.servo.realistic_timing`), reported beside
+            the ideal figure.
         progress: optional ``f(message)`` called before each stage.
 
     Raises:
@@ -680,6 +684,12 @@ def run_bench(
             progress=say,
         )
     s = cfg.simulation
+    if realistic:
+        from drake_ff.studies.servo import REALISTIC_REALTIME_MIN, realistic_timing
+
+        say("realistic servo scenario")
+        out |= realistic_timing(cfg, runs=max(1, min(runs, 3)))
+        out["realistic_realtime_min"] = REALISTIC_REALTIME_MIN
     out["settings"] = {
         "scenario": cfg.scenario,
         "compensator": (
@@ -799,6 +809,11 @@ def scaling_tables(
     return table
 
 
+def _realistic_mark(out: dict) -> str:
+    fast = out["realistic_realtime_factor"] >= out["realistic_realtime_min"]
+    return "ok" if fast else "MISSED"
+
+
 def format_report(out: dict) -> str:
     """A short human-readable table of :func:`run_bench`'s figures."""
     ok = out["meets_targets"]
@@ -813,6 +828,17 @@ def format_report(out: dict) -> str:
         f"  drake_ff        {out['drake_ff_s'] * 1e3:8.1f} ms  "
         f"({out['counts']['drake_ff_steps']} steps, "
         f"{out['realtime_factor']:.1f}x real time: {mark('realtime_factor')})",
+        *(
+            [
+                f"  realistic servo {out['realistic_s'] * 1e3:8.1f} ms  "
+                f"({out['realistic_steps']} steps, "
+                f"{out['realistic_realtime_factor']:.1f}x real time, target "
+                f">= {out['realistic_realtime_min']:g}x: "
+                f"{_realistic_mark(out)})"
+            ]
+            if "realistic_s" in out
+            else []
+        ),
         f"  native floor    {out['native_floor_s'] * 1e3:8.1f} ms  "
         f"ratio_to_floor {out['ratio_to_floor']:.3f} ({mark('ratio_to_floor')})",
         f"  scipy RK45      {out['scipy_baseline_s'] * 1e3:8.1f} ms  "

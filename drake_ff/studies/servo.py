@@ -382,20 +382,11 @@ def run_servo_case(
 
 #: The effects of the realistic scenario, in the order the budget reports them:
 #: ``(name, label, changes that switch it off, changes that switch it on
-#: alone on the ideal servo)``.
+#: alone on the ideal servo)``. Sampling itself is not switched: the encoder,
+#: the observer and the delay only exist sampled; the budget reports it as the
+#: ideal servo (1 kHz, exact samples) against the continuous ideal run.
 EFFECTS = (
-    (
-        "delay",
-        "one sample of computation delay",
-        {"delay": 0},
-        {"delay": 1, "sample_rate": 1000.0},
-    ),
-    (
-        "sampling",
-        "1 kHz sampling (off: 10 kHz)",
-        {"sample_rate": 10000.0},
-        {"sample_rate": 1000.0},
-    ),
+    ("delay", "one sample of computation delay", {"delay": 0}, {"delay": 1}),
     (
         "encoder",
         "1000-line encoder + observer (off: exact samples)",
@@ -404,7 +395,7 @@ EFFECTS = (
     ),
     (
         "noise",
-        "angle noise, 1 count std",
+        "angle noise, 1 count std (needs the encoder)",
         {"angle_noise_counts": 0.0},
         {"encoder": True, "angle_noise_counts": 1.0},
     ),
@@ -436,7 +427,7 @@ EFFECTS = (
 
 
 def ideal_servo(opts: ServoOptions = None) -> ServoOptions:
-    """Every effect of :data:`EFFECTS` off (10 kHz, exact samples, no delay)."""
+    """Every effect of :data:`EFFECTS` off: sampled, exact samples, no delay."""
     opts = REALISTIC if opts is None else opts
     changes = {}
     for _, _, off, _ in EFFECTS:
@@ -460,7 +451,8 @@ def effect_budget(cfg, opts: ServoOptions = None, *, design=None) -> dict:
     """The realistic scenario with each effect off in turn, and each alone.
 
     Returns:
-        ``{"realistic": row, "ideal_servo": row, "effects": [{"name",
+        ``{"realistic": row, "ideal_servo": row, "ideal_continuous": row (the
+        continuous compensator, exact signals), "effects": [{"name",
         "label", "without": row, "alone": row}]}`` with rows of max errors
         per joint [rad], peak voltages [V] and currents [A].
     """
@@ -469,9 +461,12 @@ def effect_budget(cfg, opts: ServoOptions = None, *, design=None) -> dict:
     opts = REALISTIC if opts is None else opts
     design = design_for(cfg) if design is None else design
     ideal = ideal_servo(opts)
+    from drake_ff.studies.robustness import run_case
+
     out = {
         "realistic": _row(run_servo_case(cfg, opts, design=design)),
         "ideal_servo": _row(run_servo_case(cfg, ideal, design=design)),
+        "ideal_continuous": _row(run_case(cfg, design=design)),
         "effects": [],
     }
     for name, label, off, on in EFFECTS:
@@ -543,4 +538,46 @@ def seed_study(cfg, opts: ServoOptions = None, *, seeds=range(5), design=None):
             worst_v is not None and np.all(worst_v <= vlim * (1 + 1e-9))
         ),
         "currents_within_limits": bool(worst_i is not None and np.all(worst_i <= ilim)),
+    }
+
+
+#: Speed target of the realistic scenario: simulated time / wall time (issue 12).
+REALISTIC_REALTIME_MIN = 5.0
+
+
+def realistic_timing(cfg, opts: ServoOptions = None, *, runs: int = 3, design=None):
+    """Median wall time of the realistic scenario (one warm-up run first).
+
+    Same measure as the bench's drake_ff figure: a built loop, then
+    ``simulate`` (new Simulator, initial condition, integration, logs).
+    """
+    import time
+
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+
+    opts = REALISTIC if opts is None else opts
+    run_cfg = servo_simulation(cfg, opts)
+    kwargs = build_servo_kwargs(run_cfg, opts, design=design)
+    kwargs.pop("sample_period"), kwargs.pop("num_joints")
+    loop = build_closed_loop(run_cfg, **kwargs)
+    res = simulate(run_cfg, loop=loop)
+    walls = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        res = simulate(run_cfg, loop=loop)
+        walls.append(time.perf_counter() - start)
+    wall = float(np.median(walls))
+    duration = run_cfg.simulation.duration
+    return {
+        "realistic_s": wall,
+        "realistic_realtime_factor": duration / wall,
+        "realistic_steps": int(res.steps),
+        "realistic_max_error_rad": float(np.max(np.abs(res.tracking_error))),
+        "realistic_settings": {
+            "sample_rate_hz": opts.sample_rate,
+            "delay_samples": opts.delay,
+            "integrator": run_cfg.simulation.integrator,
+            "max_step_s": run_cfg.simulation.max_step,
+            "accuracy": run_cfg.simulation.accuracy,
+        },
     }
