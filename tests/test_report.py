@@ -92,7 +92,11 @@ def test_report_holds_the_claims_scenarios_design_and_margins(paper_out):
     assert len(claim_table) == 1 + len(claims), "a row per claim"
     for row, claim in zip(claim_table[1:], claims, strict=True):
         assert row[0] == claim["claim"], row[0]
-        assert row[-1] == ("holds" if claim["holds"] else "does not hold"), row
+        verdicts = [claim["holds"], (claim.get("realistic") or {}).get("holds")]
+        words = [
+            "-" if v is None else "holds" if v else "does not hold" for v in verdicts
+        ]
+        assert row[-1] == " / ".join(words), row
     # One column per scenario the command ran (each has its folder).
     ran = sorted(p.name for p in paper_out.iterdir() if p.is_dir())
     assert sorted(scenarios[0][1:]) == ran and "paper" in ran, (scenarios[0], ran)

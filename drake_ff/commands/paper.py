@@ -1,7 +1,11 @@
 """drake-ff paper: reproduce the paper (the main job).
 
 Runs the "no-load" and "paper" scenarios with the default design (or the
-configuration's), writes Figs. 2-6 as PNG files, results.npz and summary.json
+configuration's), then the paper run on a realistic servo (issue 12: the
+sampled compensator at 1 kHz with one sample of delay, a 1000-line encoder
+and observer, angle noise, the motor file's voltage limit, the sourced
+friction with its feedforward and a warm motor; --no-realistic skips it),
+writes Figs. 2-6 as PNG files, results.npz and summary.json
 of each scenario, report.md, which sets the measured figures beside the
 paper's claims, animation.html (the paper run in Meshcat; --no-animation
 skips it) and report.html: one self-contained page to open in a browser, with
@@ -40,6 +44,12 @@ def register(sub) -> None:
     add_config_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     add_strict_option(p)
+    p.add_argument(
+        "--no-realistic",
+        action="store_true",
+        help="skip the realistic servo scenario (1 kHz, delay, encoder, "
+        "friction, warm motor) and its report column",
+    )
     p.add_argument(
         "--no-animation",
         action="store_true",
@@ -80,6 +90,17 @@ def run(args) -> int:
                 partial_results=res,
             )
         results[scenario] = res
+    if not args.no_realistic:
+        from drake_ff.studies.servo import guarded_servo_run
+
+        real, guard, real_cfg = guarded_servo_run(cfg, design=design)
+        write_run(out / paper.REALISTIC, real, real_cfg, design, guard, [], motors)
+        if real.partial:
+            log.warning(
+                "warning: realistic servo scenario stopped: %s", guard.stop["message"]
+            )
+        else:
+            results[paper.REALISTIC] = real
     figures = paper.write_figures(out, results, motors)
     atomic_write_json(out / "claims.json", paper.claims(design, motors, results))
     atomic_write_text(

@@ -53,7 +53,24 @@ FIGURES = (
     ("fig5_voltages.png", "paper", "plot_voltages", {"number": 5, "limits": True}),
     ("fig6_output_trajectory.png", "paper", "plot_trajectory", {"number": 6}),
     ("all_joints_tracking_error_with_load.png", "paper", "plot_all_joints_errors", {}),
+    # The same run on the real servo (issue 12), when the report has it.
+    (
+        "realistic_tracking_error.png",
+        "realistic",
+        "plot_all_joints_errors",
+        {},
+    ),
+    (
+        "realistic_voltages.png",
+        "realistic",
+        "plot_voltages",
+        {"limits": True},
+    ),
 )
+
+#: The scenario of the real servo (drake_ff.studies.servo.REALISTIC), a
+#: column of the report beside the ideal one when the paper command runs it.
+REALISTIC = "realistic"
 
 
 def make_figures(results: dict, motors) -> dict:
@@ -68,6 +85,8 @@ def make_figures(results: dict, motors) -> dict:
 
     made = {}
     for name, scenario, plotter, kwargs in FIGURES:
+        if scenario not in results:
+            continue
         kwargs = dict(kwargs)
         if kwargs.pop("limits", False):
             kwargs["limits"] = motors.column("voltage_limit")
@@ -133,14 +152,13 @@ def report_html(
     return render("drake_ff: the paper's results reproduced", sections, meta=meta)
 
 
-def claims(design, motors, results) -> list[dict]:
-    """The paper's claims beside the measured figures."""
-    paper, no_load = results["paper"], results["no-load"]
-    sp, sn = paper.summary(), no_load.summary()
+def _claims_of(paper, no_load, motors) -> list[dict]:
+    """The paper's claims measured on one scenario (``no_load`` may be None)."""
+    sp = paper.summary()
     lim = limits_of(motors)
     ok = within_limits(paper, motors)
     worst = max(sp["max_abs_tracking_error"])
-    return [
+    rows = [
         {
             "claim": "with load torques the tracking error stays within about "
             "0.0014 rad (Fig. 4)",
@@ -153,9 +171,8 @@ def claims(design, motors, results) -> list[dict]:
             "claim": "without disturbance the error is the start transient only "
             "(Fig. 2)",
             "paper": None,
-            "measured": max(sn["max_abs_tracking_error"]),
-            "after_start": max(sn["max_abs_tracking_error_after_start"]),
-            "holds": bool(max(sn["max_abs_tracking_error_after_start"]) < 1e-6),
+            "measured": None,
+            "holds": None,
         },
         {
             "claim": "the motor voltages are bounded (Fig. 5)",
@@ -171,6 +188,32 @@ def claims(design, motors, results) -> list[dict]:
             "holds": bool(all(ok["current"])),
         },
     ]
+    if no_load is not None:
+        sn = no_load.summary()
+        rows[1] |= {
+            "measured": max(sn["max_abs_tracking_error"]),
+            "after_start": max(sn["max_abs_tracking_error_after_start"]),
+            "holds": bool(max(sn["max_abs_tracking_error_after_start"]) < 1e-6),
+        }
+    return rows
+
+
+def claims(design, motors, results) -> list[dict]:
+    """The paper's claims beside the measured figures.
+
+    With a ``"realistic"`` entry in ``results`` (the real servo of issue 12)
+    every claim also carries ``"realistic": {"measured", "holds", ...}``
+    measured on it (no-load is not run on the servo: None there).
+    """
+    rows = _claims_of(results["paper"], results["no-load"], motors)
+    if REALISTIC in results:
+        for row, real in zip(
+            rows, _claims_of(results[REALISTIC], None, motors), strict=True
+        ):
+            row["realistic"] = {
+                k: real.get(k) for k in ("measured", "per_joint", "holds")
+            }
+    return rows
 
 
 def report_markdown(design, motors, results, figure_names) -> str:
@@ -204,14 +247,22 @@ def report_markdown(design, motors, results, figure_names) -> str:
             f"{sp['max_abs_current'][j]:.3f} |"
         )
     lines += ["", "## The paper's claims", ""]
+
+    def shown(measured):
+        if isinstance(measured, list):
+            return ", ".join(f"{v:.3g}" for v in measured)
+        if isinstance(measured, float):
+            return f"{measured:.3e}"
+        return str(measured)
+
     for c in claims(design, motors, results):
         verdict = "holds" if c["holds"] else "DOES NOT HOLD"
-        measured = c["measured"]
-        if isinstance(measured, list):
-            measured = ", ".join(f"{v:.3g}" for v in measured)
-        elif isinstance(measured, float):
-            measured = f"{measured:.3e}"
-        lines.append(f"- {c['claim']}: measured {measured} — {verdict}.")
+        line = f"- {c['claim']}: measured {shown(c['measured'])} — {verdict}"
+        real = c.get("realistic")
+        if real is not None and real["measured"] is not None:
+            rv = "holds" if real["holds"] else "DOES NOT HOLD"
+            line += f"; realistic servo: {shown(real['measured'])} — {rv}"
+        lines.append(line + ".")
     lines += [
         "",
         "The paper's own gains (Tables 1-2) cannot be checked against these figures "
@@ -240,26 +291,47 @@ SCENARIO_ROWS = (
 
 
 def _claim_rows(claims_list) -> tuple[list, list]:
+    """Rows of the claims table; a realistic-servo column when claims have it."""
+    real = any("realistic" in c for c in claims_list)
+
+    def worst(measured):
+        if isinstance(measured, list):
+            return max(measured), "max over the joints"
+        return measured, ""
+
+    def verdict(holds):
+        return "-" if holds is None else ("holds" if holds else "does not hold")
+
     rows, verdicts = [], []
     for c in claims_list:
-        measured = c["measured"]
-        if isinstance(measured, list):
-            measured = max(measured)
-            what = "max over the joints"
-        else:
-            what = ""
-        rows.append(
-            [
-                c["claim"],
-                c.get("paper"),
-                measured,
-                c.get("limit") and max(c["limit"]),
-                what,
-                "holds" if c["holds"] else "does not hold",
-            ]
-        )
-        verdicts.append(bool(c["holds"]))
+        measured, what = worst(c["measured"])
+        row = [c["claim"], c.get("paper"), measured]
+        holds = [c["holds"]]
+        if real:
+            r = c.get("realistic") or {}
+            row.append(worst(r.get("measured"))[0])
+            holds.append(r.get("holds"))
+        row += [c.get("limit") and max(c["limit"]), what]
+        row.append(" / ".join(verdict(h) for h in holds))
+        rows.append(row)
+        known = [h for h in holds if h is not None]
+        verdicts.append(bool(all(known)) if known else None)
     return rows, verdicts
+
+
+def claim_columns(claims_list) -> list[str]:
+    """Column names of :func:`_claim_rows`' table."""
+    if any("realistic" in c for c in claims_list):
+        return [
+            "claim",
+            "paper",
+            "measured (ideal)",
+            "measured (realistic servo)",
+            "limit",
+            "",
+            "verdict (ideal / realistic)",
+        ]
+    return ["claim", "paper", "measured", "limit", "", "verdict"]
 
 
 def scenario_table(results: dict) -> dict:
@@ -394,12 +466,21 @@ def report_sections(
         if checked[0]["holds"]
         else f"above the paper's {PAPER_ERROR_BOUND} rad"
     )
-    held = sum(verdicts)
+    held = sum(1 for v in verdicts if v)
+    real = checked[0].get("realistic")
+    real_text = ""
+    if real is not None:
+        real_text = (
+            f" On the realistic servo (1 kHz, one sample of delay, encoder, "
+            f"friction, warm motor) it is {real['measured']:.2g} rad, "
+            + ("within" if real["holds"] else "above")
+            + " the bound."
+        )
     sections = [
         {
             "text": f"With the load torques the worst tracking error is "
             f"{worst:.2g} rad, {verdict}; {held} of the {len(verdicts)} claims "
-            "below hold."
+            "below hold." + real_text
         },
         {
             "text": "All six joints follow eq. (32), theta_d = a (1 - cos(pi t / T)), "
@@ -413,14 +494,7 @@ def report_sections(
         {"heading": "The paper's claims"},
         {
             "table": {
-                "columns": [
-                    "claim",
-                    "paper",
-                    "measured",
-                    "limit",
-                    "",
-                    "verdict",
-                ],
+                "columns": claim_columns(checked),
                 "rows": claim_rows,
                 "verdicts": verdicts,
             }

@@ -581,3 +581,27 @@ def realistic_timing(cfg, opts: ServoOptions = None, *, runs: int = 3, design=No
             "accuracy": run_cfg.simulation.accuracy,
         },
     }
+
+
+def guarded_servo_run(cfg, opts: ServoOptions = None, *, design=None):
+    """The realistic run for the paper command: ``(results, guard, run_cfg)``.
+
+    The paper's controller on the real servo (:func:`build_servo_kwargs`), with
+    :func:`servo_simulation` settings and the divergence guard; a guard stop
+    gives partial results (``results.partial``), it does not raise.
+    """
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.guard import DivergenceGuard
+    from drake_ff.sim.progress import ProgressBar
+
+    opts = REALISTIC if opts is None else opts
+    run_cfg = servo_simulation(cfg, opts)
+    kwargs = build_servo_kwargs(run_cfg, opts, design=design)
+    kwargs.pop("sample_period"), kwargs.pop("num_joints")
+    loop = build_closed_loop(run_cfg, **kwargs)
+    guard = DivergenceGuard(loop)
+    with ProgressBar(run_cfg.simulation.duration, desc="realistic") as bar:
+        res = simulate(run_cfg, loop=loop, monitors=[guard, bar])
+    res.info["scenario"] = "realistic"
+    res.info["servo"] = dataclasses.asdict(opts)
+    return res, guard, run_cfg
