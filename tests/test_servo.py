@@ -115,3 +115,51 @@ def test_servo_run_flags_voltage_divergence():
     r = run_servo_case(cfg, opts)
     assert r.diverged
     assert any("left the envelope" in note for note in r.notes), r.notes
+
+
+def test_compare_realistic_budget_command(tmp_path):
+    """compare --scenario realistic --study budget: every controller, the table.
+
+    With the ideal servo's peak voltage below the limit, the "only voltage
+    limit" row must equal the ideal servo's (the clip never acts).
+    """
+    import json
+
+    from drake_ff.cli import main
+
+    cfg = tmp_path / "short.yaml"
+    cfg.write_text("simulation:\n  duration: 0.1\n")
+    out = tmp_path / "cmp"
+    code = main(
+        [
+            "-q",
+            "compare",
+            "--config",
+            str(cfg),
+            "--out",
+            str(out),
+            "--scenario",
+            "realistic",
+            "--study",
+            "budget",
+        ]
+    )
+    assert code == 0
+    data = json.loads((out / "comparison.json").read_text())
+    assert data["scenario"] == "realistic"
+    assert [e["name"] for e in data["controllers"]] == [
+        "robust_feedforward",
+        "feedforward_only",
+        "computed_torque",
+        "pd_voltage",
+    ]
+    budget = json.loads((out / "servo_budget.json").read_text())
+    table = (out / "budget.md").read_text()
+    assert table.count("\n") == 2 + 1 + 2 * len(budget["effects"]) + 2
+    ideal = budget["ideal_servo"]
+    alone = {e["name"]: e["alone"] for e in budget["effects"]}
+    if max(ideal["max_abs_voltage_v"]) < 60.0:
+        assert (
+            alone["saturation"]["max_error_per_joint_rad"]
+            == (ideal["max_error_per_joint_rad"])
+        )

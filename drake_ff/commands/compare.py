@@ -8,16 +8,29 @@ Writes ``DIR/comparison.json`` and plots. ``--cases`` adds the standard
 robustness matrix (each mismatch alone and all together, friction, saturation,
 sampling, noise, estimated acceleration); ``--study`` runs break-point
 searches: the worst value of a knob that still meets the paper's 0.0014 rad.
+
+``--scenario realistic`` runs every controller on the real servo of issue 12
+instead (1 kHz, one sample of delay, encoder and observer, angle noise, the
+motor file's voltage limit, sourced friction, warm motor; the baselines
+sampled at the same rate and delay behind the same encoder). ``--study
+budget`` is the effect budget of that scenario (each effect off in turn and
+alone, max error per joint), ``--study friction`` the plant's friction at
+0.5x, 1x, 1.5x with the feedforward on and off, ``--study seeds`` the
+realistic scenario for five noise seeds.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import logging
 
 import numpy as np
 
 log = logging.getLogger(__name__)
+
+#: Studies of the realistic servo scenario (drake_ff.studies.servo).
+SERVO_STUDIES = ("budget", "friction", "seeds")
 
 
 def register(sub) -> None:
@@ -30,13 +43,20 @@ def register(sub) -> None:
         epilog=(
             "examples:\n  drake-ff compare --out results/compare\n"
             "  drake-ff compare --out results/compare --cases --study all\n"
-            f"studies: {', '.join(STUDIES)}"
+            f"studies: {', '.join(STUDIES)}, {', '.join(SERVO_STUDIES)}"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--config", default=None, help="YAML configuration (default: paper)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--cases", action="store_true", help="run the robustness matrix")
+    p.add_argument(
+        "--scenario",
+        choices=("ideal", "realistic"),
+        default="ideal",
+        help="ideal: the configuration as given (default); realistic: the real "
+        "servo of issue 12",
+    )
     p.add_argument(
         "--study",
         action="append",
@@ -113,6 +133,84 @@ def compare(cfg, *, repeats: int = 2000) -> dict:
             ct_plant, repeats=repeats
         ),
     }, runs
+
+
+def compare_realistic(cfg) -> dict:
+    """Every controller on the realistic servo; the comparison data."""
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.studies import servo
+    from drake_ff.studies.robustness import PAPER_BOUND
+    from drake_ff.systems import baselines
+
+    design = design_for(cfg)
+    entries, runs = [], {}
+    for name in baselines.CONTROLLERS:
+        case = servo.run_servo_case(
+            cfg, servo.REALISTIC, name, design=design, keep_results=True
+        )
+        s = dict(case.summary)
+        if case.results is not None:
+            s["electrical_energy_j"] = electrical_energy(case.results)
+            runs[name] = case.results
+        entries.append(
+            {
+                "name": name,
+                "max_error_rad": case.max_error,
+                "meets_paper_bound": case.meets_bound,
+                "diverged": case.diverged,
+                "metrics": s,
+                "notes": case.notes,
+            }
+        )
+    return {
+        "bound_rad": PAPER_BOUND,
+        "scenario": "realistic",
+        "servo": dataclasses.asdict(servo.REALISTIC),
+        "controllers": entries,
+    }, runs
+
+
+def servo_study(cfg, name: str) -> dict:
+    """One of :data:`SERVO_STUDIES` on the realistic scenario."""
+    from drake_ff.studies import servo
+
+    if name == "budget":
+        return servo.effect_budget(cfg)
+    if name == "friction":
+        return {"rows": servo.friction_study(cfg)}
+    return servo.seed_study(cfg)
+
+
+def format_budget(budget: dict, joint_names) -> str:
+    """The effect budget as a Markdown table (max error per joint [rad])."""
+
+    def cells(row):
+        if row["diverged"] or row["max_error_per_joint_rad"] is None:
+            return ["diverged"] * len(joint_names)
+        return [f"{e:.2e}" for e in row["max_error_per_joint_rad"]]
+
+    head = "| case | " + " | ".join(joint_names) + " |"
+    lines = [head, "|" + "---|" * (len(joint_names) + 1)]
+    lines.append(
+        "| realistic (all on) | " + " | ".join(cells(budget["realistic"])) + " |"
+    )
+    for e in budget["effects"]:
+        lines.append(
+            f"| without {e['label']} | " + " | ".join(cells(e["without"])) + " |"
+        )
+    lines.append(
+        "| ideal servo (1 kHz, exact samples, nothing else) | "
+        + " | ".join(cells(budget["ideal_servo"]))
+        + " |"
+    )
+    lines.append(
+        "| ideal continuous (the paper's run) | "
+        + " | ".join(cells(budget["ideal_continuous"]))
+        + " |"
+    )
+    for e in budget["effects"]:
+        lines.append(f"| only {e['label']} | " + " | ".join(cells(e["alone"])) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def robustness_matrix(cfg) -> dict:
@@ -223,32 +321,73 @@ def _plot_study(result, path):
 def run(args) -> int:
     from drake_ff.config import load_config
     from drake_ff.errors import ConfigError
-    from drake_ff.output.files import atomic_write_json, ensure_dir, run_metadata
+    from drake_ff.output.files import (
+        atomic_write_json,
+        atomic_write_text,
+        ensure_dir,
+        run_metadata,
+    )
     from drake_ff.studies.robustness import STUDIES, find_breakpoint
 
     cfg = load_config(args.config)
     cfg.robustness.validate()
-    studies = []
+    studies, servo_studies = [], []
     for s in args.study:
         if s == "all":
             studies.extend(STUDIES)
         elif s in STUDIES:
             studies.append(s)
+        elif s in SERVO_STUDIES:
+            servo_studies.append(s)
         else:
-            raise ConfigError(f"--study {s!r}; allowed: all, {', '.join(STUDIES)}")
+            raise ConfigError(
+                f"--study {s!r}; allowed: all, {', '.join(STUDIES)}, "
+                f"{', '.join(SERVO_STUDIES)}"
+            )
     out = ensure_dir(args.out)
-    data, runs = compare(cfg, repeats=args.repeats)
+    if args.scenario == "realistic":
+        data, runs = compare_realistic(cfg)
+    else:
+        data, runs = compare(cfg, repeats=args.repeats)
     if args.cases:
         data["robustness_cases"] = robustness_matrix(cfg)
     data["metadata"] = run_metadata(cfg)
     atomic_write_json(out / "comparison.json", data)
     _plots(data, runs, out)
     for e in data["controllers"]:
+        if "operations_per_update" not in e:
+            flag = "  DIVERGED" if e["diverged"] else ""
+            print(f"{e['name']:20s} max error {e['max_error_rad']:.3g} rad{flag}")
+            continue
         print(
             f"{e['name']:20s} max error {e['max_error_rad']:.3g} rad  "
             f"ops/update {e['operations_per_update']['total']:5d}  "
             f"update {e['update_time_s']['seconds'] * 1e6:.1f} us"
         )
+    for name in dict.fromkeys(servo_studies):
+        from drake_ff.sim.closed_loop import motors_for
+
+        result = servo_study(cfg, name)
+        result["metadata"] = run_metadata(cfg)
+        atomic_write_json(out / f"servo_{name}.json", result)
+        if name == "budget":
+            table = format_budget(result, motors_for(cfg).names)
+            atomic_write_text(out / "budget.md", table)
+            print(table, end="")
+        elif name == "seeds":
+            print(
+                f"seeds: worst error {result['worst_error_rad']:.3g} rad, "
+                f"diverged {result['diverged']}, voltages within limits "
+                f"{result['voltages_within_limits']}, currents within limits "
+                f"{result['currents_within_limits']}"
+            )
+        else:
+            for r in result["rows"]:
+                print(
+                    f"friction x{r['friction_scale']:g} feedforward "
+                    f"{'on ' if r['feedforward'] else 'off'}: max error "
+                    f"{r['max_error_rad']:.3g} rad"
+                )
     if studies:
         results = []
         for name in dict.fromkeys(studies):
