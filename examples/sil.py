@@ -24,14 +24,15 @@ import numpy as np
 
 from drake_ff.config import load_config
 from drake_ff.export.build import build_library, find_compiler
-from drake_ff.export.runs import FULL_SERVO, controller_and_law, record_run, sil_run
+from drake_ff.export.runs import controller_and_law, record_run, sil_run
 from drake_ff.export.writer import export_folder, load_law
+from drake_ff.studies.servo import REALISTIC
 
 HERE = Path(__file__).resolve().parent
 
 
 def simulate(
-    *, config=HERE / "export.yaml", out=None, duration=None, servo=None
+    *, config=HERE / "export.yaml", out=None, duration=None, options=None
 ) -> dict:
     """Exports, compiles, and runs the all-Drake and the C-in-the-loop runs.
 
@@ -39,7 +40,8 @@ def simulate(
         config: configuration file (a sampled one).
         out: folder for the export (a temporary one when None).
         duration: simulated time [s]; default the configuration's.
-        servo: ServoSettings fields beyond the configuration (FULL_SERVO).
+        options: a ServoOptions (e.g. drake_ff.studies.servo.REALISTIC) for
+            the realistic servo, or None for the configuration's.
 
     Returns:
         ``{"max_angle_diff_rad", "max_voltage_diff_v", "samples",
@@ -52,12 +54,12 @@ def simulate(
         cfg = replace(cfg, **{"simulation.duration": duration})
     with tempfile.TemporaryDirectory(prefix="drake_ff_sil_") as tmp:
         folder = Path(out) if out is not None else Path(tmp) / "controller"
-        export_folder(cfg, folder, allow_uncertified=True, check=False, servo=servo)
+        export_folder(cfg, folder, allow_uncertified=True, check=False, options=options)
         law = load_law(folder)
         controller = build_library(folder, law, build_dir=Path(tmp))
         # Two fresh builds: a Drake system belongs to one diagram only.
-        drake = record_run(cfg, controller_and_law(cfg, **(servo or {})))
-        sil = sil_run(cfg, controller_and_law(cfg, **(servo or {})), controller)
+        drake = record_run(controller_and_law(cfg, options=options))
+        sil = sil_run(controller_and_law(cfg, options=options), controller)
     if drake.q.shape != sil.q.shape or not np.array_equal(drake.t, sil.t):
         # Different step sequences: compare on the Drake run's times.
         q_sil = np.column_stack(
@@ -92,10 +94,11 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=None, help="export folder")
     parser.add_argument("--duration", type=float, default=None, help="[s]")
     parser.add_argument(
-        "--full-servo",
+        "--realistic",
         action="store_true",
-        help="one sample of delay, the encoder with its observer and the friction "
-        "feedforward on top of the configuration",
+        help="the realistic servo of issue 12 (drake_ff.studies.servo.REALISTIC: "
+        "1 kHz, one sample of delay, encoder and observer, friction and its "
+        "feedforward, saturation, warm motor)",
     )
     args = parser.parse_args()
     if find_compiler() is None:
@@ -105,7 +108,7 @@ def main() -> int:
         config=args.config,
         out=args.out,
         duration=args.duration,
-        servo=FULL_SERVO if args.full_servo else None,
+        options=REALISTIC if args.realistic else None,
     )
     print(f"samples: {r['samples']} ({r['saturated_samples']} with a clipped voltage)")
     print(f"max |q_C - q_Drake| over the run = {r['max_angle_diff_rad']:.3g} rad")

@@ -37,7 +37,7 @@ from drake_ff.export.law import (
     Vector,
     from_json,
 )
-from drake_ff.export.runs import FULL_SERVO, controller_and_law
+from drake_ff.export.runs import controller_and_law
 from drake_ff.export.writer import (
     MANIFEST,
     VECTORS,
@@ -45,6 +45,7 @@ from drake_ff.export.writer import (
     load_law,
     sampled_loop_poles,
 )
+from drake_ff.studies.servo import REALISTIC
 from drake_ff.systems.compensator import holding_state
 from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
@@ -286,7 +287,7 @@ def exported(tmp_path_factory):
     # Everything the export binds: delay, encoder and observer, friction
     # feedforward, saturation with anti-windup.
     summary = export_folder(
-        cfg, out, allow_uncertified=True, check=False, servo=FULL_SERVO
+        cfg, out, allow_uncertified=True, check=False, options=REALISTIC
     )
     return out, summary
 
@@ -358,14 +359,25 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
     rel = np.abs(computed - expected) / np.maximum(np.abs(expected), 1e-300)
     assert rel.max() <= 1e-12, f"max relative difference {rel.max():.3g}"
     assert np.count_nonzero(computed != expected) == 0, "voltages not bit-equal"
+    # The init proof: drake_ff_init(q0, v_hold) against the Drake start state.
+    m = re.search(
+        r"init: (\d+) state entries, differing (\d+), max abs diff \S+, "
+        r"max rel diff (\S+)",
+        proc.stderr.decode(),
+    )
     law = load_law(out)
+    ns = sum(v.size for v in law.states)
+    assert m and int(m[1]) == ns, proc.stderr.decode()
+    assert float(m[3]) <= 1e-12, f"init differs by {m[3]} (relative)"
+    state0 = table[0, 14 : 14 + ns]
+    assert np.any(state0 != 0), "the held start has a non-zero state"
     limit = law.const("voltage_limit").array()
     clipped = np.count_nonzero(np.abs(expected) == limit)
     assert clipped > 100, f"scenario never saturates ({clipped})"
     # The law reads the counted angle: every one a whole number of counts,
     # and drake_ff_angle_from_counts gives it back bit for bit.
     res = law.const("encoder_resolution").array()
-    angles = table[:, 2 + 12 : 2 + 12 + 6]
+    angles = table[:, 14 + ns : 14 + ns + 6]
     counts = np.round(angles / res)
     np.testing.assert_allclose(angles / res, counts, rtol=0, atol=1e-6)
     lib = ctypes.CDLL(str(build.build_library(out, law, build_dir=tmp_path).path))
@@ -378,11 +390,14 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
 
 
 @needs_cc
-def test_software_in_the_loop_example_agrees_with_drake(tmp_path):
+@pytest.mark.parametrize("realistic", [False, True], ids=["config", "realistic"])
+def test_software_in_the_loop_example_agrees_with_drake(tmp_path, realistic):
+    """examples/sil.py: the compiled C law in the loop = the all-Drake run."""
     proc = subprocess.run(
         [
             sys.executable,
             str(ROOT / "examples" / "sil.py"),
+            *(["--realistic"] if realistic else []),
             "--out",
             str(tmp_path / "c"),
         ],
@@ -459,7 +474,7 @@ def test_bench_times_the_exported_step_and_counts_its_flops():
 
     cfg = load_config(EXPORT_YAML)
     out = c_step_figures(cfg)
-    law = controller_and_law(cfg, **FULL_SERVO).law
+    law = controller_and_law(cfg, options=REALISTIC).law
     assert out["flops_per_step"] == law.flops(), "bench flops differ from the law's"
     assert 0 < out["ns_per_call"] < 1e6, f"implausible time {out['ns_per_call']} ns"
     assert len(out["runs_ns"]) == 5

@@ -44,6 +44,13 @@ def register(sub) -> None:
         "written at the top of the generated header)",
     )
     p.add_argument(
+        "--realistic",
+        action="store_true",
+        help="export the realistic servo of issue 12 (1 kHz, one sample of "
+        "delay, encoder and observer, friction feedforward, saturation) for "
+        "the configuration's design",
+    )
+    p.add_argument(
         "--no-check",
         action="store_true",
         help="do not compile and replay the test vectors",
@@ -64,12 +71,18 @@ def run(args) -> int:
         design = load_design_file(args.design, motors_for(cfg))
     from drake_ff.export.writer import export_folder
 
+    options = None
+    if args.realistic:
+        from drake_ff.studies.servo import REALISTIC
+
+        options = REALISTIC
     summary = export_folder(
         cfg,
         args.out,
         design=design,
         allow_uncertified=args.allow_uncertified,
         check=not args.no_check,
+        options=options,
     )
     if args.json:
         sys.stdout.write(to_json_text(summary))

@@ -209,6 +209,8 @@ def emit(law: DiscreteLaw, preamble: str) -> dict[str, str]:
         f"#define DRAKE_FF_N_MEASURED {law.step.inputs[0].size}",
         f"#define DRAKE_FF_N_DESIRED {law.step.inputs[1].size}",
         f"#define DRAKE_FF_FLOPS_PER_STEP {law.flops()['total']}",
+        "/* drake_ff_state is this many doubles, no padding (a flat vector). */",
+        f"#define DRAKE_FF_STATE_SIZE {sum(v.size for v in law.states)}",
         "",
         "/* The controller's whole memory; the caller owns it (no allocation). */",
         "typedef struct {",

@@ -14,7 +14,7 @@ resolution, noise samples and seed: the sensor is hardware, not the law).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -25,179 +25,164 @@ from drake_ff.design import Design
 from drake_ff.errors import ConfigError
 from drake_ff.export.bindings import discrete_compensator_law
 from drake_ff.export.law import DiscreteLaw
-from drake_ff.sim.closed_loop import build_closed_loop, simulate
+from drake_ff.sim.closed_loop import build_closed_loop, make_simulator, simulate
 from drake_ff.systems.c_controller import CController, SampleProbe
 
 
-@dataclass
-class ServoSettings:
-    """What the exported servo is: read from a configuration by :func:`settings`.
-
-    Every field has the unit in its comment; ``None`` means "off".
-    """
-
-    # Sample rate [Hz]; 0 = continuous (refused).
-    rate: float = 0.0
-    # Where the rate comes from, for messages.
-    rate_field: str = "robustness.sample_rate"
-    # Computation delay [samples], 0 or 1.
-    delay: int = 0
-    # "emulated" or "discrete" (drake_ff.systems.discrete_compensator).
-    method: str = "emulated"
-    # Clip at limit_scale * the motor file's voltage_limit [-], or None.
-    limit_scale: float | None = None
-    # Back-calculation time constant [s].
-    anti_windup_time_constant: float = 0.005
-    # Encoder counts per motor revolution for all joints, 0 = the motor
-    # file's, None = no encoder (the law then reads theta, theta', theta'').
-    encoder_counts: float | None = None
-    # Angle noise before the count [rad] (one std for all joints).
-    angle_noise_std: float = 0.0
-    # Noise generator seed.
-    noise_seed: int = 0
-    # Observer bandwidth [rad/s].
-    observer_bandwidth: float = 1000.0
-    # Coulomb feedforward smoothing velocity [rad/s], or None (off).
-    friction_velocity: float | None = None
-    # Configured effects the exported law cannot contain (with the reason).
-    unsupported: list = field(default_factory=list)
-
-
-#: The servo of issue 12 with everything the export binds switched on: one
-#: sample of computation delay, the motor file's encoder with its observer
-#: (angle noise of 2e-5 rad before the count, about one count of joint 1,
-#: assumed), and the Coulomb friction feedforward (until the configuration
-#: names them).
-FULL_SERVO = {
-    "delay": 1,
-    "encoder_counts": 0,
-    "angle_noise_std": 2e-5,
-    "friction_velocity": 0.01,
-}
-
-
-def settings(cfg: Config, **overrides) -> ServoSettings:
-    """The servo a configuration asks for (``overrides`` replace fields).
-
-    Read in one place, so that the export follows the configuration's layout
-    here only. Today's layout has a sample rate, saturation and anti-windup
-    (``robustness.*``); the encoder, delay, design method and friction
-    feedforward are given as ``overrides`` until the configuration names them.
-    """
-    r = cfg.robustness
-    s = ServoSettings(
-        rate=r.sample_rate,
-        limit_scale=r.voltage_limit_scale if r.voltage_saturation else None,
-        anti_windup_time_constant=r.anti_windup_time_constant,
-    )
-    if r.velocity_noise_std > 0 or r.acceleration_source != "measured":
-        s.unsupported.append(
-            "robustness.velocity_noise_std / acceleration_source (a continuous "
-            "differentiator upstream of the sampler) are not part of the "
-            "sampled servo; allowed: 0 and 'measured'"
-        )
-    if r.angle_noise_std > 0:
-        s.unsupported.append(
-            "robustness.angle_noise_std without an encoder; allowed: 0"
-        )
-    for k, v in overrides.items():
-        if not hasattr(s, k):
-            raise ConfigError(f"servo setting {k!r}; allowed: {list(vars(s))}")
-        setattr(s, k, v)
-    return s
-
-
-def sample_period_of(cfg: Config, **overrides) -> float:
+def sample_period_of(cfg: Config) -> float:
     """The configured sample period h [s]; refuses a continuous-time loop."""
-    s = settings(cfg, **overrides)
-    if not s.rate > 0:
+    rate = cfg.robustness.sample_rate
+    if not rate > 0:
         raise ConfigError(
-            f"{s.rate_field} = {s.rate!r}: a continuous-time compensator "
+            f"robustness.sample_rate = {rate!r}: a continuous-time compensator "
             "has no sample period to export; allowed: a rate > 0 [Hz] (e.g. "
-            "1000.0)"
+            "1000.0), or the realistic servo (--realistic)"
         )
-    return 1.0 / s.rate
+    return 1.0 / rate
 
 
 @dataclass
 class Servo:
-    """The Drake servo of a configuration, its law and how to rebuild its sensor."""
+    """A sampled Drake servo, its law, and how to build its twin for the SIL.
 
+    Attributes:
+        cfg: the configuration the runs use (the servo scenario's integrator
+            settings when ``options`` is given).
+        kwargs: build_closed_loop arguments, the servo as the controller.
+        law: the servo's :class:`~drake_ff.export.law.DiscreteLaw`.
+        options: the :class:`~drake_ff.studies.servo.ServoOptions`, or None
+            for the configuration's sampled compensator.
+        make_sensing: builds a fresh copy of the servo's encoder stage (None
+            without an encoder).
+        compensator: the DiscreteCompensator inside ``kwargs["controller"]``.
+        sensing: its EncoderSensing, or None.
+    """
+
+    cfg: Config
     kwargs: dict
     law: DiscreteLaw
-    settings: ServoSettings
+    options: object = None
     make_sensing: object = None
+    compensator: object = None
+    sensing: object = None
 
     @property
     def design(self) -> Design:
         return self.kwargs["design"]
 
+    def read_state(self, root_context) -> np.ndarray:
+        """The law's flat state (``drake_ff_state``) held by the Drake servo.
 
-def controller_and_law(cfg: Config, design: Design | None = None, **overrides):
-    """The configuration's sampled servo: a :class:`Servo`.
+        Read from the subsystems that hold each state vector of
+        :func:`~drake_ff.export.bindings.discrete_compensator_law`: ``w`` the
+        integrators, ``r`` the computed voltage's hold, ``a`` the applied
+        voltage's (delay 1), ``xo`` the observer.
+        """
+        where = {
+            "w": (self.compensator, "integrators"),
+            "r": (self.compensator, "computed_voltage"),
+            "a": (self.compensator, "applied_voltage"),
+            "xo": (self.sensing, "observer"),
+        }
+        parts = []
+        for v in self.law.states:
+            owner, name = where[v.name]
+            system = owner.GetSubsystemByName(name)
+            ctx = system.GetMyContextFromRoot(root_context)
+            parts.append(np.array(ctx.get_discrete_state_vector().value()))
+        return np.concatenate(parts)
 
-    ``kwargs`` are the build_closed_loop arguments (the plant side, mismatch
-    and friction, as every study builds it; the controller the servo).
+
+def controller_and_law(cfg: Config, design: Design | None = None, options=None):
+    """The sampled servo to export, as a :class:`Servo`.
+
+    Args:
+        cfg: the configuration.
+        design: the design (default the configuration's).
+        options: a :class:`~drake_ff.studies.servo.ServoOptions` (e.g.
+            :data:`~drake_ff.studies.servo.REALISTIC`): the realistic servo of
+            issue 12, built by :func:`drake_ff.studies.servo.build_servo_kwargs`
+            (encoder and observer, delay, design method, saturation, friction
+            feedforward; the warm motor and friction in the plant). None: the
+            configuration's sampled compensator (``robustness.sample_rate``,
+            saturation and anti-windup; no delay, the emulated design), on the
+            plant the configuration's deviations give.
 
     Raises:
         ConfigError: a continuous-time configuration, or one with an effect
             the exported law cannot contain.
     """
-    from drake_ff.studies.robustness import build_kwargs, coulomb_torques
+    if options is not None:
+        return _servo_of_options(cfg, design, options)
+    from drake_ff.studies.robustness import build_kwargs
     from drake_ff.systems.discrete_compensator import DiscreteCompensator
-    from drake_ff.systems.encoder import EncoderSensing, encoder_resolutions
-    from drake_ff.systems.sampled_servo import SampledServo
 
-    h = sample_period_of(cfg, **overrides)
-    s = settings(cfg, **overrides)
-    if s.unsupported:
-        raise ConfigError("; ".join(s.unsupported))
+    h = sample_period_of(cfg)
+    r = cfg.robustness
+    if (
+        r.angle_noise_std > 0
+        or r.velocity_noise_std > 0
+        or (r.acceleration_source != "measured")
+    ):
+        raise ConfigError(
+            "robustness.angle_noise_std / velocity_noise_std / "
+            "acceleration_source: noise and the continuous differentiator act "
+            "upstream of the sampled law and are not exported; allowed: 0, 0, "
+            "'measured' (the realistic servo, --realistic, has the encoder and "
+            "its observer)"
+        )
     kwargs = build_kwargs(cfg, "robust_feedforward", design=design)
     kwargs.pop("notes")
     design = kwargs["design"]
-    nominal = [d.motor for d in design]
     limit = None
-    if s.limit_scale is not None:
+    if r.voltage_saturation:
         # The controller's limit is the nominal motor file's, as in build_kwargs.
-        limit = np.array([m.voltage_limit for m in nominal]) * s.limit_scale
-    friction = None
-    if s.friction_velocity is not None:
-        from drake_ff.robots.motors import MotorSet
-
-        up, down = coulomb_torques(MotorSet(joints=nominal))
-        friction = (up, down, s.friction_velocity)
+        limit = np.array([d.motor.voltage_limit for d in design]) * (
+            r.voltage_limit_scale
+        )
     comp = DiscreteCompensator(
         design,
         h,
-        delay=s.delay,
-        method=s.method,
         voltage_limit=limit,
-        anti_windup_time_constant=s.anti_windup_time_constant,
-        friction=friction,
+        anti_windup_time_constant=r.anti_windup_time_constant,
+    )
+    kwargs["controller"] = comp
+    law = discrete_compensator_law(comp.discrete_law(), design)
+    return Servo(cfg, kwargs, law, compensator=comp)
+
+
+def _servo_of_options(cfg: Config, design, options) -> Servo:
+    from drake_ff.studies.servo import build_servo_kwargs, servo_simulation
+    from drake_ff.systems.encoder import EncoderSensing
+
+    run_cfg = servo_simulation(cfg, options)
+    kwargs = build_servo_kwargs(run_cfg, options, design=design)
+    kwargs.pop("sample_period")
+    kwargs.pop("num_joints")
+    servo = kwargs["controller"]
+    sensing = servo.sensing
+    law = discrete_compensator_law(
+        servo.compensator.discrete_law(), kwargs["design"], sensing=sensing
     )
     make_sensing = None
-    if s.encoder_counts is not None:
-        from drake_ff.robots.motors import MotorSet
-
-        res = encoder_resolutions(MotorSet(joints=nominal), s.encoder_counts or None)
+    if sensing is not None:
+        res = np.asarray(sensing.resolution, dtype=float)
 
         def make_sensing():
+            # The same encoder as build_servo_kwargs builds (the SIL test
+            # proves it: any difference would show in the trajectory).
             return EncoderSensing(
                 res,
-                h,
-                bandwidth=s.observer_bandwidth,
-                noise_std=s.angle_noise_std,
-                seed=s.noise_seed,
-                duration=cfg.simulation.duration,
+                sensing.period,
+                bandwidth=sensing.bandwidth,
+                noise_std=options.angle_noise_counts * res,
+                seed=options.noise_seed,
+                duration=run_cfg.simulation.duration,
             )
 
-        sensing = make_sensing()
-        kwargs["controller"] = SampledServo(comp, sensing)
-    else:
-        sensing = None
-        kwargs["controller"] = comp
-    law = discrete_compensator_law(comp.discrete_law(), design, sensing=sensing)
-    return Servo(kwargs, law, s, make_sensing)
+    return Servo(
+        run_cfg, kwargs, law, options, make_sensing, servo.compensator, sensing
+    )
 
 
 class CServo(Diagram):
@@ -240,6 +225,8 @@ class Run:
     q0: np.ndarray
     v_hold: np.ndarray
     results: object
+    # The controller's state before the first sample (the law's flat state).
+    state0: np.ndarray | None = None
 
 
 def _start(loop, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
@@ -291,24 +278,27 @@ def _with_probe(kwargs: dict, law: DiscreteLaw):
     return probe, {**kwargs, "extend": extend}
 
 
-def record_run(cfg: Config, servo: Servo) -> Run:
+def record_run(servo: Servo) -> Run:
     """Simulates the Drake servo and records its samples."""
+    cfg = servo.cfg
     probe, kw = _with_probe(servo.kwargs, servo.law)
     loop = build_closed_loop(cfg, **kw)
+    # The held start as the run sets it (simulate sets it again, the same way).
+    state0 = servo.read_state(make_simulator(loop, cfg).get_context())
     res = simulate(cfg, loop=loop)
     q0, v_hold = _start(loop, cfg)
-    return Run(res.t, res.q, probe.vectors(), q0, v_hold, res)
+    return Run(res.t, res.q, probe.vectors(), q0, v_hold, res, state0)
 
 
-def sil_run(cfg: Config, servo: Servo, controller) -> Run:
+def sil_run(servo: Servo, controller) -> Run:
     """The same loop with the compiled C law (``controller``) in its place.
 
     Args:
-        cfg: the configuration.
         servo: a fresh :func:`controller_and_law` (its controller is replaced;
             a Drake system can be in one diagram only).
         controller: a loaded :class:`drake_ff.export.build.CController`.
     """
+    cfg = servo.cfg
     c = CController(controller)
     if servo.make_sensing is not None:
         c = CServo(c, servo.make_sensing())

@@ -26,8 +26,10 @@ header, controller.json and the summary.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
+import re
 import subprocess
 import tempfile
 from pathlib import Path
@@ -198,6 +200,8 @@ def _columns(law: DiscreteLaw) -> list[str]:
     n = law.n
     names = ["k", "t"]
     names += [f"q0_{j + 1}" for j in range(n)] + [f"v_hold_{j + 1}" for j in range(n)]
+    ns = sum(v.size for v in law.states)
+    names += [f"state0_{i + 1}" for i in range(ns)]
     nm = law.step.inputs[0].size
     qty = ["theta", "theta_dot", "theta_ddot"][: nm // n]
     names += [f"{q}_{j + 1}" for q in qty for j in range(n)]
@@ -213,7 +217,7 @@ def vectors_csv(law: DiscreteLaw, run) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(_columns(law))
-    start = [repr(float(x)) for x in np.concatenate([run.q0, run.v_hold])]
+    start = [repr(float(x)) for x in np.concatenate([run.q0, run.v_hold, run.state0])]
     for k in range(len(v["t"])):
         row = [str(k), repr(float(v["t"][k]))] + start
         for name in ("measured", "desired", "voltage"):
@@ -275,9 +279,13 @@ def preamble(
     else:
         lines.append(
             f"Measured at export (this file, {check['compiler']}, on "
-            f"{check['rows']} samples of test_vectors.csv): {check['differing']} "
-            f"voltages differ from the Drake simulation's; largest relative "
-            f"difference {check['max_rel_diff']:.3g}."
+            f"{check['rows']} samples of test_vectors.csv, from the state the "
+            f"Drake servo started from): {check['differing']} voltages differ "
+            "from the Drake simulation's; largest relative difference "
+            f"{check['max_rel_diff']:.3g}. drake_ff_init gives that start state "
+            f"with {check['init_differing']} of {check['init_state_entries']} "
+            f"entries differing (largest relative difference "
+            f"{check['init_max_rel_diff']:.3g})."
         )
     lines += [
         "",
@@ -311,7 +319,10 @@ def readme(law: DiscreteLaw, design: Design, limits, check, overridden) -> str:
         "not run at export (no C compiler)"
         if check is None
         else f"{check['differing']} of {check['rows'] * n} voltages differ, "
-        f"largest relative difference {check['max_rel_diff']:.3g}"
+        f"largest relative difference {check['max_rel_diff']:.3g}; drake_ff_init "
+        f"differs from the Drake start state in {check['init_differing']} of "
+        f"{check['init_state_entries']} entries (largest relative difference "
+        f"{check['init_max_rel_diff']:.3g})"
     )
     warning = (
         "\n**Exported with `--allow-uncertified`: read the warning at the top "
@@ -362,8 +373,11 @@ Build: `cc -std=c99 -O2 -ffp-contract=off -c drake_ff_controller.c`.
 ## Proof
 
 `test_vectors.csv` holds every sample of the Drake simulation this law was
-exported from (columns: k, t, q0_*, v_hold_* (the init arguments, the same on
-every row), the measured and desired inputs, the voltage Drake computed).
+exported from (columns: k, t, q0_*, v_hold_* (the init arguments) and
+state0_* (the state the Drake servo started from), all three the same on
+every row, then the measured and desired inputs and the voltage Drake
+computed). `check_vectors` compares `drake_ff_init(q0, v_hold)` with
+`state0`, then steps from `state0`.
 Replay it:
 
 ```sh
@@ -394,16 +408,25 @@ def run_check(folder: Path, law: DiscreteLaw) -> dict:
     ]
     diff = np.abs(computed - expected)
     scale = np.abs(expected)
-    rel = np.where(scale > 0, diff / np.where(scale > 0, scale, 1.0), diff * np.inf)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rel = np.where(diff == 0, 0.0, diff / scale)
+    m = re.search(
+        r"init: (\d+) state entries, differing (\d+), max abs diff (\S+), "
+        r"max rel diff (\S+)",
+        proc.stderr.decode(),
+    )
+    if m is None:
+        raise build.CompilerError(f"check_vectors: {proc.stderr.decode().strip()}")
     return {
+        "init_state_entries": int(m[1]),
+        "init_differing": int(m[2]),
+        "init_max_rel_diff": float(m[4]),
         "compiler": build.find_compiler(),
         "flags": build.STRICT_FLAGS + build.EXACT_FLAGS,
         "rows": int(expected.shape[0]),
         "differing": int(np.count_nonzero(computed != expected)),
         "max_abs_diff": float(diff.max()) if diff.size else 0.0,
-        "max_rel_diff": float(np.nan_to_num(rel, posinf=np.inf).max())
-        if rel.size
-        else 0.0,
+        "max_rel_diff": float(rel.max()) if rel.size else 0.0,
         "driver_status": proc.returncode,
     }
 
@@ -415,7 +438,7 @@ def export_folder(
     design: Design | None = None,
     allow_uncertified: bool = False,
     check: bool = True,
-    servo: dict | None = None,
+    options=None,
 ) -> dict:
     """Writes the exported folder (module docstring); returns its summary.
 
@@ -426,8 +449,9 @@ def export_folder(
         allow_uncertified: export a design that is unstable or uncertified;
             the reasons are written at the top of the header.
         check: compile and replay the vectors when a compiler is present.
-        servo: :class:`~drake_ff.export.runs.ServoSettings` fields that the
-            configuration does not name (delay, encoder, friction feedforward).
+        options: a :class:`~drake_ff.studies.servo.ServoOptions` to export
+            the realistic servo of issue 12 (e.g. ``REALISTIC``); None: the
+            configuration's sampled compensator.
 
     Raises:
         ConfigError: continuous time, a foreign output folder, bad options.
@@ -436,9 +460,9 @@ def export_folder(
     from drake_ff.export.runs import controller_and_law, record_run
 
     out = Path(out)
-    built = controller_and_law(cfg, design, **(servo or {}))
+    built = controller_and_law(cfg, design, options)
     law, design = built.law, built.design
-    cert = certify(cfg, design, law)
+    cert = certify(built.cfg, design, law)
     if not (cert["stable"] and cert["certified"]) and not allow_uncertified:
         raise DesignError(
             "export refused: " + "; ".join(cert["reasons"]) + "; allowed: a "
@@ -446,7 +470,7 @@ def export_folder(
             "header)"
         )
     check_out_dir(out)
-    run = record_run(cfg, built)
+    run = record_run(built)
     limits = None
     try:
         limits = law.const("voltage_limit").array()
@@ -463,10 +487,10 @@ def export_folder(
             "certification": cert,
             "allow_uncertified": overridden,
             "design": design.to_json(),
-            "config": to_dict(cfg),
-            "servo_settings": {
-                k: v for k, v in vars(built.settings).items() if k != "unsupported"
-            },
+            "config": to_dict(built.cfg),
+            "servo_options": (
+                dataclasses.asdict(options) if options is not None else None
+            ),
             "test_vectors": {
                 "file": VECTORS,
                 "rows": len(run.vectors["t"]),

@@ -726,22 +726,15 @@ def run_bench(
 def c_step_figures(cfg: Config) -> dict:
     """Time per call and flops of the exported C step (drake_ff.export.timing).
 
-    The law timed is the full sampled servo of issue 12 that ``drake-ff
-    export`` writes: the configuration's design at its sample rate (1 kHz when
-    it is continuous), saturation at the motor file's limit, one sample of
-    delay, the encoder observer and the friction feedforward.
+    The law timed is the realistic servo of issue 12 that ``drake-ff export
+    --realistic`` writes for the configuration's design (1 kHz, one sample of
+    delay, the encoder observer, the friction feedforward, saturation).
     """
-    from drake_ff.config import replace
-    from drake_ff.export.runs import FULL_SERVO, controller_and_law
+    from drake_ff.export.runs import controller_and_law
     from drake_ff.export.timing import time_step
+    from drake_ff.studies.servo import REALISTIC
 
-    r = cfg.robustness
-    rate = r.sample_rate if r.sample_rate > 0 else 1000.0
-    scfg = replace(
-        cfg,
-        **{"robustness.sample_rate": rate, "robustness.voltage_saturation": True},
-    )
-    law = controller_and_law(scfg, **FULL_SERVO).law
+    law = controller_and_law(cfg, options=REALISTIC).law
     out = time_step(law)
     out["law"] = law.description
     return out
