@@ -309,7 +309,8 @@ def readme(law: DiscreteLaw, design: Design, limits, check, overridden) -> str:
     flops = law.flops()["total"]
     lim = ", ".join(f"{x:g}" for x in limits) if limits is not None else "none"
     measured = (
-        "theta (n), theta' (n), theta'' (n) [rad, rad/s, rad/s^2]"
+        "theta (n), theta' (n), theta'' (n) [rad, rad/s, rad/s^2], stacked by "
+        "quantity (all joints' angles first)"
         if nm == 3 * n
         else "the counted joint angles (n) [rad]: `drake_ff_angle_from_counts(counts, "
         "measured)` from the encoder counts in each joint's positive direction; "
@@ -348,8 +349,7 @@ drake_ff_init(&s, q0, v_hold);            /* once, arm at rest at q0 [rad] */
 drake_ff_step(&s, measured, desired, voltage);
 ```
 
-- `measured[{nm}]`: {measured}, stacked by quantity (all joints' angles
-  first).
+- `measured[{nm}]`: {measured}.
 - `desired[{4 * n}]`: theta_d, theta_d', theta_d'', theta_d''' (n each)
   [rad, rad/s, rad/s^2, rad/s^3].
 - `voltage[{n}]`: armature voltages [V] to apply from this sample to the next.
