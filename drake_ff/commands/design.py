@@ -2,7 +2,9 @@
 
 Per joint: the motor parameters the design uses, K, k0, mu (the p gains on
 y' and its derivatives first, then the three on z), p, and the inner and
-outer poles, each verified by its characteristic polynomial.
+outer poles, each verified by its characteristic polynomial, and why the
+poles are where they are (the default's reason per joint, or the
+configuration's design.outer_poles).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ def _poles(poles) -> str:
 
 
 def run(args) -> int:
+    from drake_ff.design import default_poles
     from drake_ff.output.files import to_json_text
     from drake_ff.sim.closed_loop import design_for
 
@@ -59,4 +62,8 @@ def run(args) -> int:
         print(
             f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
         )
+        if cfg.design.outer_poles is None:
+            print(f"  why: {default_poles(m, design.p).reason}")
+        else:
+            print("  why: the configuration's design.outer_poles")
     return 0
