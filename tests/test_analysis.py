@@ -108,3 +108,37 @@ def test_full_arm_moves_the_poles_but_stays_stable(cfg):
         # design: the poles move, but every one stays in the left half-plane.
         assert row["max_real_part"] < 0, row["max_real_part"]
         assert row["max_relative_shift"] > 0.1, row["max_relative_shift"]
+
+
+def test_linearize_command_output(tmp_path, capsys):
+    """README: 'Drake linearization of the whole loop, margins, disturbance Bode'.
+
+    The printed note explains the two mismatch columns, and the numbers bear
+    it out: single eigenvalues of the 4-fold poles match to about eps^(1/4),
+    the characteristic polynomials to rounding.
+    """
+    import re
+
+    from drake_ff.cli import main
+
+    out = tmp_path / "lin"
+    assert main(["linearize", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "repeats a pole 4 times" in text and "charpoly column is the check" in text
+    rows = re.findall(r"^  (joint\d)  \[.*\]  ([\d.e+-]+)\s+([\d.e+-]+)$", text, re.M)
+    assert [r[0] for r in rows] == [f"joint{j}" for j in range(1, 7)], text
+    eps4 = np.finfo(float).eps ** 0.25
+    for name, single, charpoly in rows:
+        assert 0.1 * eps4 < float(single) < 10 * eps4, f"{name}: {single}"
+        assert float(charpoly) < 1e-12, f"{name}: charpoly {charpoly}"
+    assert re.search(r"^  joint5\s+cont\.\s+[\d.]+\s+[\d.]+\s+[\d.]+$", text, re.M), (
+        text
+    )
+    for name in (
+        "linearize.json",
+        "disturbance_bode.json",
+        "eigenvalues_along_trajectory.png",
+        "disturbance_bode.png",
+    ):
+        assert (out / name).stat().st_size > 1000, name
+    assert f"all figures: {out / 'linearize.json'}" in text

@@ -1,6 +1,8 @@
 """Baselines in the common harness, and the comparison file's contents."""
 
 import json
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,6 +26,135 @@ def comparison(tmp_path_factory, cfg):
     assert main(["compare", "--out", str(out), "--repeats", "50"]) == 0
     data = json.loads((out / "comparison.json").read_text())
     return {e["name"]: e for e in data["controllers"]}, data, out
+
+
+@pytest.fixture(scope="module")
+def compare_output(tmp_path_factory):
+    """stdout and the figures of a short ``drake-ff compare`` (0.3 s runs)."""
+    import contextlib
+    import io
+
+    import drake_ff.output.files as files
+
+    out = tmp_path_factory.mktemp("compare_short")
+    cfg_file = out / "short.yaml"
+    cfg_file.write_text("simulation:\n  duration: 0.3\n")
+    figures = {}
+    save = files.atomic_savefig
+
+    def keep(fig, path, **kwargs):
+        figures[Path(path).name] = fig
+        return save(fig, path, **kwargs)
+
+    text = io.StringIO()
+    with pytest.MonkeyPatch.context() as mp, contextlib.redirect_stdout(text):
+        mp.setattr(files, "atomic_savefig", keep)
+        argv = ["compare", "--config", str(cfg_file), "--out", str(out / "run")]
+        assert main([*argv, "--repeats", "50"]) == 0
+    return text.getvalue(), figures, out / "run"
+
+
+def long_numbers(text: str) -> list[str]:
+    """Decimals printed with more than 3 significant digits (0.8343750000000001)."""
+    out = []
+    for m in re.finditer(r"(?<![\w/.-])(\d+\.\d+)(?:e[+-]?\d+)?", text):
+        digits = m.group(1).replace(".", "").lstrip("0")
+        if len(digits) > 3:
+            out.append(m.group(0))
+    return out
+
+
+def test_compare_command_output(compare_output):
+    """A table a person reads: units, 3 significant digits, the JSON named."""
+    text, figures, out = compare_output
+    lines = text.splitlines()
+    header = lines[0]
+    for unit in ("[rad]", "[V]", "[A]", "update time"):
+        assert unit in header, header
+    rows = lines[2 : 2 + len(baselines.CONTROLLERS)]
+    assert [r.split()[0] for r in rows] == list(baselines.CONTROLLERS), rows
+    assert long_numbers(text) == [], f"unrounded numbers in: {text}"
+    assert long_numbers("last passing 0.8343750000000001") == ["0.8343750000000001"]
+    assert "0.0 us" not in text and re.search(r"\d (us|ns|ms)\b", text), text
+    assert f"all figures: {out / 'comparison.json'}" in text
+    data = json.loads((out / "comparison.json").read_text())
+    paper = data["controllers"][0]
+    shown = float(rows[0].split()[1])
+    assert shown == pytest.approx(paper["max_error_rad"], rel=5e-3), (shown, paper)
+    errors = figures["comparison_errors.png"]
+    for ax in errors.axes:
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert labels == [f"joint {j}" for j in range(1, 7)], labels
+
+
+def test_cases_table_and_study_lines_round_with_units():
+    from drake_ff.commands.compare import cases_table, study_line
+
+    matrix = {
+        "R +30 %": {
+            "controllers": {
+                "robust_feedforward": {
+                    "max_error_rad": 0.000371234567,
+                    "diverged": False,
+                },
+                "pd_voltage": {"max_error_rad": None, "diverged": True},
+            }
+        },
+        "friction": {
+            "controllers": {
+                "robust_feedforward": {"max_error_rad": 0.0019, "diverged": False},
+                "pd_voltage": {"max_error_rad": 0.0221, "diverged": False},
+            }
+        },
+    }
+    text = cases_table(matrix, 0.0014)
+    lines = text.splitlines()
+    assert lines[1].split() == ["case", "robust_feedforward", "pd_voltage"], lines[1]
+    assert lines[3].split() == ["R", "+30", "%", "0.000371", "diverged"], lines[3]
+    assert "0.0019 (fails)" in lines[4] and "0.0221 (fails)" in lines[4], lines[4]
+    line = study_line(
+        {
+            "study": "resistance_down",
+            "label": "motor R factor [-]",
+            "last_passing": 0.8343750000000001,
+            "first_failing": None,
+        }
+    )
+    assert line == (
+        "study resistance_down (motor R factor [-]): last passing 0.834 x, "
+        "first failing none on the grid"
+    ), line
+    rate = study_line(
+        {
+            "study": "sample_rate",
+            "label": "compensator sample rate [Hz]",
+            "last_passing": 455.078125,
+            "first_failing": 439.453125,
+        }
+    )
+    assert rate.endswith("last passing 455 Hz, first failing 439 Hz"), rate
+
+
+def test_study_plot_marks_divergence_above_every_finite_point(tmp_path, monkeypatch):
+    import drake_ff.output.files as files
+    from drake_ff.commands.compare import _plot_study
+
+    seen = []
+    monkeypatch.setattr(files, "atomic_savefig", lambda fig, *a, **k: seen.append(fig))
+    result = {
+        "study": "payload",
+        "label": "payload at the wrist [kg]",
+        "bound_rad": PAPER_BOUND,
+        "last_passing": 10.0,
+        "first_failing": 20.0,
+        "points": [[0.0, 1e-4], [20.0, 10.0], [40.0, float("nan")]],
+    }
+    _plot_study(result, tmp_path / "study.png")
+    (ax,) = seen[0].axes
+    marks = [line for line in ax.get_lines() if line.get_label().startswith("diverged")]
+    assert len(marks) == 1, [line.get_label() for line in ax.get_lines()]
+    assert min(marks[0].get_ydata()) > 10.0, "diverged drawn below a finite 10 rad"
+    assert "last passing 10, first failing 20" in ax.get_title(), ax.get_title()
 
 
 def test_comparison_has_every_controller(comparison):

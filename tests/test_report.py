@@ -132,3 +132,14 @@ def test_report_opens_in_chromium(paper_out, browser, tmp_path):
     assert report.png[:8] == b"\x89PNG\r\n\x1a\n" and len(report.png) > 20_000, (
         f"screenshot of {len(report.png)} bytes ({tmp_path}/report.png)"
     )
+
+
+def test_paper_writes_what_the_readme_says(paper_out):
+    """README: 'both scenarios, Figs. 2-6, report.html, report.md, animation.html'."""
+    for scenario in ("no-load", "paper"):
+        for name in ("results.npz", "summary.json"):
+            assert (paper_out / scenario / name).exists(), f"{scenario}/{name}"
+    figs = sorted(p.name for p in paper_out.glob("fig*.png"))
+    assert [f[:4] for f in figs] == ["fig2", "fig3", "fig4", "fig5", "fig6"], figs
+    for name in ("report.html", "report.md", "animation.html", "claims.json"):
+        assert (paper_out / name).stat().st_size > 500, name

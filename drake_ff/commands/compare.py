@@ -274,11 +274,20 @@ def _plots(data, runs, out):
     atomic_savefig(fig, out / "comparison_metrics.png", dpi=110)
     plt.close(fig)
     fig, axes = plt.subplots(len(runs), 1, figsize=(8, 2.4 * len(runs)), sharex=True)
+    from drake_ff.output.plots import joint_style
+
     for ax, (name, res) in zip(np.atleast_1d(axes), runs.items(), strict=True):
-        ax.plot(res.t, res.tracking_error)
+        for j in range(res.tracking_error.shape[1]):
+            ax.plot(
+                res.t,
+                res.tracking_error[:, j],
+                label=f"joint {j + 1}",
+                **joint_style(j),
+            )
         ax.set_ylabel("error [rad]")
-        ax.set_title(name)
+        ax.set_title(f"{name}: tracking errors theta - theta_d, all six joints")
         ax.grid(True)
+        ax.legend(fontsize=7, ncol=3, loc="best")
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
     fig.tight_layout()
     atomic_savefig(fig, out / "comparison_errors.png", dpi=110)
@@ -292,27 +301,36 @@ def _plot_study(result, path):
     import matplotlib.pyplot as plt
 
     from drake_ff.output.files import atomic_savefig
+    from drake_ff.output.text import sig
     from drake_ff.studies.robustness import STUDIES
 
     pts = np.array(result["points"], dtype=float)
     fig, ax = plt.subplots(figsize=(6, 4))
     finite = np.isfinite(pts[:, 1])
-    ax.plot(pts[finite, 0], pts[finite, 1], "o-")
+    ax.plot(pts[finite, 0], pts[finite, 1], "o-", label="max |error| of the run")
+    bound = result["bound_rad"]
+    ax.axhline(bound, color="k", ls="--", label=f"paper's bound {sig(bound)} rad")
     if (~finite).any():
+        # Diverged runs have no error to plot; they are marked above every
+        # finite point, so no marker sits below a run that did finish.
+        top = max([10 * bound, *(3 * pts[finite, 1])])
         ax.plot(
             pts[~finite, 0],
-            np.full((~finite).sum(), 10 * result["bound_rad"]),
+            np.full((~finite).sum(), top),
             "rx",
-            label="diverged",
+            markersize=9,
+            label="diverged (no finite error)",
         )
-        ax.legend()
-    ax.axhline(result["bound_rad"], color="k", ls="--", label="0.0014 rad")
+    ax.legend(fontsize=8)
     ax.set_yscale("log")
     if STUDIES[result["study"]].log_scale:
         ax.set_xscale("log")
     ax.set_xlabel(result["label"])
     ax.set_ylabel("max |tracking error| [rad]")
-    ax.set_title(f"{result['study']}: last passing {result['last_passing']}")
+    ax.set_title(
+        f"{result['study']}: last passing {sig(result['last_passing'])}, "
+        f"first failing {sig(result['first_failing'])}"
+    )
     ax.grid(True, which="both")
     atomic_savefig(fig, path, dpi=110)
     plt.close(fig)
@@ -354,16 +372,11 @@ def run(args) -> int:
     data["metadata"] = run_metadata(cfg)
     atomic_write_json(out / "comparison.json", data)
     _plots(data, runs, out)
-    for e in data["controllers"]:
-        if "operations_per_update" not in e:
-            flag = "  DIVERGED" if e["diverged"] else ""
-            print(f"{e['name']:20s} max error {e['max_error_rad']:.3g} rad{flag}")
-            continue
-        print(
-            f"{e['name']:20s} max error {e['max_error_rad']:.3g} rad  "
-            f"ops/update {e['operations_per_update']['total']:5d}  "
-            f"update {e['update_time_s']['seconds'] * 1e6:.1f} us"
-        )
+    print(controller_table(data))
+    if args.cases:
+        print()
+        print(cases_table(data["robustness_cases"], data["bound_rad"]))
+    print(f"all figures: {out / 'comparison.json'}")
     for name in dict.fromkeys(servo_studies):
         from drake_ff.sim.closed_loop import motors_for
 
@@ -390,16 +403,105 @@ def run(args) -> int:
                 )
     if studies:
         results = []
+        print()
         for name in dict.fromkeys(studies):
             r = find_breakpoint(cfg, name)
             results.append(r)
             _plot_study(r, out / f"study_{name}.png")
-            print(
-                f"study {name:24s} last passing {r['last_passing']}  "
-                f"first failing {r['first_failing']}"
-            )
+            print(study_line(r))
         atomic_write_json(
             out / "breakpoints.json",
             {"studies": results, "metadata": run_metadata(cfg)},
         )
+        print(f"all points: {out / 'breakpoints.json'}")
     return 0
+
+
+def update_time_text(timing: dict) -> str:
+    """One controller update's time: net of fixing its inputs, else the total."""
+    from drake_ff.output.text import seconds
+
+    net, total = timing["seconds"], timing["with_input_fixing_s"]
+    if net > 0:
+        return seconds(net)
+    # Fixing the inputs took as long as the whole update: the net time is
+    # below what this timing resolves.
+    return f"< {seconds(total)}"
+
+
+def controller_table(data: dict) -> str:
+    """The controllers side by side (units in the column names)."""
+    from drake_ff.output.text import sig, table
+
+    rows = []
+    for e in data["controllers"]:
+        m = e["metrics"]
+        rows.append(
+            [
+                e["name"],
+                "diverged" if e["diverged"] else sig(e["max_error_rad"]),
+                sig(max(m["max_abs_voltage"])) if m.get("max_abs_voltage") else "-",
+                sig(max(m["max_abs_current"])) if m.get("max_abs_current") else "-",
+                "yes" if e["meets_paper_bound"] else "no",
+                str(e["operations_per_update"]["total"])
+                if "operations_per_update" in e
+                else "-",
+                update_time_text(e["update_time_s"]) if "update_time_s" in e else "-",
+            ]
+        )
+    return table(
+        [
+            "controller",
+            "max error [rad]",
+            "max |v| [V]",
+            "max |i| [A]",
+            f"<= {sig(data['bound_rad'])} rad",
+            "ops/update",
+            "update time",
+        ],
+        rows,
+    )
+
+
+def cases_table(matrix: dict, bound: float) -> str:
+    """The robustness matrix: max tracking error [rad], case by controller."""
+    from drake_ff.output.text import sig, table
+
+    controllers = list(next(iter(matrix.values()))["controllers"])
+    rows = []
+    for case, entry in matrix.items():
+        row = [case]
+        for name in controllers:
+            c = entry["controllers"][name]
+            if c["diverged"]:
+                row.append("diverged")
+            elif c["max_error_rad"] is None:
+                row.append("-")
+            else:
+                mark = "" if c["max_error_rad"] <= bound else " (fails)"
+                row.append(sig(c["max_error_rad"]) + mark)
+        rows.append(row)
+    return (
+        f"robustness cases: max tracking error [rad]; fails = above {sig(bound)} rad\n"
+        + table(["case", *controllers], rows)
+    )
+
+
+def study_line(result: dict) -> str:
+    """One line per study: last passing and first failing value, 3 digits, unit."""
+    import re
+
+    from drake_ff.output.text import sig
+
+    unit = re.search(r"\[([^\]]+)\]\s*$", result["label"])
+    unit = unit.group(1) if unit else ""
+    unit = "x" if unit == "-" else unit
+    last, first = result["last_passing"], result["first_failing"]
+    last = (
+        "none (even the mildest value fails)" if last is None else sig(last, unit=unit)
+    )
+    first = "none on the grid" if first is None else sig(first, unit=unit)
+    return (
+        f"study {result['study']} ({result['label']}): last passing {last}, "
+        f"first failing {first}"
+    )

@@ -127,6 +127,34 @@ def _plot_bode(bode, path):
     plt.close(fig)
 
 
+def mismatch_note(joints) -> list[str]:
+    """Why "max rel. mismatch" and "charpoly mismatch" differ, when they do.
+
+    A pole of multiplicity m moves by about eps^(1/m) relative under a
+    rounding perturbation eps, so single eigenvalues of a repeated pole are
+    ill-conditioned; the characteristic polynomial's coefficients are not.
+    """
+    worst = 1
+    for j in joints:
+        poles = [complex(re, im) for re, im in j["designed_poles"]]
+        for z in poles:
+            worst = max(worst, sum(abs(w - z) <= 1e-9 * abs(z) for w in poles))
+    if worst == 1:
+        return [
+            "  note: the designed poles are distinct, so each eigenvalue is well "
+            "conditioned and both columns are checks of the loop"
+        ]
+    eps = np.finfo(float).eps
+    return [
+        f"  note: the design repeats a pole {worst} times; a pole of multiplicity m "
+        f"moves by about eps^(1/m) under rounding (eps = {eps:.1e} gives "
+        f"{eps ** (1 / worst):.0e} for m = {worst}),",
+        "  so single eigenvalues match only to that (max rel. mismatch) while the "
+        "characteristic polynomial's coefficients are well conditioned: the "
+        "charpoly column is the check (DESIGN.md, README 'Linearization')",
+    ]
+
+
 def table(data) -> str:
     """A short text report."""
     lines = [
@@ -142,6 +170,7 @@ def table(data) -> str:
             f"  {j['name']}  [{poles}]  {j['max_relative_mismatch']:.2e}"
             f"           {j['charpoly_mismatch']:.2e}"
         )
+    lines += mismatch_note(data["joints"])
     lines.append(
         "full arm along the paper run: t [s], max relative shift, slowest Re [1/s]"
     )
@@ -191,4 +220,7 @@ def run(args) -> int:
         print(to_json_text(data), end="")
     else:
         print(table(data))
+        if args.out:
+            bode_json = out / "disturbance_bode.json"
+            print(f"all figures: {out / 'linearize.json'}, {bode_json}")
     return 0

@@ -1,0 +1,235 @@
+"""Every claim the README makes about a command's output, checked.
+
+Each command line in the README's code blocks (``drake-ff ...``, ``make ...``)
+has an entry in ``CLAIMS``: either a check in this file that runs the command
+and looks at what it prints or writes, or the test elsewhere that does (for
+the slow ones: paper, compare, bench, sweep), which must exist. A README line
+without an entry fails here, so a new claim cannot go unchecked.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_ff.cli import build_parser, main
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+SHORT = "simulation:\n  duration: 0.3\n"
+
+
+def readme_command_lines() -> list[str]:
+    """The command lines of the README's code blocks."""
+    lines, inside = [], False
+    for line in README.read_text().splitlines():
+        if line.startswith("```"):
+            inside = not inside
+            continue
+        if inside and re.match(r"(drake-ff|make) ", line):
+            lines.append(line.strip())
+    return lines
+
+
+def run(capsys, argv):
+    status = main(argv)
+    out = capsys.readouterr()
+    assert status == 0, f"{argv}: status {status}; {out.err[-400:]}"
+    return out.out, out.err
+
+
+def short_config(tmp_path) -> Path:
+    path = tmp_path / "short.yaml"
+    path.write_text(SHORT)
+    return path
+
+
+# --- checks run here -----------------------------------------------------------
+
+
+def check_design(tmp_path, capsys):
+    """'verified K, k0, mu and poles per joint', 'with the reason for each'."""
+    from drake_ff.design import DEFAULT_REASONS
+
+    text, _ = run(capsys, ["design"])
+    blocks = re.split(r"\n(?=joint\d: )", text)[1:]
+    assert [b.split(":")[0] for b in blocks] == [f"joint{j}" for j in range(1, 7)]
+    for block, (name, reason) in zip(blocks, DEFAULT_REASONS.items(), strict=True):
+        for needle in ("K  = [", "k0 = ", "mu = [", "inner poles [", "outer poles ["):
+            assert needle in block, f"{name}: no {needle!r} in {block}"
+        mismatches = [float(m) for m in re.findall(r"mismatch ([\d.e+-]+)", block)]
+        assert len(mismatches) == 2 and max(mismatches) < 1e-9, f"{name}: verified?"
+        assert f"why: {reason}" in block, f"{name}: the default's reason is missing"
+    data = json.loads(run(capsys, ["design", "--json"])[0])
+    for joint in data["joints"]:
+        assert {"K", "k0", "mu", "inner_poles", "outer_poles"} <= set(joint), joint
+
+
+def check_simulate(tmp_path, capsys):
+    """'one run: DIR/results.npz, DIR/summary.json'; '--plots: PNG figures beside'."""
+    out = tmp_path / "run"
+    run(
+        capsys, ["simulate", "--config", str(short_config(tmp_path)), "--out", str(out)]
+    )
+    with np.load(out / "results.npz") as data:
+        assert data["q"].shape[1] == 6 and data["t"][-1] == pytest.approx(0.3)
+    summary = json.loads((out / "summary.json").read_text())
+    assert len(summary["max_abs_tracking_error"]) == 6
+    plots = tmp_path / "plots"
+    run(
+        capsys,
+        ["simulate", "--config", str(short_config(tmp_path)), "--out", str(plots)]
+        + ["--plots"],
+    )
+    pngs = sorted(p.name for p in plots.glob("*.png"))
+    assert len(pngs) >= 4 and (plots / "results.npz").exists(), pngs
+
+
+def check_simulate_saved_design(tmp_path, capsys):
+    """'run a saved design'."""
+    saved = tmp_path / "design.json"
+    saved.write_text(run(capsys, ["design", "--json"])[0])
+    out = tmp_path / "saved"
+    cfg = str(short_config(tmp_path))
+    run(
+        capsys, ["simulate", "--design", str(saved), "--config", cfg, "--out", str(out)]
+    )
+    summary = json.loads((out / "summary.json").read_text())
+    used = summary["design"]["joints"][0]["K"]
+    assert used == json.loads(saved.read_text())["joints"][0]["K"], "the saved gains"
+
+
+def check_paper_gains(tmp_path, capsys):
+    """'the paper's own Tables 1-2 under our motors'."""
+    from drake_ff.studies.paper import paper_tables
+
+    text, _ = run(capsys, ["paper-gains"])
+    for j in range(1, 7):
+        assert re.search(rf"^joint{j}: inner \[.*\] (stable|UNSTABLE)", text, re.M), (
+            text
+        )
+    data = json.loads(run(capsys, ["paper-gains", "--json"])[0])
+    K = np.array([joint["K"] for joint in data["joints"]])
+    np.testing.assert_array_equal(K, paper_tables()["K"], "Table 1's K")
+
+
+def check_summary(tmp_path, capsys):
+    """'the PUMA560 model and motor data'."""
+    from drake_ff.robots.motors import load_motors
+
+    text, _ = run(capsys, ["summary"])
+    assert "PUMA 560 model" in text
+    for m in load_motors():
+        row = re.search(rf"^\s+{m.name}\s+([\d.]+)", text, re.M)
+        assert row and float(row.group(1)) == pytest.approx(m.gear_ratio, rel=1e-4)
+
+
+def check_help(tmp_path, capsys):
+    """'every command, with an example'."""
+    parser = build_parser()
+    sub = next(a for a in parser._actions if a.dest == "command")
+    for name, p in sub.choices.items():
+        epilog = p.epilog or ""
+        assert "example" in epilog and "drake-ff" in epilog, f"{name}: {epilog!r}"
+    assert main(["--help"]) == 0
+    assert "example" in capsys.readouterr().out
+
+
+def check_config(tmp_path, capsys):
+    """'config --print-defaults > my.yaml && config --check my.yaml'."""
+    text, _ = run(capsys, ["config", "--print-defaults"])
+    mine = tmp_path / "my.yaml"
+    mine.write_text(text)
+    run(capsys, ["config", "--check", str(mine)])
+
+
+#: README line (its start) -> a check here, or "tests/FILE.py::TEST" elsewhere.
+CLAIMS = {
+    "make paper": [
+        "tests/test_setup.py::test_make_paper_installs_only_the_runtime_dependencies",
+        "tests/test_report.py::test_paper_writes_what_the_readme_says",
+    ],
+    "make test": [
+        "tests/test_setup.py::test_make_test_adds_the_test_extra_and_runs_pytest"
+    ],
+    "drake-ff paper --out": [
+        "tests/test_report.py::test_paper_writes_what_the_readme_says",
+        "tests/test_report.py::test_report_opens_in_chromium",
+    ],
+    "drake-ff design [--json]": [check_design],
+    "drake-ff simulate --out DIR [--plots]": [check_simulate],
+    "drake-ff simulate --design design.json": [check_simulate_saved_design],
+    "drake-ff paper-gains": [check_paper_gains],
+    "drake-ff summary": [check_summary],
+    "drake-ff --help": [check_help],
+    "drake-ff animate --out": [
+        "tests/test_animation.py::test_animate_command_writes_page_and_metadata",
+        "tests/test_animation.py::test_page_renders_the_robot_in_chromium",
+    ],
+    "drake-ff simulate --out DIR --plots": [check_simulate],
+    "drake-ff diagram --out": [
+        "tests/test_cli_config.py::test_diagram_svg_shows_the_loop"
+    ],
+    "drake-ff config --print-defaults": [check_config],
+    "drake-ff simulate --config my.yaml": [
+        "tests/test_cli_config.py::test_print_defaults_then_simulate_reproduces_the_default_run"
+    ],
+    "drake-ff linearize": ["tests/test_analysis.py::test_linearize_command_output"],
+    "drake-ff compare --out": ["tests/test_baselines.py::test_compare_command_output"],
+    "drake-ff bench": ["tests/test_bench.py::test_bench_json_command"],
+    "drake-ff sweep --samples": [
+        "tests/test_sweep.py::test_other_seed_or_config_is_refused_unless_forced",
+        "tests/test_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader",
+    ],
+    "drake-ff sweep ... --scheduler": [
+        "tests/test_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
+    ],
+}
+
+
+def claim_for(line: str) -> str:
+    matches = [k for k in CLAIMS if line.startswith(k)]
+    assert matches, f"README line without a check in CLAIMS: {line!r}"
+    return max(matches, key=len)
+
+
+def test_every_readme_command_line_has_a_check():
+    lines = readme_command_lines()
+    assert len(lines) > 10, f"found only {len(lines)} README command lines"
+    for line in lines:
+        claim_for(line)
+
+
+def test_referenced_tests_exist():
+    for key, checks in CLAIMS.items():
+        for check in checks:
+            if callable(check):
+                continue
+            path, name = check.split("::")
+            source = (ROOT / path).read_text()
+            assert re.search(rf"^def {name}\(", source, re.M), f"{key}: no {check}"
+
+
+LOCAL = sorted(
+    {c for checks in CLAIMS.values() for c in checks if callable(c)},
+    key=lambda c: c.__name__,
+)
+
+
+@pytest.mark.parametrize("check", LOCAL, ids=[c.__name__ for c in LOCAL])
+def test_readme_claim(check, tmp_path, capsys):
+    check(tmp_path, capsys)
+
+
+def test_readme_shows_the_report_first():
+    """The first picture after the set-up commands is report.html's screenshot."""
+    text = README.read_text()
+    setup = text.index("make paper")
+    first_image = re.search(r"!\[[^\]]*\]\(([^)]+)\)", text[setup:])
+    assert first_image and first_image.group(1) == "docs/report.png", first_image
+    png = (ROOT / "docs" / "report.png").read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
