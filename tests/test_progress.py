@@ -92,32 +92,48 @@ def short_sweep(tmp_path_factory):
     return path
 
 
-@pytest.mark.parametrize("tty", [True, False], ids=["terminal", "pipe"])
-def test_simulate_shows_a_bar_on_a_terminal_only(tmp_path, short_config, tty):
+def test_simulate_shows_a_bar_on_a_terminal(tmp_path, short_config):
     args = ["simulate", "--config", str(short_config), "--out", str(tmp_path / "o")]
-    status, _, err = run_drake_ff(args, tty=tty, cwd=tmp_path)
+    status, _, err = run_drake_ff(args, tty=True, cwd=tmp_path)
     assert status == 0, err
-    bars = err.count(GAUGE)
-    if tty:
-        assert bars >= 1 and "\r" in err, f"no progress bar on a terminal: {err!r}"
-        assert "/0.600 s" in err, f"the bar counts simulated seconds: {err!r}"
-    else:
-        assert bars == 0 and "\r" not in err, f"a bar in a pipe: {err!r}"
+    assert err.count(GAUGE) >= 1 and "\r" in err, f"no progress bar: {err!r}"
+    assert "/0.600 s" in err, f"the bar counts simulated seconds: {err!r}"
     assert "paper scenario: max |theta - theta_d|" in err, err
 
 
-@pytest.mark.parametrize("tty", [True, False], ids=["terminal", "pipe"])
-def test_sweep_shows_a_bar_on_a_terminal_only(tmp_path, short_sweep, tty):
+def test_sweep_shows_a_bar_on_a_terminal(tmp_path, short_sweep):
     args = ["sweep", "--samples", "2", "--workers", "1", "--no-plots"]
     args += ["--config", str(short_sweep), "--out", str(tmp_path / "s")]
-    status, _, err = run_drake_ff(args, tty=tty, cwd=tmp_path)
+    status, _, err = run_drake_ff(args, tty=True, cwd=tmp_path)
     assert status == 0, err
-    if tty:
-        assert "sweep:" in err and GAUGE in err, f"no sweep bar: {err!r}"
-        assert "2/2" in err, f"the bar counts samples: {err!r}"
-    else:
-        assert GAUGE not in err and "\r" not in err, f"a bar in a pipe: {err!r}"
+    assert "sweep:" in err and GAUGE in err, f"no sweep bar: {err!r}"
+    assert "2/2" in err, f"the bar counts samples: {err!r}"
     assert "2 samples (2 computed now" in err, err
+
+
+def test_no_bar_when_stderr_is_not_a_terminal(
+    tmp_path, short_config, short_sweep, capfd
+):
+    """In a pipe or a file (here: pytest's capture), neither command draws one.
+
+    In this process, so that the check costs no interpreter start; stderr is
+    the file descriptor pytest captures, which is not a terminal.
+    """
+    import sys
+
+    from drake_ff.cli import main
+
+    assert not sys.stderr.isatty()
+    runs = {
+        "simulate": ["simulate", "--config", str(short_config)],
+        "sweep": ["sweep", "--samples", "2", "--workers", "1", "--no-plots"]
+        + ["--config", str(short_sweep)],
+    }
+    for name, args in runs.items():
+        assert main([*args, "--out", str(tmp_path / name)]) == 0
+        err = capfd.readouterr().err
+        assert GAUGE not in err and "\r" not in err, f"{name}: a bar in a pipe: {err!r}"
+        assert err.strip(), f"{name} printed nothing at all"
 
 
 def test_animate_says_each_thing_once(tmp_path):
