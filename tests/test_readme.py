@@ -185,6 +185,10 @@ CLAIMS = {
         "tests/test_sweep.py::test_other_seed_or_config_is_refused_unless_forced",
         "tests/test_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader",
     ],
+    "drake-ff export --config": [
+        "tests/test_export.py::test_exported_folder_files_and_header",
+        "tests/test_export.py::test_open_loop_driver_reproduces_drake_voltages_exactly",
+    ],
     "drake-ff sweep ... --scheduler": [
         "tests/test_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
     ],
