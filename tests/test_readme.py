@@ -189,6 +189,9 @@ CLAIMS = {
         "tests/test_export.py::test_exported_folder_files_and_header",
         "tests/test_export.py::test_open_loop_driver_reproduces_drake_voltages_exactly",
     ],
+    "drake-ff export --realistic": [
+        "tests/test_export.py::test_software_in_the_loop_example_agrees_with_drake",
+    ],
     "drake-ff sweep ... --scheduler": [
         "tests/test_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
     ],
