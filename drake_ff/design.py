@@ -473,9 +473,15 @@ DEFAULT_REASONS = {
 
 @dataclass
 class Design:
-    """The verified design of all joints."""
+    """The verified design of all joints.
+
+    ``source`` says where the gains came from ("the configuration's design
+    section", or a design file's path), so that a run's summary records the
+    design that ran, not the configuration's section it did not use.
+    """
 
     joints: list[JointDesign] = field(default_factory=list)
+    source: str = "the configuration's design section"
 
     @property
     def p(self) -> int:

@@ -155,3 +155,29 @@ def test_paper_gains_command_simulates_or_refuses(capsys):
     data = json.loads(out)
     assert code == 1 and "joint5" in data["refused"], data["refused"]
     assert data["simulation"] is None
+
+
+def test_summary_records_the_design_that_ran(tmp_path, capsys):
+    """simulate --design FILE (p = 2): summary.json says p = 2, not the config's 1."""
+    cfg = tmp_path / "p2.yaml"
+    cfg.write_text("design:\n  p: 2\n")
+    short = tmp_path / "short.yaml"
+    short.write_text("simulation:\n  duration: 0.2\n")
+    assert main(["design", "--config", str(cfg), "--json"]) == 0
+    saved = tmp_path / "p2.json"
+    saved.write_text(capsys.readouterr().out)
+    out = tmp_path / "run"
+    argv = ["simulate", "--design", str(saved), "--config", str(short)]
+    assert main([*argv, "--out", str(out)]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["design"]["p"] == 2 and str(saved) in s["design"]["source"], s["design"]
+    assert s["config"]["design"]["p"] == 2, s["config"]["design"]
+    assert "not_used" in s["config"]["design"], s["config"]["design"]
+    assert [len(p) for p in s["design"]["outer_poles"]] == [5] * 6, "p + 3 poles"
+    file_K = [j["K"] for j in json.loads(saved.read_text())["joints"]]
+    assert [j["K"] for j in s["design"]["joints"]] == file_K, "the file's gains ran"
+    plain = tmp_path / "plain"
+    assert main(["simulate", "--config", str(short), "--out", str(plain)]) == 0
+    s = json.loads((plain / "summary.json").read_text())
+    assert s["design"]["p"] == s["config"]["design"]["p"] == 1
+    assert s["design"]["source"] == "the configuration's design section"

@@ -200,7 +200,10 @@ CLAIMS = {
 
 def claim_for(line: str) -> str:
     matches = [k for k in CLAIMS if line.startswith(k)]
-    assert matches, f"README line without a check in CLAIMS: {line!r}"
+    assert matches, (
+        f"README line without a check: {line!r}; add it to CLAIMS in "
+        "tests/test_readme.py with the test that checks what the line claims"
+    )
     return max(matches, key=len)
 
 

@@ -84,7 +84,7 @@ def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
         raise ConfigError(
             f"{source}: joints have different p {sorted(ps)}; allowed: one p"
         )
-    return design_mod.Design(joints=joints)
+    return design_mod.Design(joints=joints, source=source)
 
 
 def load_design_file(path, motors: MotorSet):
@@ -98,7 +98,12 @@ def load_design_file(path, motors: MotorSet):
 
 
 def summary_data(results: Results, cfg: Config, design, **extra) -> dict:
-    """The content of summary.json."""
+    """The content of summary.json.
+
+    Its ``design`` is the design that ran (:func:`design_record`); when it
+    came from a design file, ``config.design`` says so instead of repeating
+    the configuration's unused section.
+    """
     s = results.summary()
     s["joints"] = [d.name for d in design]
     s["integrator"] = cfg.simulation.integrator
@@ -112,8 +117,27 @@ def summary_data(results: Results, cfg: Config, design, **extra) -> dict:
         "joint_velocity": "rad/s",
         "wall_time_s": "s",
     }
-    s |= run_metadata(cfg, design=design.to_json(), **extra)
+    s |= run_metadata(cfg, design=design_record(design), **extra)
+    if design.source != design_mod.Design.source:
+        # The configuration's design section did not run: say what did, so
+        # that config.design.p never contradicts the gains in "design".
+        s["config"]["design"] = {
+            "not_used": f"the run used the design from {design.source}; see 'design'",
+            "p": design.p,
+        }
     return s
+
+
+def design_record(design) -> dict:
+    """The design that ran, for summary.json: its source, p, poles and gains."""
+    data = design.to_json()
+    return {
+        "source": design.source,
+        "p": design.p,
+        "outer_poles": [j["outer_poles"] for j in data["joints"]],
+        "inner_poles": [j["inner_poles"] for j in data["joints"]],
+        **data,
+    }
 
 
 def write_results(out, results: Results, cfg: Config, design, **extra) -> dict:

@@ -598,5 +598,8 @@ def simulate_paper_gains(cfg: Config, analysis: dict):
             f"{', '.join(bad)} under the shipped motor parameters; refusing to "
             "simulate them"
         )
-    design = design_mod.Design(joints=[j["design"] for j in analysis["joints"]])
+    design = design_mod.Design(
+        joints=[j["design"] for j in analysis["joints"]],
+        source="the paper's Tables 1-2 (models/paper_gains.yaml)",
+    )
     return simulate(cfg, design=design, plant_motors=motors_for(cfg))
