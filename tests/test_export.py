@@ -546,3 +546,21 @@ def test_bad_laws_are_refused_with_the_field(change, words):
     with pytest.raises(ConfigError) as e:
         from_json(_bad_law(**change))
     assert words in str(e.value), str(e.value)
+
+
+def test_export_takes_a_saved_design(tmp_path, capsys):
+    """--design FILE: the exported gains are the file's (a p = 2 design here)."""
+    cfg = tmp_path / "p2.yaml"
+    cfg.write_text(EXPORT_YAML.read_text() + "design:\n  p: 2\n")
+    assert cli_main(["design", "--json", "--config", str(cfg)]) == 0
+    saved = tmp_path / "design.json"
+    saved.write_text(capsys.readouterr().out)
+    out = tmp_path / "c"
+    argv = ["export", "--design", str(saved), "--config", str(EXPORT_YAML)]
+    code = cli_main([*argv, "--out", str(out), "--allow-uncertified", "--no-check"])
+    assert code == 0, capsys.readouterr().err
+    data = json.loads((out / "controller.json").read_text())
+    stored = json.loads(saved.read_text())
+    assert data["design"]["joints"][0]["mu"] == stored["joints"][0]["mu"]
+    # p = 2: two integrator states per joint in the exported law.
+    assert {s["name"]: s["size"] for s in data["states"]}["w"] == 12
