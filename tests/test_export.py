@@ -448,6 +448,25 @@ def test_export_refuses_unstable_design(tmp_path, capsys):
     assert code == 2 and len(err.splitlines()) == 1, err
     m = re.search(r"largest \|z\| = (\S+) >= 1", err)
     assert m and float(m[1]) > 1.0, err
+    assert re.search(r"joint\d \|z\| = ", err), "the unstable joints are not named"
+
+
+def test_per_joint_loops_make_up_the_whole_spectrum(motors):
+    """The joints' blocks of the realistic servo's loop hold all of its poles."""
+    from drake_ff.export.writer import joint_spectral_radii, sampled_loop_matrix
+
+    servo = controller_and_law(load_config(EXPORT_YAML), options=REALISTIC)
+    A = sampled_loop_matrix(servo.law, servo.design)
+    radii = joint_spectral_radii(servo.law, servo.design)
+    assert radii.shape == (6,) and np.all(radii > 0)
+    whole = np.max(np.abs(np.linalg.eigvals(A)))
+    assert np.max(radii) == pytest.approx(whole, rel=1e-9)
+    # The same design with the exact state instead of the observer: each
+    # joint's loop is no less stable (the observer's lag costs margin).
+    exact = controller_and_law(
+        load_config(EXPORT_YAML), options=REALISTIC.replace(encoder=False)
+    )
+    assert np.all(joint_spectral_radii(exact.law, exact.design) <= radii + 1e-12)
 
 
 def test_export_refuses_foreign_folder_and_reexports_its_own(

@@ -115,13 +115,13 @@ def linear_step_map(law: DiscreteLaw):
     return S, M, P, Q
 
 
-def sampled_loop_poles(law: DiscreteLaw, design: Design) -> np.ndarray:
-    """Eigenvalues of the law closed around the design's motor models at h.
+def sampled_loop_matrix(law: DiscreteLaw, design: Design) -> np.ndarray:
+    """The law closed around the design's motor models at h: ``[x; s]_{k+1}``.
 
     Each joint's plant is its 3rd-order model (paper eq. 31, rotors only)
     discretized with zero-order hold, state stacked by quantity as the
     measured input ``[theta; theta'; theta'']`` (a law measuring only angles
-    sees the first n entries).
+    sees the first n entries); ``s`` is the law's flat state.
     """
     from scipy.linalg import expm
 
@@ -140,7 +140,37 @@ def sampled_loop_poles(law: DiscreteLaw, design: Design) -> np.ndarray:
     Hm = np.eye(3 * n)[:nm]
     top = np.hstack([Phi + Gam @ Q @ Hm, Gam @ P])
     bottom = np.hstack([M @ Hm, S])
-    return np.linalg.eigvals(np.vstack([top, bottom]))
+    return np.vstack([top, bottom])
+
+
+def sampled_loop_poles(law: DiscreteLaw, design: Design) -> np.ndarray:
+    """Eigenvalues of :func:`sampled_loop_matrix`."""
+    return np.linalg.eigvals(sampled_loop_matrix(law, design))
+
+
+def joint_spectral_radii(law: DiscreteLaw, design: Design) -> np.ndarray:
+    """Largest |z| of each joint's sampled loop (the loops do not couple).
+
+    The closed-loop matrix splits into independent blocks (its sparsity
+    graph's connected components); a block belongs to the joint whose plant
+    states it holds. Blocks without a plant state (registers no joint feeds
+    back) count for every joint they touch through none, so they are left out.
+    """
+    from scipy.sparse.csgraph import connected_components
+
+    A = sampled_loop_matrix(law, design)
+    n = law.n
+    count, labels = connected_components(np.abs(A) + np.abs(A.T) > 0, directed=False)
+    radii = np.zeros(n)
+    for c in range(count):
+        idx = np.flatnonzero(labels == c)
+        joints = {i % n for i in idx if i < 3 * n}
+        if not joints:
+            continue
+        r = float(np.max(np.abs(np.linalg.eigvals(A[np.ix_(idx, idx)]))))
+        for j in joints:
+            radii[j] = max(radii[j], r)
+    return radii
 
 
 def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
@@ -156,12 +186,19 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
     """
     poles = sampled_loop_poles(law, design)
     radius = float(np.max(np.abs(poles)))
+    per_joint = joint_spectral_radii(law, design)
     reasons = []
     stable = radius < 1.0
     if not stable:
+        bad = ", ".join(
+            f"{d.name} |z| = {r:.4g}"
+            for d, r in zip(design, per_joint, strict=True)
+            if r >= 1.0
+        )
         reasons.append(
             f"the sampled loop on the design's motor models is unstable "
-            f"(largest |z| = {radius:.6g} >= 1 at h = {law.sample_period:g} s)"
+            f"(largest |z| = {radius:.6g} >= 1 at h = {law.sample_period:g} s; "
+            f"{bad})"
         )
     certificate = None
     try:
@@ -187,6 +224,7 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
     return {
         "stable": stable,
         "spectral_radius": radius,
+        "joint_spectral_radius": per_joint.tolist(),
         "certified": certified and stable,
         "certificate": certificate,
         "reasons": reasons,
