@@ -41,7 +41,6 @@ choose how the same controller is split into K and mu.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -579,5 +578,16 @@ def design_all(
     return Design(joints=joints)
 
 
-def isclose_rel(a: float, b: float, rtol: float) -> bool:
-    return math.isclose(a, b, rel_tol=rtol)
+def zoh_discretize(A, B, period: float):
+    """``(Ad, Bd)`` of ``x' = A x + B u`` for ``u`` held over ``period`` [s].
+
+    Exact for piecewise-constant inputs (zero-order hold), by
+    ``scipy.signal.cont2discrete``.
+    """
+    from scipy.signal import cont2discrete
+
+    A = np.asarray(A, dtype=float)
+    Ad, Bd, *_ = cont2discrete(
+        (A, np.asarray(B, dtype=float), np.eye(A.shape[0]), 0.0), period, method="zoh"
+    )
+    return Ad, Bd

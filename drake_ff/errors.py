@@ -24,8 +24,3 @@ class DesignError(DrakeFFError, ValueError):
 
 class SimulationError(DrakeFFError, RuntimeError):
     """A simulation was stopped because it left its sane envelope."""
-
-    def __init__(self, message, partial_results=None):
-        super().__init__(message)
-        # The results logged up to the stop, marked partial by the caller.
-        self.partial_results = partial_results

@@ -2,8 +2,10 @@
 # 60 V (30 V binds on joint 2) and back-calculation anti-windup: the sampled
 # law that `drake-ff export` writes as C (until the realistic scenario lands).
 #   drake-ff export --config examples/export.yaml --out results/controller --allow-uncertified
-robustness:
-  sample_rate: 1000.0
-  voltage_saturation: true
-  voltage_limit_scale: 0.5
-  anti_windup_time_constant: 0.005
+deviations:
+  sampling:
+    rate: 1000.0
+  saturation:
+    enabled: true
+    limit_scale: 0.5
+    anti_windup_time_constant: 0.005

@@ -3,9 +3,10 @@
 # error is the linear error dynamics' response to the initial mismatch.
 #
 #   drake-ff simulate --config examples/no_load.yaml --out results/no_load
-scenario: no-load
+robot:
+  plant: rotors_only
 
-trajectory:
+trajectory: !PaperCosine
   # a per joint [rad]
   amplitude: [0.5, 0.5, 0.5, 0.5, 0.5, 0.5]
   # T per joint [s]

@@ -8,7 +8,8 @@
 # "normal" with standard deviation spread, truncated at 3 sigma. The spreads
 # below are assumed, plausible manufacturing and identification tolerances, not
 # sourced values.
-scenario: paper
+robot:
+  plant: arm
 sweep:
   resistance: {kind: uniform, spread: 0.10}        # R, +-10 % (winding temperature)
   inductance: {kind: uniform, spread: 0.10}        # L, +-10 %

@@ -137,7 +137,7 @@ def test_cases_table_and_study_lines_round_with_units():
 
 def test_study_plot_marks_divergence_above_every_finite_point(tmp_path, monkeypatch):
     import drake_ff.output.files as files
-    from drake_ff.commands.compare import _plot_study
+    from drake_ff.output.compare_plots import plot_study as _plot_study
 
     seen = []
     monkeypatch.setattr(files, "atomic_savefig", lambda fig, *a, **k: seen.append(fig))
@@ -185,9 +185,7 @@ def test_computed_torque_is_limited_by_its_current_loop(comparison, cfg):
         motors_for(cfg),
         current_bandwidth=200.0,
     )
-    r = simulate(
-        cfg, design=design, controller=slow, extend=baselines.connect_current(slow)
-    )
+    r = simulate(cfg, design=design, controller=slow)
     err = float(np.max(np.abs(r.tracking_error)))
     assert err > 5 * e["max_error_rad"], (
         f"a 10x slower current loop should track worse: {err:.2e} vs "

@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from drake_ff.cli import main
 from drake_ff.commands.config import defaults_yaml, field_comments
 from drake_ff.config import Config, load_config
+from drake_ff.config.loader import dump_yaml, parse_yaml
 from drake_ff.errors import ConfigError
 from drake_ff.sim.progress import ProgressBar
 
@@ -73,7 +73,7 @@ def test_print_defaults_round_trips_to_the_defaults(tmp_path, capsys):
     f = tmp_path / "f.yaml"
     f.write_text(text)
     assert load_config(f) == Config(), "the printed defaults load as other values"
-    keys = sorted(_flatten(yaml.safe_load(text)))
+    keys = sorted(_flatten(parse_yaml(text)))
     assert keys == sorted(_leaf_fields(Config())), f"printed keys: {keys}"
 
 
@@ -192,10 +192,10 @@ def test_paper_example_is_the_default_run():
 
 @pytest.mark.parametrize("name, scenario", sorted(SCENARIO_EXAMPLES.items()))
 def test_scenario_example_runs(tmp_path, name, scenario):
-    data = yaml.safe_load((EXAMPLES / name).read_text())
+    data = parse_yaml((EXAMPLES / name).read_text())
     data.setdefault("simulation", {})["duration"] = SHORT
     f = tmp_path / name
-    f.write_text(yaml.safe_dump(data))
+    f.write_text(dump_yaml(data))
     cfg = load_config(f)
     assert cfg.scenario == scenario, f"{name} has scenario {cfg.scenario}"
     if _have_simulate():

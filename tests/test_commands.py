@@ -171,13 +171,13 @@ def test_summary_records_the_design_that_ran(tmp_path, capsys):
     assert main([*argv, "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
     assert s["design"]["p"] == 2 and str(saved) in s["design"]["source"], s["design"]
-    assert s["config"]["design"]["p"] == 2, s["config"]["design"]
-    assert "not_used" in s["config"]["design"], s["config"]["design"]
+    assert s["config"]["controller"]["p"] == 2, s["config"]["controller"]
+    assert "not_used" in s["config"]["controller"], s["config"]["controller"]
     assert [len(p) for p in s["design"]["outer_poles"]] == [5] * 6, "p + 3 poles"
     file_K = [j["K"] for j in json.loads(saved.read_text())["joints"]]
     assert [j["K"] for j in s["design"]["joints"]] == file_K, "the file's gains ran"
     plain = tmp_path / "plain"
     assert main(["simulate", "--config", str(short), "--out", str(plain)]) == 0
     s = json.loads((plain / "summary.json").read_text())
-    assert s["design"]["p"] == s["config"]["design"]["p"] == 1
+    assert s["design"]["p"] == s["config"]["controller"]["p"] == 1
     assert s["design"]["source"] == "the configuration's design section"

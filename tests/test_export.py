@@ -426,7 +426,7 @@ def _cli(argv, capsys):
 def test_export_refuses_continuous_time(tmp_path, capsys):
     code, err = _cli(["export", "--out", str(tmp_path / "c")], capsys)
     assert code == 2 and len(err.splitlines()) == 1, err
-    assert "robustness.sample_rate = 0.0" in err and "allowed" in err
+    assert "deviations.sampling.rate = 0.0" in err and "allowed" in err
 
 
 def test_export_refuses_uncertified_without_flag(tmp_path, capsys):

@@ -3,21 +3,19 @@
 import numpy as np
 import pytest
 
-from drake_ff.config import load_config, replace
-from drake_ff.config.robustness import RobustnessConfig
+from drake_ff.config import Deviations, load_config, replace
+from drake_ff.config.legacy import new_key
 from drake_ff.errors import ConfigError
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, motors_for, simulate
-from drake_ff.studies.robustness import (
-    PAPER_BOUND,
-    CompensatorVariant,
-    build_kwargs,
-    coulomb_friction_system,
-    coulomb_torques,
-    find_breakpoint,
-    run_case,
-    with_robustness,
-)
+from drake_ff.studies.robustness import PAPER_BOUND, find_breakpoint, run_case
 from drake_ff.systems import RobustFeedforwardCompensator
+from drake_ff.systems.compensator_variant import CompensatorVariant
+from drake_ff.systems.friction import coulomb_friction_system, coulomb_torques
+
+
+def with_robustness(cfg, **fields):
+    """``cfg`` with deviations changed, named by their 0.1.0 robustness keys."""
+    return replace(cfg, **{f"robustness.{k}": v for k, v in fields.items()})
 
 
 @pytest.fixture(scope="module")
@@ -35,11 +33,11 @@ def err(cfg, **fields):
 
 
 def test_defaults_leave_the_run_unchanged(cfg, nominal):
-    assert RobustnessConfig().is_nominal(), "defaults must mean no deviation"
-    kw = build_kwargs(cfg)
-    assert isinstance(kw["controller"], RobustFeedforwardCompensator), kw["controller"]
-    assert kw["plant_kwargs"] == {} and kw["extend"] is None, kw
-    assert kw["plant_motors"] == motors_for(cfg), "plant motors must be nominal"
+    assert Deviations().is_nominal(), "defaults must mean no deviation"
+    loop = build_closed_loop(cfg)
+    assert isinstance(loop.controller, RobustFeedforwardCompensator), loop.controller
+    assert not loop.plant.HasBodyNamed("payload"), "no payload by default"
+    assert loop.plant_motors == motors_for(cfg), "plant motors must be nominal"
     plain = simulate(cfg)
     got = max(plain.summary()["max_abs_tracking_error"])
     assert got == pytest.approx(nominal.max_error, rel=1e-12), (got, nominal.max_error)
@@ -56,7 +54,7 @@ def test_defaults_leave_the_run_unchanged(cfg, nominal):
     ],
 )
 def test_bad_values_are_refused(cfg, field, value):
-    with pytest.raises(ConfigError, match=field):
+    with pytest.raises(ConfigError, match=new_key(f"robustness.{field}")):
         with_robustness(cfg, **{field: value})
 
 
@@ -157,9 +155,7 @@ def test_coulomb_sign_rule(cfg):
 
 def test_mismatch_reaches_the_plant_only(cfg):
     c = with_robustness(cfg, resistance_scale=1.3, payload_mass=2.5)
-    kw = build_kwargs(c)
-    kw.pop("notes")
-    loop = build_closed_loop(c, **kw)
+    loop = build_closed_loop(c)
     R_plant = loop.plant_motors.column("resistance")
     R_design = [d.motor.resistance for d in loop.design]
     np.testing.assert_allclose(np.array(R_plant), 1.3 * np.array(R_design), rtol=1e-12)

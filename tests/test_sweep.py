@@ -80,8 +80,8 @@ def test_sampling_is_deterministic_and_within_the_distributions():
     ],
 )
 def test_bad_sweep_sections_are_refused(tmp_path, key, value, needle):
-    cfg = replace(load_config(), **{key: value})
     with pytest.raises(ConfigError, match="allowed") as e:
+        cfg = replace(load_config(), **{key: value})
         sw.run_sweep(cfg, samples=1, seed=0, out=tmp_path, workers=1)
     assert needle in str(e.value), f"message {e.value} should name {needle!r}"
 

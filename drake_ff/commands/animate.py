@@ -1,6 +1,6 @@
 """drake-ff animate: record a run in Meshcat and write a standalone HTML page.
 
-``DIR/animation.html`` plays back offline in a browser: the PUMA560's visual
+``DIR/animation.html`` plays back offline in a browser: the arm's visual
 geometry moving as simulated, and the desired (green) and actual (orange)
 end-effector paths. ``DIR/animation.json`` holds the run's summary and its
 metadata (configuration, package versions, git revision). Re-running into
@@ -45,10 +45,12 @@ def run(args) -> int:
     from drake_ff.output import files as io
     from drake_ff.output.animation import record_animation
     from drake_ff.sim.progress import ProgressBar
+    from drake_ff.sim.runs import refuse_unused_sections
 
     cfg = load_config(args.config)
     if args.scenario:
         cfg = replace(cfg, scenario=args.scenario)
+    refuse_unused_sections(cfg, "animate")
     out = io.ensure_dir(args.out)
     with ProgressBar(cfg.simulation.duration, desc="animate") as bar:
         anim = record_animation(cfg, out, monitors=[bar])

@@ -62,8 +62,8 @@ def run(args) -> int:
         print(
             f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
         )
-        if cfg.design.outer_poles is None:
+        if getattr(cfg.controller, "outer_poles", None) is None:
             print(f"  why: {default_poles(m, design.p).reason}")
         else:
-            print("  why: the configuration's design.outer_poles")
+            print("  why: the configuration's controller.outer_poles")
     return 0

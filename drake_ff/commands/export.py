@@ -9,7 +9,7 @@ the Drake compensator read and the voltages it computed), DIR/check_vectors.c
 (replays them) and DIR/README.md (how to call it, units, what to set on the
 hardware).
 
-The configuration must be sampled (robustness.sample_rate > 0). The design
+The configuration must be sampled (deviations.sampling.rate > 0). The design
 must give a stable sampled loop and be certified; --allow-uncertified
 exports anyway and writes why into the header. DIR must be new, empty, or
 written by an earlier export. With a C compiler (CC or cc), the code is

@@ -52,7 +52,7 @@ def analyse(cfg) -> tuple[dict, dict]:
     design_other = design_for(cfg_other)
     data["other_p"] = analysis.linearize_rotors_only(cfg_other, design_other)
     data["along_trajectory"] = analysis.eigenvalues_along_trajectory(cfg, design)
-    rate = cfg.robustness.sample_rate
+    rate = cfg.deviations.sampling.rate
     rates = tuple(
         sorted({1000.0, 500.0} | ({rate} if rate > 0 else set()), reverse=True)
     )

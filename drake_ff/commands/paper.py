@@ -25,7 +25,7 @@ from __future__ import annotations
 import logging
 
 from drake_ff.commands._common import add_config_option, add_parser, config_from_args
-from drake_ff.commands.simulate import add_strict_option, guarded_run, write_run
+from drake_ff.commands.simulate import add_strict_option
 
 log = logging.getLogger("drake_ff")
 
@@ -64,9 +64,11 @@ def run(args) -> int:
     from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.limits import check_before_run
+    from drake_ff.sim.runs import guarded_run, refuse_unused_sections, write_run
     from drake_ff.studies import paper
 
     cfg = config_from_args(args)
+    refuse_unused_sections(cfg, "paper")
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
     configs = {s: replace(cfg, scenario=s) for s in SCENARIOS}
@@ -86,8 +88,7 @@ def run(args) -> int:
         if res.partial:
             raise SimulationError(
                 f"{scenario} scenario: {guard.stop['message']}; partial results in "
-                f"{out / scenario}; no figures or report written",
-                partial_results=res,
+                f"{out / scenario}; no figures or report written"
             )
         results[scenario] = res
     if not args.no_realistic:

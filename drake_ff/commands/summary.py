@@ -18,8 +18,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from drake_ff.robots import make_plant, summary_text
     from drake_ff.robots.motors import load_motors
-    from drake_ff.robots.puma560.plant import make_plant, summary_text
 
     motors = load_motors(args.motor_file)
     for kind in ("actuated", "rotors_only", "bare"):

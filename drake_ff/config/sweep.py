@@ -4,9 +4,10 @@ Kept apart from drake_ff.config; drake_ff.config imports this module, never
 the other way round. The sweep itself is :mod:`drake_ff.studies.sweep`.
 
 Every sample keeps the controller designed for the nominal motors of the
-configuration and simulates a perturbed system: motor parameters and link
-masses multiplied by random factors, a random payload at the wrist, and a
-random initial offset of the joint angles. Every default means "no
+configuration and simulates a perturbed system: on top of the
+configuration's ``deviations:``, motor parameters and link masses multiplied
+by random factors, a random payload at the wrist, and a random initial offset
+of the joint angles. Every default means "no
 variation", so a sweep without a ``sweep:`` section repeats the nominal run.
 """
 
@@ -94,26 +95,27 @@ class SweepConfig:
     # Viscous friction Bm (so the joint damping G^2 Bm), relative [-].
     viscous_friction: Distribution = field(default_factory=_dist)
     # True: an independent factor per joint for each motor parameter; False:
-    # one factor per parameter shared by all six joints.
+    # one factor per parameter shared by all joints.
     per_joint: bool = True
-    # Mass and rotational inertia of each link 1..6 (independently),
-    # relative [-]. Only the "paper" scenario has links.
+    # Mass and rotational inertia of each link (independently), relative [-].
+    # Only robot.plant "arm" has links.
     link_mass: Distribution = field(default_factory=_dist)
-    # Payload at the wrist flange [kg]: uniform in [min, max] (0 <= min <= max).
-    # Only the "paper" scenario has a wrist.
+    # Payload at the wrist flange [kg]: uniform in [min, max] (0 <= min <= max),
+    # added to deviations.payload.mass. Only robot.plant "arm" has a wrist.
     payload_mass: list[float] = field(default_factory=lambda: [0.0, 0.0])
-    # Initial offset of each joint angle from theta_d(0) = 0 [rad], absolute,
-    # independent per joint. The arm starts at rest at q(0) = offset; with the
-    # "held" initial condition the currents hold it against gravity there and
-    # the compensator's integrators are set so that its voltage at t = 0 is
-    # exactly that holding voltage (drake_ff.sim.closed_loop.ClosedLoop.
+    # Initial offset of each joint angle from theta_d(0) [rad], absolute,
+    # independent per joint, added to simulation.initial_offset. The arm
+    # starts at rest at q(0) = theta_d(0) + offset; with the "held" initial
+    # condition the currents hold it against gravity there and the
+    # controller's state is set so that its voltage at t = 0 is exactly that
+    # holding voltage (drake_ff.sim.closed_loop.ClosedLoop.
     # set_initial_conditions): the loop then has to remove the offset.
     initial_offset: Distribution = field(default_factory=_dist)
     # Tracking-error bound of the pass/fail fraction in the summary [rad]
     # (the paper reports errors within about 0.0014 rad).
     error_bound: float = 0.0014
 
-    def validate(self, where: str = "sweep", scenario: str = "paper") -> None:
+    def validate(self, where: str = "sweep", plant: str = "arm", n=None) -> None:
         """Raises ConfigError naming the field, the value and what is allowed."""
         for name in (*MOTOR_PARAMETERS, "link_mass"):
             getattr(self, name).validate(f"{where}.{name}", relative=True)
@@ -128,9 +130,13 @@ class SweepConfig:
             raise ConfigError(
                 f"{where}.error_bound = {self.error_bound!r}; allowed: > 0 [rad]"
             )
-        if scenario != "paper" and (self.link_mass.spread > 0 or pm[1] > 0):
+        if plant != "arm" and (self.link_mass.spread > 0 or pm[1] > 0):
             raise ConfigError(
                 f"{where}.link_mass / {where}.payload_mass vary the arm, but "
-                f"scenario = {scenario!r} has none; allowed: spread 0 and "
-                "payload_mass [0, 0], or scenario 'paper'"
+                f"robot.plant = {plant!r} has none; allowed: spread 0 and "
+                "payload_mass [0, 0], or robot.plant 'arm'"
             )
+
+    def is_default(self) -> bool:
+        """True when the section asks for no variation at all (the default)."""
+        return self == SweepConfig()

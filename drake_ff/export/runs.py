@@ -31,10 +31,10 @@ from drake_ff.systems.c_controller import CController, SampleProbe
 
 def sample_period_of(cfg: Config) -> float:
     """The configured sample period h [s]; refuses a continuous-time loop."""
-    rate = cfg.robustness.sample_rate
+    rate = cfg.deviations.sampling.rate
     if not rate > 0:
         raise ConfigError(
-            f"robustness.sample_rate = {rate!r}: a continuous-time compensator "
+            f"deviations.sampling.rate = {rate!r}: a continuous-time compensator "
             "has no sample period to export; allowed: a rate > 0 [Hz] (e.g. "
             "1000.0), or the realistic servo (--realistic)"
         )
@@ -104,7 +104,7 @@ def controller_and_law(cfg: Config, design: Design | None = None, options=None):
             issue 12, built by :func:`drake_ff.studies.servo.build_servo_kwargs`
             (encoder and observer, delay, design method, saturation, friction
             feedforward; the warm motor and friction in the plant). None: the
-            configuration's sampled compensator (``robustness.sample_rate``,
+            configuration's sampled compensator (``deviations.sampling.rate``,
             saturation and anti-windup; no delay, the emulated design), on the
             plant the configuration's deviations give.
 
@@ -114,37 +114,40 @@ def controller_and_law(cfg: Config, design: Design | None = None, options=None):
     """
     if options is not None:
         return _servo_of_options(cfg, design, options)
-    from drake_ff.studies.robustness import build_kwargs
+    from drake_ff.config import RobustFeedforward
+    from drake_ff.sim.factories import design_for
     from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
     h = sample_period_of(cfg)
-    r = cfg.robustness
-    if (
-        r.angle_noise_std > 0
-        or r.velocity_noise_std > 0
-        or (r.acceleration_source != "measured")
-    ):
+    dev = cfg.deviations
+    if type(cfg.controller) is not RobustFeedforward:
         raise ConfigError(
-            "robustness.angle_noise_std / velocity_noise_std / "
+            f"controller = !{type(cfg.controller).__name__}: only the paper's "
+            "compensator is exported; allowed: !RobustFeedforward"
+        )
+    if dev.sensing.active():
+        raise ConfigError(
+            "deviations.sensing.angle_noise_std / velocity_noise_std / "
             "acceleration_source: noise and the continuous differentiator act "
             "upstream of the sampled law and are not exported; allowed: 0, 0, "
             "'measured' (the realistic servo, --realistic, has the encoder and "
             "its observer)"
         )
-    kwargs = build_kwargs(cfg, "robust_feedforward", design=design)
-    kwargs.pop("notes")
-    design = kwargs["design"]
+    # The plant side (mismatch, payload, friction) is the specification's,
+    # built by build_closed_loop's factories; the controller is the servo.
+    design = design_for(cfg) if design is None else design
+    kwargs = {"design": design}
     limit = None
-    if r.voltage_saturation:
-        # The controller's limit is the nominal motor file's, as in build_kwargs.
+    if dev.saturation.enabled:
+        # The controller's limit is the nominal motor file's, as in the factory.
         limit = np.array([d.motor.voltage_limit for d in design]) * (
-            r.voltage_limit_scale
+            dev.saturation.limit_scale
         )
     comp = DiscreteCompensator(
         design,
         h,
         voltage_limit=limit,
-        anti_windup_time_constant=r.anti_windup_time_constant,
+        anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
     )
     kwargs["controller"] = comp
     law = discrete_compensator_law(comp.discrete_law(), design)
@@ -213,6 +216,14 @@ class CServo(Diagram):
 
     def set_held_start(self, diagram_context, q0, v_hold) -> None:
         self._controller.set_held_start(diagram_context, q0, v_hold)
+
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (drake_ff.systems.controller): ``drake_ff_init`` at
+        the plant's angles and ``voltage``."""
+        ctx = self.GetMyContextFromRoot(root_context)
+        n = self._controller.num_joints
+        q0 = np.asarray(self.GetInputPort("measured_state").Eval(ctx))[:n]
+        self.set_held_start(root_context, q0, voltage)
 
 
 @dataclass

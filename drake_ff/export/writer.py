@@ -481,7 +481,7 @@ def export_folder(
     """Writes the exported folder (module docstring); returns its summary.
 
     Args:
-        cfg: a configuration with a sample rate (``robustness.sample_rate``).
+        cfg: a configuration with a sample rate (``deviations.sampling.rate``).
         out: the output folder (new, empty, or written by a previous export).
         design: the design to export (default ``design_for(cfg)``).
         allow_uncertified: export a design that is unstable or uncertified;

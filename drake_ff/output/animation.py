@@ -115,7 +115,7 @@ def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray):
     Raises:
         ConfigError: the plant has no end-effector frame.
     """
-    from drake_ff.robots.puma560.plant import end_effector_frame
+    from drake_ff.robots import end_effector_frame
 
     frame = end_effector_frame(plant)
     context = plant.CreateDefaultContext()

@@ -1,15 +1,16 @@
-"""The closed loop of the paper as a Drake diagram, and its simulation.
+"""The closed loop of a loop specification as a Drake diagram, and its run.
 
 ::
 
-    TrajectoryGenerator --desired_state, desired_jerk--> Compensator --voltage-->
-    DCMotors --joint_torque--> MultibodyPlant (PUMA560 + rotor inertia, damping)
+    trajectory --desired_state, desired_jerk--> controller --voltage-->
+    DCMotors --joint_torque--> MultibodyPlant (arm + rotor inertia, damping)
         ^                            ^                         |
         +-- [q; qdot; qddot] --------+------ qdot (back-emf) --+
 
-The plant supplies the load torques physically: its actuators carry the
-rotors' reflected inertia ``G^2 Jm`` and its joints the damping ``G^2 Bm``, so
-the motors see exactly the arm's rigid-body torque as ``tau_l``. A separate
+Every part comes from its factory in :mod:`drake_ff.sim.factories`. The plant
+supplies the load torques physically: its actuators carry the rotors'
+reflected inertia ``G^2 Jm`` and its joints the damping ``G^2 Bm``, so the
+motors see exactly the arm's rigid-body torque as ``tau_l``. A separate
 LoadTorque system (bare-arm inverse dynamics) reports ``tau_l`` for the logs.
 """
 
@@ -24,51 +25,34 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
 
 from drake_ff import design as design_mod
-from drake_ff.config import Config, parse_poles
+from drake_ff.config import Config
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.robots.motors import MotorSet, load_motors
-from drake_ff.systems import (
-    DCMotors,
-    LoadTorque,
-    RobustFeedforwardCompensator,
-    TrajectoryGenerator,
-)
-from drake_ff.systems.compensator import holding_state
+from drake_ff.robots.motors import MotorSet
+from drake_ff.sim import factories
+from drake_ff.sim.factories import design_for, nominal_motors
+from drake_ff.systems import DCMotors, LoadTorque
+from drake_ff.systems.controller import set_initial_state
 
 #: Where the tracking error counts as "after the start transient" [s].
 AFTER_START = 0.1
 
+#: 0.1.0's name of :func:`drake_ff.sim.factories.nominal_motors`.
+motors_for = nominal_motors
 
-def motors_for(cfg: Config) -> MotorSet:
-    """The motor set a configuration names (the shipped file by default).
-
-    Raises:
-        ConfigError: the file is missing, unreadable or invalid; the message
-            names the ``motor_file`` field when the file itself is the problem.
-    """
-    try:
-        return load_motors(cfg.motor_file or None)
-    except ConfigError as e:
-        if cfg.motor_file and "motor file" not in str(e):
-            raise ConfigError(
-                f"motor_file = {cfg.motor_file!r}: {e}; allowed: the path of a "
-                "readable motor YAML file (as models/puma560_motors.yaml), or '' "
-                "for the shipped one"
-            ) from None
-        raise
-
-
-def design_for(cfg: Config, motors: MotorSet | None = None) -> design_mod.Design:
-    """The verified design a configuration asks for."""
-    motors = motors_for(cfg) if motors is None else motors
-    d = cfg.design
-    return design_mod.design_all(
-        motors,
-        p=d.p,
-        outer_poles=parse_poles(d.outer_poles, "design.outer_poles"),
-        inner_poles=parse_poles(d.inner_poles, "design.inner_poles"),
-        b_coeffs=d.b,
-    )
+__all__ = [
+    "AFTER_START",
+    "ClosedLoop",
+    "Results",
+    "build_closed_loop",
+    "collect",
+    "combine_monitors",
+    "design_for",
+    "logged",
+    "make_simulator",
+    "motors_for",
+    "simulate",
+    "simulator_for",
+]
 
 
 @dataclass
@@ -80,7 +64,7 @@ class ClosedLoop:
     scene_graph: object
     motors: DCMotors
     compensator: object
-    trajectory: TrajectoryGenerator
+    trajectory: object
     design: design_mod.Design
     plant_motors: MotorSet
     config: Config
@@ -88,6 +72,20 @@ class ClosedLoop:
     logger: object = None
     log_layout: dict = field(default_factory=dict)
     load_torque: object = None
+
+    @property
+    def controller(self):
+        """The controller system (``compensator`` is its 0.1.0 name)."""
+        return self.compensator
+
+    def initial_positions(self, offset=None) -> np.ndarray:
+        """q(0) [rad]: theta_d(0) plus the configuration's and ``offset``."""
+        th0 = self.trajectory.values([0.0])[0][0]
+        offs = self.config.simulation.initial_offset
+        q0 = th0 + (np.asarray(offs, dtype=float) if offs is not None else 0.0)
+        if offset is not None:
+            q0 = q0 + np.asarray(offset, dtype=float).reshape(-1)
+        return q0
 
     def set_initial_conditions(
         self,
@@ -98,28 +96,32 @@ class ClosedLoop:
         """Sets the state for "held" (at rest, holding gravity) or "cold".
 
         Args:
-            context: the root diagram context.
+            context: the root diagram context (at t = 0).
             initial_condition: "held" or "cold"; default the configuration's.
             initial_positions: joint angles q(0) [rad], one per joint; default
-                zeros. The arm starts at rest there. With "held", the currents
-                hold it against gravity at q(0) and the compensator's state is
-                set so that, facing the error q(0) - theta_d(0) at rest with a
-                constant desired position, it outputs exactly that holding
-                voltage: the loop starts in balance and then removes the offset.
+                theta_d(0) plus ``simulation.initial_offset``. The arm starts
+                at rest there. With "held", the currents hold it against
+                gravity at q(0), and the controller's state is set (its
+                ``set_initial_state``, the contract of
+                :mod:`drake_ff.systems.controller`) so that its voltage at
+                t = 0 is exactly that holding voltage: the loop starts in
+                balance (and then removes any offset from theta_d(0)).
         """
         ic = initial_condition or self.config.simulation.initial_condition
         plant_ctx = self.plant.GetMyMutableContextFromRoot(context)
         n = self.plant.num_positions()
-        q0 = np.zeros(n)
-        if initial_positions is not None:
+        if initial_positions is None:
+            q0 = self.initial_positions()
+        else:
             q0 = np.asarray(initial_positions, dtype=float).reshape(-1)
             if q0.shape != (n,) or not np.all(np.isfinite(q0)):
                 raise ConfigError(
                     f"initial_positions = {q0.tolist()}; allowed: {n} finite "
                     "joint angles [rad]"
                 )
-        state = np.concatenate([q0, np.zeros(n)])
-        self.plant.SetPositionsAndVelocities(plant_ctx, state)
+        self.plant.SetPositionsAndVelocities(
+            plant_ctx, np.concatenate([q0, np.zeros(n)])
+        )
         current = np.zeros(n)
         if ic == "held":
             # Gravity torque that the motors must supply at rest: -tau_g.
@@ -128,112 +130,40 @@ class ClosedLoop:
             Km = np.array(self.plant_motors.column("torque_constant"))
             current = g / (G * Km)
         self.motors.set_current(context, current)
-        R = np.array(self.plant_motors.column("resistance"))
-        if hasattr(self.compensator, "set_held_start"):
-            # A controller with its own held-start arithmetic (the exported C
-            # law's drake_ff_init): it gets the start angles and R i.
-            q_start = q0 if ic == "held" else np.zeros(n)
-            self.compensator.set_held_start(context, q_start, R * current)
-        elif hasattr(self.compensator, "set_state"):
-            voltage = R * current
-            if ic == "held" and np.any(q0 != 0.0):
-                # At rest, u = -K1 q0 + k0 (w - mu_z1 q0) must equal R i.
-                gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in self.design])
-                voltage = voltage + gain * q0
-            self.compensator.set_state(context, holding_state(self.design, voltage))
+        if ic == "held":
+            R = np.array(self.plant_motors.column("resistance"))
+            set_initial_state(self.compensator, context, R * current)
         return context
 
 
-def build_closed_loop(
-    cfg: Config,
-    *,
-    design: design_mod.Design | None = None,
-    plant_motors: MotorSet | None = None,
-    controller=None,
-    plant_kwargs: dict | None = None,
-    with_load_torque: bool = True,
-    extend=None,
-) -> ClosedLoop:
-    """Builds the closed-loop diagram of a configuration.
-
-    Args:
-        cfg: the run configuration (scenario, trajectory, simulation).
-        design: the controller's gains; default ``design_for(cfg)``.
-        plant_motors: the motors actually simulated (default: the design's
-            nominal ones). Differing from the design is a model mismatch.
-        controller: a system with the compensator's ports (measured_state,
-            desired_state, desired_jerk -> voltage); default the paper's
-            RobustFeedforwardCompensator.
-        plant_kwargs: extra arguments of drake_ff.robots.puma560.plant.add_puma560
-            (payload_mass, mass_scale) for robustness studies.
-        with_load_torque: add the LoadTorque system and its logger.
-        extend: optional ``f(builder, plant, scene_graph)`` called just before
-            ``Build()``, to add visualizers or extra loggers.
-    """
-    from drake_ff.robots.puma560.plant import add_puma560, make_plant
-
-    if design is None:
-        design = design_for(cfg)
-    if plant_motors is None:
-        plant_motors = MotorSet(joints=[d.motor for d in design])
-    if len(design) != len(plant_motors):
-        raise DesignError(
-            f"the design has {len(design)} joints but the plant {len(plant_motors)}"
-        )
-    plant_kwargs = dict(plant_kwargs or {})
-    kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
-    n = len(plant_motors)
-    builder = DiagramBuilder()
-    plant, scene_graph = add_puma560(builder, plant_motors, kind=kind, **plant_kwargs)
-    plant.set_name("plant")
-    motors = builder.AddSystem(DCMotors(plant_motors))
-    traj = builder.AddSystem(
-        TrajectoryGenerator(cfg.trajectory.amplitude, cfg.trajectory.period)
-    )
-    if controller is None:
-        controller = RobustFeedforwardCompensator(design)
-    comp = builder.AddSystem(controller)
+def _connect_loop(builder, plant, motors, traj, ctrl, n: int) -> None:
+    """Wires plant, motors, trajectory and controller (and its current input)."""
     split = builder.AddNamedSystem("split_state", Demultiplexer([n, n]))
     measured = builder.AddNamedSystem("measured_state", Multiplexer([2 * n, n]))
-
     builder.Connect(plant.get_state_output_port(), split.get_input_port())
     builder.Connect(split.get_output_port(1), motors.GetInputPort("joint_velocity"))
     builder.Connect(plant.get_state_output_port(), measured.get_input_port(0))
     builder.Connect(
         plant.get_generalized_acceleration_output_port(), measured.get_input_port(1)
     )
-    builder.Connect(measured.get_output_port(), comp.GetInputPort("measured_state"))
-    builder.Connect(
-        traj.GetOutputPort("desired_state"), comp.GetInputPort("desired_state")
-    )
-    builder.Connect(
-        traj.GetOutputPort("desired_jerk"), comp.GetInputPort("desired_jerk")
-    )
-    builder.Connect(comp.GetOutputPort("voltage"), motors.GetInputPort("voltage"))
+    builder.Connect(measured.get_output_port(), ctrl.GetInputPort("measured_state"))
+    for name in ("desired_state", "desired_jerk"):
+        builder.Connect(traj.GetOutputPort(name), ctrl.GetInputPort(name))
+    if ctrl.HasInputPort("current"):
+        builder.Connect(motors.GetOutputPort("current"), ctrl.GetInputPort("current"))
+    builder.Connect(ctrl.GetOutputPort("voltage"), motors.GetInputPort("voltage"))
     builder.Connect(
         motors.GetOutputPort("joint_torque"), plant.get_actuation_input_port()
     )
 
-    signals = {
-        "state": plant.get_state_output_port(),
-        "qdd": plant.get_generalized_acceleration_output_port(),
-        "desired_state": traj.GetOutputPort("desired_state"),
-        "voltage": comp.GetOutputPort("voltage"),
-        "current": motors.GetOutputPort("current"),
-    }
-    load = None
-    if with_load_torque and kind == "actuated":
-        bare = make_plant(plant_motors, kind="bare", **plant_kwargs)
-        load = builder.AddSystem(LoadTorque(bare))
-        builder.Connect(plant.get_state_output_port(), load.GetInputPort("state"))
-        builder.Connect(
-            plant.get_generalized_acceleration_output_port(),
-            load.GetInputPort("acceleration"),
-        )
-        signals["load_torque"] = load.GetOutputPort("load_torque")
-    # One sink for all logged signals, through a Multiplexer: a per-step
-    # publish event costs about as much as a derivative evaluation, so six
-    # separate loggers cost a third of the run; one costs a sixth of that.
+
+def _add_logger(builder, signals: dict, log_period: float):
+    """One sink for all logged signals, through a Multiplexer.
+
+    A per-step publish event costs about as much as a derivative evaluation,
+    so six separate loggers cost a third of the run; one costs a sixth of
+    that. Returns ``(sink, layout)``: the sink and each signal's rows.
+    """
     sizes = [port.size() for port in signals.values()]
     log_mux = builder.AddNamedSystem("log_signals", Multiplexer(sizes))
     layout, start = {}, 0
@@ -241,10 +171,80 @@ def build_closed_loop(
         builder.Connect(port, log_mux.get_input_port(k))
         layout[name] = slice(start, start + sizes[k])
         start += sizes[k]
-    sink = LogVectorOutput(
-        log_mux.get_output_port(), builder, cfg.simulation.log_period
-    )
+    sink = LogVectorOutput(log_mux.get_output_port(), builder, log_period)
     sink.set_name("log")
+    return sink, layout
+
+
+def build_closed_loop(
+    cfg: Config,
+    *,
+    design: design_mod.Design | None = None,
+    controller=None,
+    plant_motors: MotorSet | None = None,
+    with_load_torque: bool = True,
+    extend=None,
+) -> ClosedLoop:
+    """Builds the closed-loop diagram of a specification, part by part.
+
+    Args:
+        cfg: the loop specification; every section applies.
+        design: the controller's gains; default ``design_for(cfg)`` (a
+            design saved by ``drake-ff design --json`` goes here).
+        controller: a controller system to use, as it is, instead of the one
+            :func:`drake_ff.sim.factories.make_controller` builds from
+            ``cfg.controller`` and the controller-side deviations (Python
+            API: e.g. a LeafSystem twin, or ``make_controller(cfg, design,
+            motors, law=...)`` to give one the configuration's saturation,
+            sampling and sensing). It keeps the contract of
+            :mod:`drake_ff.systems.controller` (ports, ``set_initial_state``).
+        plant_motors: the simulated motors as they are, instead of the
+            nominal ones scaled by ``deviations.mismatch`` (Python API, for a
+            study that perturbs what the specification cannot express, e.g.
+            the servo study's friction values).
+        with_load_torque: add the LoadTorque system and its logger.
+        extend: optional ``f(builder, plant, scene_graph)`` called just before
+            ``Build()``, to add visualizers or extra loggers.
+    """
+    nominal = nominal_motors(cfg)
+    if design is None:
+        design = design_for(cfg, nominal)
+    if len(design) != len(nominal):
+        raise DesignError(
+            f"the design has {len(design)} joints but the motor file {len(nominal)}"
+        )
+    # The design's motors are the nominal ones (a saved design carries its own).
+    nominal = MotorSet(joints=[d.motor for d in design])
+    simulated = (
+        factories.plant_motors(cfg, nominal) if plant_motors is None else plant_motors
+    )
+    n = len(simulated)
+    builder = DiagramBuilder()
+    plant, scene_graph = factories.add_plant(builder, cfg, simulated)
+    motors = builder.AddSystem(DCMotors(simulated))
+    traj = builder.AddSystem(factories.make_trajectory(cfg, n))
+    if controller is None:
+        controller = factories.make_controller(cfg, design, nominal)
+    ctrl = builder.AddSystem(controller)
+    _connect_loop(builder, plant, motors, traj, ctrl, n)
+    signals = {
+        "state": plant.get_state_output_port(),
+        "qdd": plant.get_generalized_acceleration_output_port(),
+        "desired_state": traj.GetOutputPort("desired_state"),
+        "voltage": ctrl.GetOutputPort("voltage"),
+        "current": motors.GetOutputPort("current"),
+    }
+    load = None
+    bare = factories.bare_plant(cfg, simulated) if with_load_torque else None
+    if bare is not None:
+        load = builder.AddSystem(LoadTorque(bare))
+        builder.Connect(plant.get_state_output_port(), load.GetInputPort("state"))
+        builder.Connect(
+            plant.get_generalized_acceleration_output_port(),
+            load.GetInputPort("acceleration"),
+        )
+        signals["load_torque"] = load.GetOutputPort("load_torque")
+    sink, layout = _add_logger(builder, signals, cfg.simulation.log_period)
     if extend is not None:
         extend(builder, plant, scene_graph)
     diagram = builder.Build()
@@ -254,10 +254,10 @@ def build_closed_loop(
         plant=plant,
         scene_graph=scene_graph,
         motors=motors,
-        compensator=comp,
+        compensator=ctrl,
         trajectory=traj,
         design=design,
-        plant_motors=plant_motors,
+        plant_motors=simulated,
         config=cfg,
         logger=sink,
         log_layout=layout,
@@ -447,5 +447,7 @@ def simulate(
         "accuracy": cfg.simulation.accuracy,
         "initial_condition": cfg.simulation.initial_condition,
         "scenario": cfg.scenario,
+        "trajectory": type(cfg.trajectory).__name__,
+        "controller": loop.compensator.get_name(),
     }
     return res

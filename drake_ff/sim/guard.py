@@ -315,8 +315,3 @@ def _differs(a, b, rtol: float = 1e-12) -> bool:
     return any(
         not math.isclose(getattr(a, k), getattr(b, k), rel_tol=rtol) for k in names
     )
-
-
-def divergence_guard(loop, **kwargs) -> DivergenceGuard:
-    """A :class:`DivergenceGuard` for ``loop`` (keyword arguments as its own)."""
-    return DivergenceGuard(loop, **kwargs)

@@ -18,9 +18,12 @@ limits. Every finding is a :class:`LimitViolation`; :func:`report` logs each
 as a warning, or raises one :class:`~drake_ff.errors.ConfigError` naming all of
 them with ``strict=True``.
 
-The paper's default trajectory (``a = 0.5`` rad on every joint) takes joint 3
-to 1 rad, beyond the PUMA560's +45 degree (0.785 rad) limit: the check reports
-it on every default run.
+The check samples the trajectory (any kind: its system's ``values(t)``, at
+``SAMPLES_PER_SECOND`` plus the times where its pieces meet or, for eq. (32),
+where angle and speed peak), so it assumes no shape. The paper's default
+trajectory (``a = 0.5`` rad on every joint) takes joint 3 to 1 rad, beyond
+the default robot's +45 degree (0.785 rad) limit: the check reports it on
+every default run.
 """
 
 from __future__ import annotations
@@ -37,10 +40,10 @@ from drake_ff.robots.motors import MotorSet
 
 log = logging.getLogger("drake_ff")
 
-#: Samples per second of the desired trajectory for the check [1/s]. The
-#: trajectory's period is of order 1 s, so 2000/s resolves every extremum to
-#: well below 1e-5 of its value; the extrema of angle and speed are also
-#: added analytically.
+#: Samples per second of the desired trajectory for the check [1/s]. For
+#: motions of order 1 s, 2000/s resolves every extremum to well below 1e-5
+#: of its value; each trajectory adds its own special times (eq. 32's
+#: extrema, a spline's breaks).
 SAMPLES_PER_SECOND = 2000
 
 
@@ -185,16 +188,19 @@ def input_warnings(cfg: Config) -> list[str]:
     return out
 
 
-def _times(cfg: Config) -> np.ndarray:
-    """Sample times of the check [s], including the angle and speed extrema."""
+def trajectory_system(cfg: Config, n: int):
+    """The configuration's trajectory system (its factory), for sampling."""
+    from drake_ff.sim.factories import make_trajectory
+
+    return make_trajectory(cfg, n)
+
+
+def _times(cfg: Config, traj) -> np.ndarray:
+    """Sample times of the check [s], with the trajectory's special times."""
     dur = cfg.simulation.duration
     n = max(2, int(math.ceil(dur * SAMPLES_PER_SECOND)) + 1)
-    extra = []
-    for period in cfg.trajectory.period:
-        # theta_d peaks at odd multiples of T, theta_d' at odd multiples of T/2.
-        k = np.arange(0.0, math.floor(2 * dur / period) + 1) * period / 2
-        extra.append(k[k <= dur])
-    return np.unique(np.concatenate([np.linspace(0.0, dur, n), *extra]))
+    extra = traj.sample_times(dur)
+    return np.unique(np.concatenate([np.linspace(0.0, dur, n), extra]))
 
 
 def _worst(values: np.ndarray, t: np.ndarray, lower, upper):
@@ -210,14 +216,16 @@ def _worst(values: np.ndarray, t: np.ndarray, lower, upper):
 def joint_limits(cfg: Config, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]:
     """The model's joint position limits (lower, upper) [rad] of the scenario.
 
-    The "no-load" scenario has no arm, so its joints are unlimited.
+    ``robot.plant: rotors_only`` has no arm, so its joints are unlimited.
     """
-    from drake_ff.robots.puma560.plant import joint_positions_limits, make_plant
+    from drake_ff.robots import joint_positions_limits
+    from drake_ff.sim.factories import bare_plant
 
-    if cfg.scenario != "paper":
+    plant = bare_plant(cfg, motors)
+    if plant is None:
         inf = np.full(len(motors), np.inf)
         return -inf, inf
-    return joint_positions_limits(make_plant(motors, kind="bare"))
+    return joint_positions_limits(plant)
 
 
 def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
@@ -228,28 +236,28 @@ def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
         G Km i = tau_l + G^2 Jm qdd + G^2 Bm qd
         v      = R i + L di/dt + Kb G qd
 
-    with ``tau_l`` the bare arm's inverse dynamics along the desired
-    trajectory (zero for the "no-load" scenario). ``di/dt`` uses the desired
+    with ``tau_l`` the bare simulated arm's inverse dynamics (with the
+    configuration's payload and masses) along the desired trajectory (zero
+    for ``robot.plant: rotors_only``). ``di/dt`` uses the desired
     jerk and a central difference of the load torque. This is the feedforward
     a perfect controller would apply; the real voltages differ by the
     feedback's correction of the start transient.
 
     Args:
-        cfg: the configuration (scenario, trajectory, duration).
+        cfg: the configuration (robot, trajectory, duration, deviations).
         motors: the simulated motors.
-        t: sample times [s]; default :func:`_times` of ``cfg``.
+        t: sample times [s]; default those of :func:`check_trajectory`.
 
     Returns:
         ``(t, voltage, current)``: times (N,) [s], voltages [V] and currents
         [A], each (N, n).
     """
-    from drake_ff.robots.puma560.plant import bare_arm_inverse_dynamics, make_plant
-    from drake_ff.systems.trajectory import trajectory_values
+    from drake_ff.robots import bare_arm_inverse_dynamics
+    from drake_ff.sim.factories import bare_plant
 
-    t = _times(cfg) if t is None else np.asarray(t, dtype=float)
-    th, thd, thdd, thddd = trajectory_values(
-        t, cfg.trajectory.amplitude, cfg.trajectory.period
-    )
+    traj = trajectory_system(cfg, len(motors))
+    t = _times(cfg, traj) if t is None else np.asarray(t, dtype=float)
+    th, thd, thdd, thddd = traj.values(t)
     col = motors.column
     R, L = np.array(col("resistance")), np.array(col("inductance"))
     Km, Kb = np.array(col("torque_constant")), np.array(col("back_emf_constant"))
@@ -257,8 +265,8 @@ def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
     Jr = np.array([m.reflected_inertia for m in motors])
     Br = np.array([m.joint_damping for m in motors])
     tau = np.zeros_like(th)
-    if cfg.scenario == "paper":
-        plant = make_plant(motors, kind="bare")
+    plant = bare_plant(cfg, motors)
+    if plant is not None:
         ctx = plant.CreateDefaultContext()
         for k in range(t.size):
             tau[k] = bare_arm_inverse_dynamics(plant, ctx, th[k], thd[k], thdd[k])
@@ -283,8 +291,9 @@ def check_trajectory(
     Returns:
         One :class:`LimitViolation` per joint and quantity, the worst sample.
     """
-    t = _times(cfg)
-    th, thd, _, _ = trajectory_values_for(cfg, t)
+    traj = trajectory_system(cfg, len(motors))
+    t = _times(cfg, traj)
+    th, thd, _, _ = traj.values(t)
     names = motors.names
     out = []
     lower, upper = joint_limits(cfg, motors)
@@ -298,9 +307,7 @@ def check_trajectory(
                     float(t[k]),
                     float(lower[j]),
                     float(upper[j]),
-                    f"the model's joint limits (trajectory.amplitude[{j}] = "
-                    f"{cfg.trajectory.amplitude[j]:g} rad gives up to "
-                    f"{2 * cfg.trajectory.amplitude[j]:g} rad)",
+                    f"the model's joint limits (trajectory {_source(cfg, j)})",
                     "trajectory",
                 )
             )
@@ -322,16 +329,28 @@ def check_trajectory(
                 )
             )
     if estimate:
-        te, v, i = demanded_motor_signals(cfg, motors, t)
+        from drake_ff.sim.factories import plant_motors
+
+        te, v, i = demanded_motor_signals(cfg, plant_motors(cfg, motors), t)
         out += _signal_violations(te, v, i, motors, "estimate")
     return out
 
 
-def trajectory_values_for(cfg: Config, t):
-    """theta_d and its derivatives of ``cfg``'s trajectory at times ``t``."""
-    from drake_ff.systems.trajectory import trajectory_values
+def _source(cfg: Config, j: int) -> str:
+    """Which trajectory field sets joint ``j``'s angle, for the message."""
+    from drake_ff.config import PaperCosine
 
-    return trajectory_values(t, cfg.trajectory.amplitude, cfg.trajectory.period)
+    tr = cfg.trajectory
+    if isinstance(tr, PaperCosine):
+        a = tr.amplitude[j]
+        return f"!PaperCosine amplitude[{j}] = {a:g} rad gives up to {2 * a:g} rad"
+    return f"!{type(tr).__name__}"
+
+
+def trajectory_values_for(cfg: Config, t, n: int | None = None):
+    """theta_d and its derivatives of ``cfg``'s trajectory at times ``t``."""
+    n = cfg.joint_count() if n is None else n
+    return trajectory_system(cfg, n).values(t)
 
 
 def _signal_violations(t, voltage, current, motors, source):

@@ -1,13 +1,21 @@
-"""Running a configuration and writing its results (used by the commands).
+"""Running a specification and writing its results (the commands' library).
 
-``results.npz`` holds the logged arrays (SI units; ``t`` is (N,), the others
-N x 6); ``summary.json`` the per-joint figures and the run's metadata.
+- :func:`refuse_unused_sections`: a command refuses a section it would not
+  apply (so no section is accepted and ignored);
+- :func:`guarded_run`: the pre-run limit check, then the run under the
+  divergence guard (and a progress bar);
+- :func:`write_run`, :func:`write_plots`: ``results.npz`` (the logged arrays,
+  SI units; ``t`` is (N,), the others N x n for n joints) or
+  ``results_partial.npz``, ``summary.json`` (per-joint figures and the run's
+  metadata) and the PNG figures;
+- :func:`load_design_file`: a design saved by ``drake-ff design --json``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +25,41 @@ from drake_ff.config import Config
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.output.files import atomic_write_json, atomic_write_npz, run_metadata
 from drake_ff.robots.motors import MotorSet
-from drake_ff.sim.closed_loop import Results, motors_for
+from drake_ff.sim.closed_loop import Results, build_closed_loop, motors_for, simulate
+
+log = logging.getLogger("drake_ff")
+
+#: The file names of complete and of partial (guard-stopped) results.
+RESULTS_FILE = "results.npz"
+PARTIAL_FILE = "results_partial.npz"
+
+
+def refuse_unused_sections(cfg: Config, command: str) -> None:
+    """Refuses what ``command`` would not apply, naming the section.
+
+    ``sweep:`` is used by ``drake-ff sweep`` alone; ``paper`` runs both plant
+    kinds itself, so ``robot.plant`` must keep its default there; ``animate``
+    needs the arm.
+
+    Raises:
+        ConfigError: naming the section, its value and what is allowed.
+    """
+    if command != "sweep" and not cfg.sweep.is_default():
+        raise ConfigError(
+            f"sweep: the section varies parameters, but only 'drake-ff sweep' "
+            f"uses it and '{command}' would ignore it; allowed: no sweep "
+            "section (or its defaults) here, or run drake-ff sweep"
+        )
+    if command == "paper" and cfg.robot.plant != "arm":
+        raise ConfigError(
+            f"robot.plant = {cfg.robot.plant!r}: 'paper' runs both plant kinds "
+            "(rotors_only, then arm) itself; allowed: 'arm' (the default), or "
+            "drake-ff simulate for one kind"
+        )
+    if command == "animate" and cfg.robot.plant != "arm":
+        raise ConfigError(
+            f"robot.plant = {cfg.robot.plant!r} has no arm to animate; allowed: 'arm'"
+        )
 
 
 def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
@@ -119,9 +161,10 @@ def summary_data(results: Results, cfg: Config, design, **extra) -> dict:
     }
     s |= run_metadata(cfg, design=design_record(design), **extra)
     if design.source != design_mod.Design.source:
-        # The configuration's design section did not run: say what did, so
-        # that config.design.p never contradicts the gains in "design".
-        s["config"]["design"] = {
+        # The configuration's pole design did not run: say what did, so
+        # that config.controller.p never contradicts the gains in "design".
+        s["config"]["controller"] = {
+            "kind": s["config"]["controller"].get("kind"),
             "not_used": f"the run used the design from {design.source}; see 'design'",
             "p": design.p,
         }
@@ -138,15 +181,6 @@ def design_record(design) -> dict:
         "inner_poles": [j["inner_poles"] for j in data["joints"]],
         **data,
     }
-
-
-def write_results(out, results: Results, cfg: Config, design, **extra) -> dict:
-    """Writes results.npz and summary.json into ``out`` (atomically)."""
-    out = Path(out)
-    atomic_write_npz(out / "results.npz", results.arrays())
-    summary = summary_data(results, cfg, design, **extra)
-    atomic_write_json(out / "summary.json", summary)
-    return summary
 
 
 def limits_of(motors: MotorSet) -> dict:
@@ -169,12 +203,110 @@ def within_limits(results: Results, motors: MotorSet) -> dict:
     }
 
 
+def guarded_run(
+    cfg, design, motors, *, strict: bool = False, violations=None, meshcat=False
+):
+    """Checks the limits, then simulates with the divergence guard.
+
+    Args:
+        cfg: the specification (every section applies).
+        design: the controller's gains.
+        motors: the nominal motors (their limits for the pre-run check).
+        strict: a trajectory beyond a limit is an error, not a warning.
+        violations: the limit check's result when the caller has already
+            made it (then it is not repeated).
+        meshcat: serve a live Meshcat view (localhost) and run at real time.
+
+    Returns:
+        ``(results, guard, violations)``: the Results (``partial`` after a
+        guard stop), the guard (its ``stop`` says why) and the pre-run
+        limit violations.
+
+    Raises:
+        ConfigError: with ``strict`` and a trajectory beyond a limit.
+    """
+    from drake_ff.sim.guard import DivergenceGuard
+    from drake_ff.sim.limits import check_before_run
+    from drake_ff.sim.progress import ProgressBar
+
+    if violations is None:
+        violations = check_before_run(cfg, motors, strict=strict)
+
+    extend, viewer = None, None
+    if meshcat:
+        from drake_ff.output.animation import live_meshcat_extend
+
+        viewer, extend = live_meshcat_extend()
+        logging.getLogger("drake_ff").warning("Meshcat live view: %s", viewer.web_url())
+    loop = build_closed_loop(cfg, design=design, extend=extend)
+    guard = DivergenceGuard(loop)
+    with ProgressBar(cfg.simulation.duration, desc=cfg.scenario) as bar:
+        results = simulate(
+            cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
+        )
+    if viewer is not None:
+        from drake_ff.output.animation import draw_paths
+
+        draw_paths(viewer, loop, results)
+    if results.partial and guard.stop is None:
+        # Something else ended the run early; keep its reason.
+        guard.stop = {"message": results.info.get("stop_message", "stopped early")}
+    return results, guard, violations
+
+
+def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
+    """Writes a complete or a partial run into ``out``; returns summary.json's data.
+
+    A complete run: results.npz and summary.json. A guard-stopped run:
+    results_partial.npz and summary.json with ``"partial": true`` and the
+    stop's facts under ``"stopped"``. The other kind's stale file from an
+    earlier run into the same folder is removed, so that the folder never
+    holds a results file that disagrees with its summary.json.
+    """
+    from drake_ff.sim.limits import check_results
+
+    out = Path(out)
+    extra = {
+        "limit_warnings": [v.message() for v in violations],
+        "limits_exceeded_in_run": [v.message() for v in check_results(results, motors)],
+    }
+    if results.partial:
+        name, stale = PARTIAL_FILE, RESULTS_FILE
+        extra["stopped"] = {k: v for k, v in guard.stop.items() if k != "joint_index"}
+    else:
+        name, stale = RESULTS_FILE, PARTIAL_FILE
+    # The stale file goes first: an interruption between the two steps leaves
+    # neither file, never a mismatched pair.
+    (out / stale).unlink(missing_ok=True)
+    atomic_write_npz(out / name, results.arrays())
+    summary = summary_data(results, cfg, design, results_file=name, **extra)
+    atomic_write_json(out / "summary.json", summary)
+    return summary
+
+
+def write_plots(out, results, motors) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from drake_ff.output import plots
+    from drake_ff.output.files import atomic_savefig
+
+    for name, fig in plots.run_figures(results, motors).items():
+        atomic_savefig(fig, out / name, dpi=120)
+        plots.close(fig)
+
+
 __all__ = [
+    "PARTIAL_FILE",
+    "RESULTS_FILE",
     "design_from_json",
-    "load_design_file",
+    "guarded_run",
     "limits_of",
+    "load_design_file",
     "motors_for",
+    "refuse_unused_sections",
     "summary_data",
     "within_limits",
-    "write_results",
+    "write_plots",
+    "write_run",
 ]

@@ -303,11 +303,11 @@ def loop_gain(
 
     For ``sample_period > 0`` the plant is discretized with a zero-order hold
     and the compensator's integrators exactly as in
-    :class:`drake_ff.studies.robustness.CompensatorVariant`.
+    :class:`drake_ff.systems.compensator_variant.CompensatorVariant`.
     """
     import control
 
-    from drake_ff.studies.robustness import _zoh_discretize
+    from drake_ff.design import zoh_discretize as _zoh_discretize
 
     M = joint_loop(d, extra_inertia=extra_inertia)
     Ap, Bv, Cm = M["Ap"], M["Bv"], M["Cm"]
@@ -414,7 +414,7 @@ def disturbance_bode(designs: dict, omega=None) -> dict:
 
 def arm_inertia_at_rest(motors) -> np.ndarray:
     """Diagonal of the bare arm's mass matrix at q = 0 [kg m^2]."""
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.robots import make_plant
 
     plant = make_plant(motors, kind="bare")
     ctx = plant.CreateDefaultContext()

@@ -73,7 +73,9 @@ TARGETS = {
 
 
 def _plant_kind(cfg: Config) -> str:
-    return "actuated" if cfg.scenario == "paper" else "rotors_only"
+    from drake_ff.sim.factories import plant_kind
+
+    return plant_kind(cfg)
 
 
 def _held_state(plant, motors, design):
@@ -118,7 +120,7 @@ def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
     the motors, the trajectory (eq. 32) and the compensator's law are written
     out from the motor file and the design's gains.
     """
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.robots import make_plant
 
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
@@ -238,7 +240,7 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     desired state, the current from the torque, the bare-arm inverse
     dynamics) are evaluated only when the per-step loggers publish.
     """
-    from drake_ff.robots.puma560.plant import add_puma560
+    from drake_ff.robots import add_plant
 
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
@@ -247,7 +249,7 @@ def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
     om = np.pi / np.array(cfg.trajectory.period, dtype=float)
     kind = _plant_kind(cfg)
     builder = DiagramBuilder()
-    plant, _ = add_puma560(builder, motors, kind=kind)
+    plant, _ = add_plant(builder, motors, kind=kind)
 
     # s = [s0; s1; s2] = [-a cos; a w sin; a w^2 cos]; theta_d = a + s0.
     sine = builder.AddSystem(Sine(-a, om, np.full(n, np.pi / 2)))
@@ -323,7 +325,7 @@ def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
     """
     from pydrake.systems.controllers import InverseDynamics
 
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.robots import make_plant
 
     n = len(motors)
     a = np.array(cfg.trajectory.amplitude, dtype=float)
@@ -503,9 +505,41 @@ def _median(xs) -> float:
 
 
 def paper_bench_config(cfg: Config | None = None) -> Config:
-    """The benchmark's scenario: the paper run, continuous compensator, defaults."""
+    """The benchmark's scenario: the paper run, continuous compensator, defaults.
+
+    The native floor and the scipy baseline are hand-written for eq. (32)'s
+    trajectory, the paper's compensator and the nominal plant, so the
+    benchmark refuses a specification with another trajectory or
+    controller, or with deviations, naming the section.
+
+    Raises:
+        ConfigError: naming the section the benchmark cannot apply.
+    """
+    from drake_ff.config import PaperCosine, RobustFeedforward
+
     cfg = Config() if cfg is None else cfg
     cfg.validate()
+    if not isinstance(cfg.trajectory, PaperCosine):
+        raise ConfigError(
+            f"trajectory = !{type(cfg.trajectory).__name__}: the benchmark's "
+            "floor and scipy baseline are written for eq. (32); allowed: "
+            "!PaperCosine"
+        )
+    if type(cfg.controller) is not RobustFeedforward:
+        raise ConfigError(
+            f"controller = !{type(cfg.controller).__name__}: the benchmark "
+            "times the paper's compensator; allowed: !RobustFeedforward"
+        )
+    if not cfg.deviations.is_nominal():
+        raise ConfigError(
+            "deviations: the benchmark's floor and scipy baseline simulate the "
+            "nominal plant; allowed: no deviations section (or its defaults)"
+        )
+    if cfg.simulation.initial_offset is not None:
+        raise ConfigError(
+            "simulation.initial_offset: the benchmark starts on the trajectory; "
+            "allowed: null"
+        )
     return cfg
 
 
@@ -693,7 +727,7 @@ def run_bench(
     out["settings"] = {
         "scenario": cfg.scenario,
         "compensator": (
-            f"continuous (RobustFeedforwardCompensator, p = {cfg.design.p})"
+            f"continuous (RobustFeedforwardCompensator, p = {cfg.controller.p})"
         ),
         "duration_s": duration,
         "integrator": s.integrator,

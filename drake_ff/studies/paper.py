@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_ff import design as design_mod
-from drake_ff.config import Config, replace
+from drake_ff.config import Config
 from drake_ff.config.loader import read_yaml
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.robots.puma560.paths import model_file
-from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+from drake_ff.robots import model_file
+from drake_ff.sim.closed_loop import simulate
 from drake_ff.sim.runs import limits_of, within_limits
 
 #: The paper's reported bound on the tracking error with load torques [rad].
@@ -23,13 +23,19 @@ PAPER_ERROR_BOUND = 0.0014
 
 
 def run_scenarios(cfg: Config):
-    """Runs "no-load" and "paper" with one design; returns (design, {name: Results})."""
-    motors = motors_for(cfg)
+    """Runs both plant kinds ("no-load", "paper") with one design (no guard).
+
+    Returns:
+        ``(design, motors, {scenario: Results})``.
+    """
+    from drake_ff.config import replace
+    from drake_ff.sim.factories import design_for, nominal_motors
+
+    motors = nominal_motors(cfg)
     design = design_for(cfg, motors)
     results = {}
     for scenario in ("no-load", "paper"):
-        c = replace(cfg, scenario=scenario)
-        results[scenario] = simulate(c, design=design, plant_motors=motors)
+        results[scenario] = simulate(replace(cfg, scenario=scenario), design=design)
     return design, motors, results
 
 
@@ -602,4 +608,4 @@ def simulate_paper_gains(cfg: Config, analysis: dict):
         joints=[j["design"] for j in analysis["joints"]],
         source="the paper's Tables 1-2 (models/paper_gains.yaml)",
     )
-    return simulate(cfg, design=design, plant_motors=motors_for(cfg))
+    return simulate(cfg, design=design)

@@ -247,9 +247,9 @@ def build_servo_kwargs(
     (:class:`~drake_ff.systems.sampled_servo.SampledController`), all behind
     the same encoder and observer and the same voltage clip.
     """
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.config import controller_of_name
     from drake_ff.sim.closed_loop import design_for, motors_for
-    from drake_ff.systems import baselines
+    from drake_ff.sim.factories import control_law
     from drake_ff.systems.discrete_compensator import DiscreteCompensator
     from drake_ff.systems.encoder import EncoderSensing, encoder_resolutions
     from drake_ff.systems.friction import CoulombFriction, coulomb_torques
@@ -300,11 +300,8 @@ def build_servo_kwargs(
         )
         ctrl = SampledServo(comp, sensing)
     else:
-        model_plant = None
-        if controller == "computed_torque":
-            kind = "actuated" if cfg.scenario == "paper" else "rotors_only"
-            model_plant = make_plant(nominal, kind=kind)
-        inner = baselines.make_controller(controller, design, model_plant=model_plant)
+        spec = controller_of_name(controller, cfg.controller)
+        inner = control_law(spec, design, nominal, cfg)
         ctrl = SampledController(
             inner, h, delay=opts.delay, sensing=sensing, voltage_limit=limit
         )
@@ -320,8 +317,6 @@ def build_servo_kwargs(
             )
 
         hooks.append(add_friction)
-    if baselines.needs_current(ctrl):
-        hooks.append(baselines.connect_current(ctrl))
 
     def extend(builder, plant, scene_graph):
         for hook in hooks:

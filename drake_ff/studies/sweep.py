@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import hashlib
 import io
 import json
@@ -62,14 +63,16 @@ from drake_ff.output.files import (
     atomic_write_text,
     ensure_dir,
 )
+from drake_ff.robots import defaults as robot_defaults
 
 log = logging.getLogger("drake_ff")
 
 #: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
 #: the metadata in a comment line above the column names.
 FORMAT = 2
-#: Number of joints (and links).
-N = 6
+#: Number of joints (and links): the default robot's. A samples file's
+#: columns are per joint, so a sweep needs a motor file with this many.
+N = robot_defaults.JOINT_COUNT
 #: Pieces each sample's run is advanced in; the divergence envelope is checked
 #: between pieces (a check per integrator step would cost a Python call each).
 CHECKS_PER_RUN = 20
@@ -179,13 +182,39 @@ def _nominal(cfg: Config, key: str):
     return _NOMINAL[key]
 
 
-def _perturbed_motors(motors, params: dict):
-    scales = {}
+def sample_spec(cfg: Config, params: dict) -> Config:
+    """The specification of one sample: ``cfg`` with the sample's deviations.
+
+    The sample's factors multiply the configuration's own mismatch factors,
+    its payload adds to ``deviations.payload.mass`` and its offsets to
+    ``simulation.initial_offset``: the sample is an ordinary specification,
+    built by the same factories as every other run.
+    """
+    n = len(_joint_cols(""))
+    m = cfg.deviations.mismatch
+    mismatch = {}
     for name in MOTOR_PARAMETERS:
-        scales[name] = [params[c] for c in _joint_cols(f"{name}_factor")]
-    # Kb = Km in SI units: the back-emf constant follows the torque constant.
-    scales["back_emf_constant"] = scales["torque_constant"]
-    return motors.replace(**scales)
+        factors = np.array([params[c] for c in _joint_cols(f"{name}_factor")])
+        mismatch[f"{name}_scale"] = (m.per_joint(f"{name}_scale", n) * factors).tolist()
+    dev = cfg.deviations
+    payload = dev.payload
+    if cfg.robot.plant == "arm":
+        links = np.array([params[f"link_mass_factor_{k + 1}"] for k in range(n)])
+        mismatch["mass_scale"] = (m.per_joint("mass_scale", n) * links).tolist()
+        payload = dataclasses.replace(
+            payload, mass=payload.mass + params["payload_mass_kg"]
+        )
+    offsets = np.array([params[c] for c in _joint_cols("initial_offset", "_rad")])
+    base = cfg.simulation.initial_offset
+    if base is not None:
+        offsets = offsets + np.asarray(base, dtype=float)
+    return dataclasses.replace(
+        cfg,
+        deviations=dataclasses.replace(
+            dev, mismatch=dataclasses.replace(m, **mismatch), payload=payload
+        ),
+        simulation=dataclasses.replace(cfg.simulation, initial_offset=offsets.tolist()),
+    )
 
 
 def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
@@ -206,26 +235,11 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
     motors, design = _nominal(cfg, key)
     params = sample_parameters(cfg, seed, index)
     row = {"index": int(index), **params}
-    plant_kwargs = {}
-    if cfg.scenario == "paper":
-        plant_kwargs = {
-            "mass_scale": [params[f"link_mass_factor_{k + 1}"] for k in range(N)],
-            "payload_mass": params["payload_mass_kg"],
-        }
-    offsets = [params[c] for c in _joint_cols("initial_offset", "_rad")]
     status, message, sim_s, res = "ok", "", math.nan, None
     try:
-        loop = build_closed_loop(
-            cfg,
-            design=design,
-            plant_motors=_perturbed_motors(motors, params),
-            plant_kwargs=plant_kwargs,
-            with_load_torque=False,
-        )
-        simulator = make_simulator(loop, cfg)
-        loop.set_initial_conditions(
-            simulator.get_mutable_context(), initial_positions=offsets
-        )
+        sample = sample_spec(cfg, params)
+        loop = build_closed_loop(sample, design=design, with_load_torque=False)
+        simulator = make_simulator(loop, sample)
         guard = DivergenceGuard(loop)
         t0 = time.perf_counter()
         simulator.Initialize()
@@ -274,9 +288,10 @@ def _metrics(res) -> dict:
 
 def config_hash(cfg: Config, seed: int) -> str:
     """sha256 of the configuration, the motor file's bytes, the seed and FORMAT."""
-    from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+    from drake_ff.robots import default_motor_file
 
-    motor_path = Path(cfg.motor_file) if cfg.motor_file else model_file(MOTOR_FILE)
+    mf = cfg.robot.motor_file
+    motor_path = Path(mf) if mf else default_motor_file()
     try:
         motor_bytes = motor_path.read_bytes()
     except OSError as e:
@@ -548,7 +563,21 @@ def run_sweep(
         workers = os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers = {workers!r}; allowed: a whole number >= 1")
-    cfg.sweep.validate(scenario=cfg.scenario)
+    cfg.validate()
+    from drake_ff.config import Piecewise
+
+    if isinstance(cfg.trajectory, Piecewise):
+        raise ConfigError(
+            "trajectory = !Piecewise: a Drake polynomial given through the Python "
+            "API cannot be sent to sweep workers; allowed: a trajectory from the "
+            "configuration (e.g. !CsvFile of its samples)"
+        )
+    n = cfg.joint_count()
+    if n != N:
+        raise ConfigError(
+            f"the motor file has {n} joints; allowed for a sweep: {N} (the samples "
+            "file's columns are the default robot's)"
+        )
     out = ensure_dir(out)
     identity = sweep_identity(cfg, seed)
     rows = _open_samples(out, cfg, identity, force)

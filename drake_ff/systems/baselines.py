@@ -1,16 +1,17 @@
 """Baseline controllers that drive the same six motors through their voltages.
 
-Each baseline is a Drake Diagram of C++ blocks with the paper compensator's
-ports (``measured_state``, ``desired_state``, ``desired_jerk`` -> ``voltage``),
-so :func:`drake_ff.sim.closed_loop.build_closed_loop` takes it as ``controller=``.
+Each baseline is a Drake Diagram of C++ blocks that keeps the controller
+contract of :mod:`drake_ff.systems.controller` (ports ``measured_state``,
+``desired_state``, ``desired_jerk`` -> ``voltage``, and
+``set_initial_state``); :func:`drake_ff.sim.factories.control_law` builds each
+from its specification (``controller: !ComputedTorque {...}`` etc.).
 
 - :class:`ComputedTorqueController`: Drake's ``InverseDynamicsController`` on
   the nominal actuated plant (arm + reflected rotor inertia + joint damping)
   gives the joint torques ``tau = M(q)(qdd_d + kd e' + kp e) + C v + g + D v``;
   a PI current loop per motor, with back-emf feedforward, turns them into
   voltages. It needs the measured armature currents: an extra input port
-  ``current``, wired by :func:`controller_kwargs` through the ``extend`` hook
-  of ``build_closed_loop``.
+  ``current``, which ``build_closed_loop`` wires from the motors.
 - :class:`PDVoltageController`: independent-joint PD on the voltage,
   ``v = kp (theta_d - theta) + kd (theta_d' - theta')``; no model, no
   feedforward, no integral action.
@@ -52,6 +53,7 @@ from drake_ff.errors import DesignError
 from drake_ff.robots.motors import MotorSet
 from drake_ff.systems import RobustFeedforwardCompensator
 from drake_ff.systems.compensator import export_controller_ports
+from drake_ff.systems.controller import hold_linear_law
 from drake_ff.systems.dc_motors import motor_arrays
 
 #: Natural frequency w_n [rad/s] of computed torque's outer error dynamics.
@@ -61,7 +63,8 @@ CURRENT_LOOP_BANDWIDTH = 2000.0
 #: Damping ratio of the PD controller's dominant pole pair [-].
 PD_DAMPING = 0.7
 
-#: The controllers :func:`make_controller` knows, in the order compare reports.
+#: The controllers' names, in the order compare reports them (the
+#: specification's kinds: drake_ff.config.CONTROLLER_NAMES).
 CONTROLLERS = (
     "robust_feedforward",
     "feedforward_only",
@@ -176,6 +179,29 @@ class ComputedTorqueController(Diagram):
         b.ExportOutput(idc.GetOutputPort("generalized_force"), "desired_torque")
         b.BuildInto(self)
         self.set_name("computed_torque")
+        self._loop, self._meas, self._des = loop, meas, des
+
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start: the current loop's integrals give ``voltage`` [V].
+
+        Facing theta_d(0) at rest, the inverse dynamics ask
+        ``tau = M(q) kp (theta_d - q) + g(q)`` (q at rest); the integrals are
+        set so that the loop's output for that torque is ``voltage``.
+        """
+        n = len(self.motors)
+        loop_ctx = self._loop.GetMyContextFromRoot(root_context)
+        u = np.array(self._loop.get_input_port().Eval(loop_ctx))
+        meas = self._meas.GetMyContextFromRoot(root_context)
+        x = np.asarray(self._meas.get_input_port().Eval(meas))
+        des = self._des.GetMyContextFromRoot(root_context)
+        xd = np.asarray(self._des.get_input_port().Eval(des))
+        ctx = self.model_plant.CreateDefaultContext()
+        self.model_plant.SetPositions(ctx, x[:n])
+        e = xd[:n] - x[:n]
+        M = self.model_plant.CalcMassMatrix(ctx)
+        tau_g = self.model_plant.CalcGravityGeneralizedForces(ctx)
+        u[:n] = M @ (self.bandwidth**2 * e) - tau_g
+        hold_linear_law(self._loop, root_context, voltage, u=u)
 
 
 def _outer_bandwidth(d) -> float:
@@ -183,8 +209,10 @@ def _outer_bandwidth(d) -> float:
     return float(np.exp(np.mean(np.log(np.abs(d.outer_poles)))))
 
 
-def pd_gains(design: Design) -> tuple[np.ndarray, np.ndarray]:
+def pd_gains(design: Design, damping: float = PD_DAMPING) -> tuple:
     """Per-joint PD gains ``(kp [V/rad], kd [V s/rad])`` by the module's rule.
+
+    ``damping`` is the damping ratio of the dominant pole pair [-].
 
     Raises:
         DesignError: when the rule asks for a negative kd (the motor's own
@@ -194,14 +222,14 @@ def pd_gains(design: Design) -> tuple[np.ndarray, np.ndarray]:
     for d in design:
         m = d.model
         w = min(_outer_bandwidth(d), 0.5 * m.a2)
-        alpha = m.a2 - 2.0 * PD_DAMPING * w
+        alpha = m.a2 - 2.0 * damping * w
         if not alpha > 0:
             raise DesignError(
                 f"PD, joint '{d.name}': a pole pair at {w} rad/s needs a third pole "
                 f"at {-alpha:g} rad/s; allowed: w < a2 / (2 zeta) = "
-                f"{m.a2 / (2 * PD_DAMPING):g} rad/s"
+                f"{m.a2 / (2 * damping):g} rad/s"
             )
-        s_coeff = w**2 + 2.0 * PD_DAMPING * w * alpha
+        s_coeff = w**2 + 2.0 * damping * w * alpha
         kd_j = (s_coeff - m.a1) / m.b
         if kd_j < 0:
             raise DesignError(
@@ -248,54 +276,15 @@ class PDVoltageController(Diagram):
         b.BuildInto(self)
         self.set_name("pd_voltage")
 
+    def set_initial_state(self, root_context, voltage) -> None:
+        """No state: the held start has nothing to set."""
+
 
 def feedforward_only(design: Design) -> RobustFeedforwardCompensator:
     """The paper's feedforward branch and inner loop, without the mu loop."""
     c = RobustFeedforwardCompensator(design, feedback=False)
     c.set_name("feedforward_only")
     return c
-
-
-def connect_current(controller):
-    """An ``extend`` hook that feeds the motors' currents to ``controller``."""
-
-    def extend(builder, plant, scene_graph):
-        motors = builder.GetSubsystemByName("dc_motors")
-        builder.Connect(
-            motors.GetOutputPort("current"), controller.GetInputPort("current")
-        )
-
-    return extend
-
-
-def needs_current(controller) -> bool:
-    """True when a controller declares a ``current`` input port."""
-    return controller.HasInputPort("current")
-
-
-def make_controller(name: str, design: Design, *, model_plant=None):
-    """A controller of :data:`CONTROLLERS` for the nominal ``design``.
-
-    Args:
-        name: one of :data:`CONTROLLERS`.
-        design: the nominal design (its motors are the controllers' model).
-        model_plant: computed torque's arm model; default the nominal
-            actuated plant.
-    """
-    if name == "robust_feedforward":
-        return RobustFeedforwardCompensator(design)
-    if name == "feedforward_only":
-        return feedforward_only(design)
-    motors = MotorSet(joints=[d.motor for d in design])
-    if name == "computed_torque":
-        if model_plant is None:
-            from drake_ff.robots.puma560.plant import make_plant
-
-            model_plant = make_plant(motors, kind="actuated")
-        return ComputedTorqueController(model_plant, motors)
-    if name == "pd_voltage":
-        return PDVoltageController(*pd_gains(design))
-    raise DesignError(f"controller = {name!r}; allowed: {', '.join(CONTROLLERS)}")
 
 
 # --- Cost of one control update -------------------------------------------------

@@ -86,6 +86,13 @@ class CController(LeafSystem):
         x = context.get_discrete_state(self._xd).get_value()
         output.SetFromVector(x[self._ns :])
 
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (the contract of drake_ff.systems.controller):
+        ``drake_ff_init`` at the measured angles and ``voltage``."""
+        ctx = self.GetMyContextFromRoot(root_context)
+        q0 = np.asarray(self._measured.Eval(ctx))[: self._n]
+        self.set_held_start(root_context, q0, voltage)
+
     def set_held_start(self, diagram_context, q0, v_hold) -> None:
         """``drake_ff_init(q0, v_hold)`` into the root context (held start)."""
         state = self._c.init(q0, v_hold)

@@ -30,6 +30,7 @@ from pydrake.systems.primitives import LinearSystem, Multiplexer
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_ff.design import Design
+from drake_ff.systems.controller import desired_motion_entries, hold_linear_law
 
 
 def compensator_matrices(design: Design, *, feedback: bool = True):
@@ -158,6 +159,18 @@ class RobustFeedforwardCompensator(Diagram):
             ctx = self._law.GetMyMutableContextFromRoot(diagram_context)
             ctx.SetContinuousState(np.asarray(w, dtype=float))
 
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (drake_ff.systems.controller): output ``voltage`` [V].
+
+        Each joint's output reads its first integrator state through ``k0``,
+        so ``w = (voltage - D u) / k0`` and ``w' = 0`` (p = 2).
+        """
+        if self.feedback and self.num_states:
+            n = len(self.design)
+            hold_linear_law(
+                self._law, root_context, voltage, rest=desired_motion_entries(n)
+            )
+
 
 @TemplateSystem.define("RobustFeedforwardCompensatorLeaf_")
 def RobustFeedforwardCompensatorLeaf_(T):
@@ -237,6 +250,22 @@ def RobustFeedforwardCompensatorLeaf_(T):
             if self.num_states:
                 ctx = self.GetMyMutableContextFromRoot(diagram_context)
                 ctx.SetContinuousState(np.asarray(w, dtype=float))
+
+        def set_initial_state(self, root_context, voltage) -> None:
+            """The held start (drake_ff.systems.controller): output ``voltage``."""
+            from drake_ff.systems.controller import rest_voltage
+
+            if not (self.feedback and self.num_states):
+                return
+            ctx = self.GetMyMutableContextFromRoot(root_context)
+            static = rest_voltage(
+                self.design,
+                self._measured_state.Eval(ctx),
+                self._desired_state.Eval(ctx),
+            )
+            w = np.zeros(self.num_states)
+            w[:: self._p] = (np.asarray(voltage, dtype=float) - static) / self._k0
+            ctx.SetContinuousState(w)
 
         def _signals(self, context):
             """``(x, x_d, e = x - x_d)``, each 3 x n (quantity by joint)."""

@@ -635,6 +635,12 @@ class DiscreteCompensator(Diagram):
             pctx = self._pipe.GetMyMutableContextFromRoot(diagram_context)
             pctx.SetDiscreteState(np.asarray(r if a is None else a, dtype=float))
 
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (the contract of drake_ff.systems.controller)."""
+        from drake_ff.systems.controller import hold_by_design
+
+        hold_by_design(self, self.design, root_context, voltage)
+
     def set_state(self, diagram_context, w_continuous) -> None:
         """Starts in balance from the continuous compensator's holding state.
 

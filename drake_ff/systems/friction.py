@@ -74,3 +74,33 @@ class CoulombFriction(Diagram):
         b.BuildInto(self)
         self.set_name("coulomb_friction")
         self.up, self.down, self.ramp_velocity = up, down, ramp_velocity
+
+
+def coulomb_friction_system(motors: MotorSet, smoothing_velocity: float):
+    """The tanh-smoothed Coulomb friction (``deviations.friction``) as a C++
+    SymbolicVectorSystem: plant state ``[q; qdot]`` -> friction torque [N m].
+
+    ``tau_f = -(T_up max(s, 0) + T_down min(s, 0))`` with
+    ``s = tanh(qdot / v_s)``, ``v_s = smoothing_velocity`` [rad/s]; the same
+    sign rule as :class:`CoulombFriction` (whose ramp is the servo study's).
+    """
+    from pydrake.symbolic import Variable, tanh
+    from pydrake.symbolic import max as sym_max
+    from pydrake.symbolic import min as sym_min
+    from pydrake.systems.primitives import SymbolicVectorSystem
+
+    n = len(motors)
+    x = [Variable(f"x{i}") for i in range(2 * n)]
+    up, down = coulomb_torques(motors)
+    out = []
+    for j in range(n):
+        s = tanh(x[n + j] / smoothing_velocity)
+        out.append(-(up[j] * sym_max(s, 0.0) + down[j] * sym_min(s, 0.0)))
+    # Drake 1.51's stateless SymbolicVectorSystem fails in
+    # DoCalcTimeDerivatives, so it carries one constant dummy state.
+    dummy = Variable("unused")
+    system = SymbolicVectorSystem(
+        state=[dummy], dynamics=[0.0 * dummy], input=x, output=out
+    )
+    system.set_name("coulomb_friction")
+    return system

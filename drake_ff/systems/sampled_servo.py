@@ -80,6 +80,12 @@ class SampledServo(Diagram):
     def discrete_law(self) -> dict:
         return self.compensator.discrete_law()
 
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (the contract of drake_ff.systems.controller)."""
+        from drake_ff.systems.controller import hold_by_design
+
+        hold_by_design(self, self.design, root_context, voltage)
+
     def set_state(self, diagram_context, w_continuous) -> None:
         """Holding start (see DiscreteCompensator.set_state); observer at rest."""
         self.compensator.set_state(diagram_context, w_continuous)
@@ -119,12 +125,14 @@ class SampledController(Diagram):
             for nm in ("measured_state", "desired_state", "desired_jerk", "current")
             if inner.HasInputPort(nm)
         ]
+        self._input_holds = []
         for nm in names:
             port = inner.GetInputPort(nm)
             if delay:
                 hold = b.AddNamedSystem(
                     f"{nm}_sample", ZeroOrderHold(period, port.size())
                 )
+                self._input_holds.append(hold)
                 b.Connect(hold.get_output_port(), port)
                 port = hold.get_input_port()
             if nm == "measured_state" and sensing is not None:
@@ -136,6 +144,7 @@ class SampledController(Diagram):
         hold = b.AddNamedSystem("voltage_hold", ZeroOrderHold(period, u.size()))
         b.Connect(u, hold.get_input_port())
         u = hold.get_output_port()
+        self._voltage_hold, self._sensing = hold, sensing
         if voltage_limit is not None:
             lim = np.asarray(voltage_limit, dtype=float)
             sat = b.AddNamedSystem("saturation", Saturation(-lim, lim))
@@ -145,3 +154,17 @@ class SampledController(Diagram):
         b.BuildInto(self)
         self.set_name(f"sampled_{inner.get_name()}")
         self.inner, self.sample_period, self.delay = inner, float(period), delay
+
+    def set_initial_state(self, root_context, voltage) -> None:
+        """The held start (drake_ff.systems.controller): the input samples are
+        taken now, the inner law's state set, and ``voltage`` held."""
+        from drake_ff.systems.controller import hold_sample, set_initial_state
+
+        if self._sensing is not None:
+            ctx = self._sensing.GetMyContextFromRoot(root_context)
+            q = self._sensing.GetInputPort("true_state").Eval(ctx)
+            self._sensing.set_state(root_context, q[: self._sensing.num_joints])
+        for hold in self._input_holds:
+            hold_sample(hold, root_context)
+        set_initial_state(self.inner, root_context, voltage)
+        hold_sample(self._voltage_hold, root_context, voltage)

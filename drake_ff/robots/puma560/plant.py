@@ -139,6 +139,7 @@ def _populate(
     kind: str,
     payload_mass: float,
     mass_scale,
+    model_path=None,
 ) -> None:
     """Adds the model of ``kind`` to an unfinalized plant and finalizes it."""
     _check_kind(kind)
@@ -171,7 +172,22 @@ def _populate(
     else:
         parser = Parser(plant)
         parser.SetAutoRenaming(False)
-        if all(s == 1.0 for s in scales):
+        if model_path:
+            if any(s != 1.0 for s in scales):
+                raise ConfigError(
+                    f"mass_scale = {mass_scale!r} with the model file "
+                    f"'{model_path}'; allowed: mass_scale 1 (link scaling knows "
+                    "only the shipped model's links)"
+                )
+            try:
+                (instance,) = parser.AddModels(str(model_path))
+            except (RuntimeError, ValueError) as e:
+                raise ConfigError(
+                    f"model file '{model_path}' cannot be parsed: "
+                    f"{str(e).splitlines()[0]}; allowed: a URDF or SDFormat file "
+                    "with one model"
+                ) from None
+        elif all(s == 1.0 for s in scales):
             (instance,) = parser.AddModels(str(model_file(PUMA560_URDF)))
         else:
             (instance,) = parser.AddModelsFromString(_urdf_text(scales), "urdf")
@@ -218,6 +234,7 @@ def add_puma560(
     time_step: float = 0.0,
     payload_mass: float = 0.0,
     mass_scale: float | Sequence[float] = 1.0,
+    model_path=None,
 ):
     """Adds a finalized PUMA 560 plant and a SceneGraph to a DiagramBuilder.
 
@@ -233,6 +250,8 @@ def add_puma560(
             arm kinds.
         mass_scale: factor > 0, or one per link 1..6, multiplying each link's
             mass and rotational inertia (its COM stays where it is).
+        model_path: another URDF/SDFormat file of the arm (None: the shipped
+            ``models/puma560.urdf``); its joints are named as the motors.
 
     Returns:
         ``(plant, scene_graph)``. Actuators and joints are named
@@ -246,7 +265,7 @@ def add_puma560(
     plant, scene_graph = AddMultibodyPlantSceneGraph(
         builder, _check_time_step(time_step)
     )
-    _populate(plant, motors, kind, payload_mass, mass_scale)
+    _populate(plant, motors, kind, payload_mass, mass_scale, model_path)
     return plant, scene_graph
 
 
@@ -264,7 +283,7 @@ def make_plant(
     Raises:
         ConfigError: as for :func:`add_puma560`, or an unknown keyword.
     """
-    allowed = ("time_step", "payload_mass", "mass_scale")
+    allowed = ("time_step", "payload_mass", "mass_scale", "model_path")
     for key in kwargs:
         if key not in allowed:
             raise ConfigError(
@@ -279,6 +298,7 @@ def make_plant(
         kind,
         kwargs.get("payload_mass", 0.0),
         kwargs.get("mass_scale", 1.0),
+        kwargs.get("model_path"),
     )
     return plant
 

@@ -1,0 +1,339 @@
+"""One factory per part of the loop specification: spec in, Drake system out.
+
+:func:`drake_ff.sim.closed_loop.build_closed_loop` builds every run from
+these, and so do the studies, the sweep, compare and the benchmark, so a
+part of the specification cannot be accepted by one command and left out by
+another:
+
+- :func:`nominal_motors`, :func:`design_for`: the motors and the gains the
+  controller is designed for (``robot``, ``controller``);
+- :func:`plant_motors`, :func:`plant_options`, :func:`add_plant`: the
+  simulated plant, with ``deviations.mismatch``, ``.payload`` and
+  ``.friction``;
+- :func:`make_trajectory`: the desired trajectory system (``trajectory``);
+- :func:`make_controller`: the controller system (``controller``, with
+  ``deviations.saturation``, ``.sampling`` and ``.sensing``), which keeps the
+  contract of :mod:`drake_ff.systems.controller`.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from drake_ff import design as design_mod
+from drake_ff.config import (
+    PD,
+    ComputedTorque,
+    CsvFile,
+    FeedforwardOnly,
+    LoopSpec,
+    MinimumJerk,
+    PaperCosine,
+    Piecewise,
+    PoleDesign,
+    RobustFeedforward,
+    Waypoints,
+    controller_name,
+    parse_poles,
+)
+from drake_ff.errors import ConfigError
+from drake_ff.robots.motors import MotorSet, load_motors
+
+#: Plant kinds of the robot builder, by ``robot.plant``.
+PLANT_BUILDER_KIND = {"arm": "actuated", "rotors_only": "rotors_only"}
+
+
+# --------------------------------------------------------------------------
+# Robot and design.
+
+
+def nominal_motors(cfg: LoopSpec) -> MotorSet:
+    """The motor set the configuration names (the shipped file by default).
+
+    Raises:
+        ConfigError: the file is missing, unreadable or invalid; the message
+            names ``robot.motor_file`` when the file itself is the problem.
+    """
+    path = cfg.robot.motor_file
+    try:
+        return load_motors(path or None)
+    except ConfigError as e:
+        if path and "motor file" not in str(e):
+            raise ConfigError(
+                f"robot.motor_file = {path!r}: {e}; allowed: the path of a "
+                "readable motor YAML file, or '' for the robot's shipped one"
+            ) from None
+        raise
+
+
+def pole_design_of(cfg: LoopSpec) -> PoleDesign:
+    """The pole design the controller uses (the default one for computed torque,
+    which has none of its own: its loop reports it, nothing more)."""
+    c = cfg.controller
+    return c if isinstance(c, PoleDesign) else RobustFeedforward()
+
+
+def design_for(cfg: LoopSpec, motors: MotorSet | None = None) -> design_mod.Design:
+    """The verified design of the configuration's pole design."""
+    motors = nominal_motors(cfg) if motors is None else motors
+    d = pole_design_of(cfg)
+    return design_mod.design_all(
+        motors,
+        p=d.p,
+        outer_poles=parse_poles(d.outer_poles, "controller.outer_poles"),
+        inner_poles=parse_poles(d.inner_poles, "controller.inner_poles"),
+        b_coeffs=d.b,
+    )
+
+
+# --------------------------------------------------------------------------
+# The simulated plant.
+
+
+def plant_kind(cfg: LoopSpec) -> str:
+    """The robot builder's kind of ``robot.plant`` ("actuated", "rotors_only")."""
+    return PLANT_BUILDER_KIND[cfg.robot.plant]
+
+
+def plant_motors(cfg: LoopSpec, nominal: MotorSet) -> MotorSet:
+    """The simulated motors: ``nominal`` scaled by ``deviations.mismatch``."""
+    m = cfg.deviations.mismatch
+    n = len(nominal)
+    scales = {
+        "resistance": m.per_joint("resistance_scale", n),
+        "inductance": m.per_joint("inductance_scale", n),
+        "torque_constant": m.per_joint("torque_constant_scale", n),
+        # Kb = Km in SI units: the loader refuses motors where they differ.
+        "back_emf_constant": m.per_joint("torque_constant_scale", n),
+        "rotor_inertia": m.per_joint("rotor_inertia_scale", n),
+        "viscous_friction": m.per_joint("viscous_friction_scale", n),
+    }
+    scales = {k: v.tolist() for k, v in scales.items() if np.any(v != 1.0)}
+    return nominal.replace(**scales) if scales else nominal
+
+
+def plant_options(cfg: LoopSpec, n: int) -> dict:
+    """Keyword arguments of the robot's plant builder for the simulated arm."""
+    m, options = cfg.deviations.mismatch, {}
+    if cfg.robot.model_file:
+        options["model_path"] = cfg.robot.model_file
+    if cfg.robot.plant != "arm":
+        return options
+    mass = m.per_joint("mass_scale", n)
+    if np.any(mass != 1.0):
+        options["mass_scale"] = mass.tolist()
+    if cfg.deviations.payload.mass != 0.0:
+        options["payload_mass"] = cfg.deviations.payload.mass
+    return options
+
+
+def add_plant(builder, cfg: LoopSpec, motors: MotorSet):
+    """Adds the simulated plant (and its Coulomb friction) to ``builder``.
+
+    Returns:
+        ``(plant, scene_graph)``, the plant named "plant".
+    """
+    from drake_ff.robots import add_plant as add_robot_plant
+
+    plant, scene_graph = add_robot_plant(
+        builder, motors, kind=plant_kind(cfg), **plant_options(cfg, len(motors))
+    )
+    plant.set_name("plant")
+    f = cfg.deviations.friction
+    if f.coulomb:
+        from drake_ff.systems.friction import coulomb_friction_system
+
+        fr = builder.AddSystem(coulomb_friction_system(motors, f.velocity))
+        builder.Connect(plant.get_state_output_port(), fr.get_input_port())
+        builder.Connect(
+            fr.get_output_port(), plant.get_applied_generalized_force_input_port()
+        )
+    return plant, scene_graph
+
+
+def bare_plant(cfg: LoopSpec, motors: MotorSet):
+    """The simulated arm without motors (its inverse dynamics: the load torques).
+
+    None for ``robot.plant: rotors_only`` (no arm).
+    """
+    if cfg.robot.plant != "arm":
+        return None
+    from drake_ff.robots import make_plant
+
+    return make_plant(motors, kind="bare", **plant_options(cfg, len(motors)))
+
+
+# --------------------------------------------------------------------------
+# The trajectory.
+
+
+@functools.singledispatch
+def trajectory_polynomial(spec, n: int):
+    """The PiecewisePolynomial of a spline kind of trajectory spec."""
+    raise ConfigError(f"trajectory {type(spec).__name__} has no spline form")
+
+
+@trajectory_polynomial.register
+def _(spec: Waypoints, n: int):
+    from drake_ff.systems.trajectory import quintic_spline
+
+    return quintic_spline(spec.times, spec.positions)
+
+
+@trajectory_polynomial.register
+def _(spec: CsvFile, n: int):
+    from drake_ff.config.csv_trajectory import read_trajectory_csv
+    from drake_ff.systems.trajectory import quintic_spline
+
+    return quintic_spline(*read_trajectory_csv(spec.path, n))
+
+
+@trajectory_polynomial.register
+def _(spec: MinimumJerk, n: int):
+    from drake_ff.systems.trajectory import minimum_jerk
+
+    return minimum_jerk(spec.start, spec.goal, spec.move_time, spec.start_time)
+
+
+@trajectory_polynomial.register
+def _(spec: Piecewise, n: int):
+    return spec.polynomial
+
+
+def make_trajectory(cfg: LoopSpec, n: int):
+    """The trajectory system of ``cfg.trajectory`` for ``n`` joints.
+
+    Eq. (32) keeps its analytic Sine-based system; every other kind is a
+    spline in a C++ TrajectorySource. Both have ``values(t)``.
+    """
+    from drake_ff.systems.trajectory import SplineTrajectory, TrajectoryGenerator
+
+    spec = cfg.trajectory
+    spec.validate(n)
+    if isinstance(spec, PaperCosine):
+        return TrajectoryGenerator(spec.amplitude, spec.period)
+    return SplineTrajectory(
+        trajectory_polynomial(spec, n), hold_until=cfg.simulation.duration
+    )
+
+
+# --------------------------------------------------------------------------
+# The controller.
+
+
+def _model_plant(cfg: LoopSpec, nominal: MotorSet):
+    """Computed torque's model of the arm: the nominal one, no deviation."""
+    from drake_ff.robots import make_plant
+
+    options = {"model_path": cfg.robot.model_file} if cfg.robot.model_file else {}
+    return make_plant(nominal, kind=plant_kind(cfg), **options)
+
+
+def control_law(spec, design, nominal: MotorSet, cfg: LoopSpec, *, model_plant=None):
+    """The bare control law of a controller spec (no saturation, sampling, sensing).
+
+    Args:
+        spec: a RobustFeedforward, FeedforwardOnly, ComputedTorque or PD spec.
+        design: the verified nominal design (its gains, and PD's bandwidths).
+        nominal: the nominal motors (computed torque's current loop).
+        cfg: the whole specification (computed torque's arm model).
+        model_plant: computed torque's arm model (default: the nominal one).
+    """
+    from drake_ff.systems import RobustFeedforwardCompensator, baselines
+
+    if isinstance(spec, RobustFeedforward):
+        return RobustFeedforwardCompensator(design)
+    if isinstance(spec, FeedforwardOnly):
+        return baselines.feedforward_only(design)
+    if isinstance(spec, ComputedTorque):
+        plant = _model_plant(cfg, nominal) if model_plant is None else model_plant
+        return baselines.ComputedTorqueController(
+            plant,
+            nominal,
+            bandwidth=spec.bandwidth,
+            current_bandwidth=spec.current_bandwidth,
+        )
+    if isinstance(spec, PD):
+        return baselines.PDVoltageController(
+            *baselines.pd_gains(design, damping=spec.damping)
+        )
+    raise ConfigError(f"controller = {spec!r}; allowed: a controller kind")
+
+
+def voltage_limit(cfg: LoopSpec, nominal: MotorSet):
+    """The amplifier's limits [V] per joint, or None without saturation."""
+    s = cfg.deviations.saturation
+    if not s.enabled:
+        return None
+    return np.array(nominal.column("voltage_limit")) * s.limit_scale
+
+
+def make_controller(
+    cfg: LoopSpec,
+    design,
+    nominal: MotorSet,
+    *,
+    spec=None,
+    law=None,
+    model_plant=None,
+):
+    """The controller system of a specification, with the controller-side
+    deviations (saturation, sampling, sensing) applied.
+
+    The paper's compensator (and its feedforward-only branch) gets them in
+    :class:`~drake_ff.systems.compensator_variant.CompensatorVariant`
+    (back-calculation anti-windup, integrators discretized exactly); any
+    other law behind :class:`~drake_ff.systems.sensing.SensedController`
+    (clip, sample-and-hold, sensing).
+
+    Args:
+        cfg: the specification.
+        design: the verified nominal design.
+        nominal: the nominal motors.
+        spec: the controller spec (default ``cfg.controller``).
+        law: a controller system to use instead of the spec's law (the
+            Python API's ``controller=``); it keeps the controller contract.
+        model_plant: computed torque's arm model (default the nominal one).
+    """
+    spec = cfg.controller if spec is None else spec
+    dev = cfg.deviations
+    limit = voltage_limit(cfg, nominal)
+    period = 1.0 / dev.sampling.rate if dev.sampling.rate > 0 else 0.0
+    sensing = dev.sensing if dev.sensing.active() else None
+    duration = cfg.simulation.duration
+    plain = limit is None and period == 0.0 and sensing is None
+    name = controller_name(spec)
+    if law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly):
+        if plain:
+            return control_law(spec, design, nominal, cfg)
+        from drake_ff.systems.compensator_variant import CompensatorVariant
+
+        ctrl = CompensatorVariant(
+            design,
+            feedback=isinstance(spec, RobustFeedforward),
+            voltage_limit=limit,
+            anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
+            sample_period=period,
+            sensing=sensing,
+            duration=duration,
+        )
+        ctrl.set_name(name)
+        return ctrl
+    if law is None:
+        law = control_law(spec, design, nominal, cfg, model_plant=model_plant)
+    if plain:
+        return law
+    from drake_ff.systems.sensing import SensedController
+
+    ctrl = SensedController(
+        law,
+        len(nominal),
+        sensing=sensing,
+        voltage_limit=limit,
+        duration=duration,
+        sample_period=period,
+    )
+    ctrl.set_name(name)
+    return ctrl

@@ -1,0 +1,199 @@
+"""The paper's compensator against three baselines, one harness.
+
+Runs the robust feedforward compensator, its feedforward branch alone (no mu
+loop), computed torque with a PI current loop, and independent-joint PD
+voltage control on one specification (every section applies to all of
+them, :func:`drake_ff.studies.robustness.run_case`); times one control update
+of each and counts its operations. :func:`robustness_matrix` runs the
+standard robustness cases; :func:`compare_realistic` every controller on the
+realistic servo of issue 12 (:mod:`drake_ff.studies.servo`), and
+:func:`servo_study` its effect budget, friction and seed studies.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from drake_ff.config import CONTROLLER_NAMES
+from drake_ff.systems import baselines
+
+log = logging.getLogger(__name__)
+
+
+def electrical_energy(res) -> list:
+    """Per joint, the energy the amplifier delivers, integral of v i dt [J]."""
+    power = res.voltage * res.current
+    return np.trapezoid(power, res.t, axis=0).tolist()
+
+
+def compare(cfg, *, repeats: int = 2000) -> tuple[dict, dict]:
+    """Runs every controller on ``cfg``; returns the comparison data and runs.
+
+    The configured controller runs as configured; the others with their
+    defaults and the configured pole design
+    (:func:`drake_ff.config.controller_of_name`). Every other section of
+    ``cfg`` applies to all of them.
+    """
+    from drake_ff.sim.factories import control_law, design_for, nominal_motors
+    from drake_ff.studies.robustness import PAPER_BOUND, run_case, with_controller
+
+    motors = nominal_motors(cfg)
+    design = design_for(cfg, motors)
+    entries, runs, specs = [], {}, {}
+    for name in CONTROLLER_NAMES.values():
+        case = run_case(cfg, name, design=design, keep_results=True)
+        spec = with_controller(cfg, name).controller
+        specs[name] = spec
+        controller = control_law(spec, design, motors, cfg)
+        timing = baselines.time_update(controller, len(design), repeats=repeats)
+        s = dict(case.summary)
+        if case.results is not None:
+            s["electrical_energy_j"] = electrical_energy(case.results)
+            runs[name] = case.results
+        entries.append(
+            {
+                "name": name,
+                "max_error_rad": case.max_error,
+                "meets_paper_bound": case.meets_bound,
+                "diverged": case.diverged,
+                "metrics": s,
+                "operations_per_update": baselines.operation_counts(name, design),
+                "update_time_s": timing,
+                "notes": case.notes,
+            }
+        )
+    ct, pd = specs["computed_torque"], specs["pd_voltage"]
+    gains = {
+        "computed_torque": {
+            "outer_natural_frequency_rad_s": ct.bandwidth,
+            "outer_damping": 1.0,
+            "current_loop_bandwidth_rad_s": ct.current_bandwidth,
+        },
+        "pd_voltage": dict(
+            zip(
+                ("kp_v_per_rad", "kd_v_s_per_rad"),
+                (g.tolist() for g in baselines.pd_gains(design, damping=pd.damping)),
+                strict=True,
+            )
+        ),
+    }
+    from drake_ff.robots import make_plant
+    from drake_ff.sim.factories import plant_kind
+
+    ct_plant = make_plant(motors, kind=plant_kind(cfg))
+    return {
+        "bound_rad": PAPER_BOUND,
+        "scenario": cfg.scenario,
+        "controllers": entries,
+        "baseline_gains": gains,
+        "inverse_dynamics_time_s": baselines.time_inverse_dynamics(
+            ct_plant, repeats=repeats
+        ),
+    }, runs
+
+
+def compare_realistic(cfg) -> dict:
+    """Every controller on the realistic servo; the comparison data."""
+    import dataclasses
+
+    from drake_ff.sim.factories import design_for
+    from drake_ff.studies import servo
+    from drake_ff.studies.robustness import PAPER_BOUND
+
+    design = design_for(cfg)
+    entries, runs = [], {}
+    for name in CONTROLLER_NAMES.values():
+        case = servo.run_servo_case(
+            cfg, servo.REALISTIC, name, design=design, keep_results=True
+        )
+        s = dict(case.summary)
+        if case.results is not None:
+            s["electrical_energy_j"] = electrical_energy(case.results)
+            runs[name] = case.results
+        entries.append(
+            {
+                "name": name,
+                "max_error_rad": case.max_error,
+                "meets_paper_bound": case.meets_bound,
+                "diverged": case.diverged,
+                "metrics": s,
+                "notes": case.notes,
+            }
+        )
+    return {
+        "bound_rad": PAPER_BOUND,
+        "scenario": "realistic",
+        "servo": dataclasses.asdict(servo.REALISTIC),
+        "controllers": entries,
+    }, runs
+
+
+def servo_study(cfg, name: str) -> dict:
+    """One of :data:`SERVO_STUDIES` on the realistic scenario."""
+    from drake_ff.studies import servo
+
+    if name == "budget":
+        return servo.effect_budget(cfg)
+    if name == "friction":
+        return {"rows": servo.friction_study(cfg)}
+    return servo.seed_study(cfg)
+
+
+def format_budget(budget: dict, joint_names) -> str:
+    """The effect budget as a Markdown table (max error per joint [rad])."""
+
+    def cells(row):
+        if row["diverged"] or row["max_error_per_joint_rad"] is None:
+            return ["diverged"] * len(joint_names)
+        return [f"{e:.2e}" for e in row["max_error_per_joint_rad"]]
+
+    head = "| case | " + " | ".join(joint_names) + " |"
+    lines = [head, "|" + "---|" * (len(joint_names) + 1)]
+    lines.append(
+        "| realistic (all on) | " + " | ".join(cells(budget["realistic"])) + " |"
+    )
+    for e in budget["effects"]:
+        lines.append(
+            f"| without {e['label']} | " + " | ".join(cells(e["without"])) + " |"
+        )
+    lines.append(
+        "| ideal servo (1 kHz, exact samples, nothing else) | "
+        + " | ".join(cells(budget["ideal_servo"]))
+        + " |"
+    )
+    lines.append(
+        "| ideal continuous (the paper's run) | "
+        + " | ".join(cells(budget["ideal_continuous"]))
+        + " |"
+    )
+    for e in budget["effects"]:
+        lines.append(f"| only {e['label']} | " + " | ".join(cells(e["alone"])) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def robustness_matrix(cfg) -> dict:
+    """Max tracking error [rad] of every controller in every standard case."""
+    from drake_ff.config import replace
+    from drake_ff.sim.factories import design_for
+    from drake_ff.studies.robustness import run_case, standard_cases
+
+    design = design_for(cfg)
+    out = {}
+    for case, fields in standard_cases().items():
+        c = replace(cfg, **fields)
+        row = {}
+        for name in CONTROLLER_NAMES.values():
+            r = run_case(c, name, design=design)
+            row[name] = {
+                "max_error_rad": r.max_error,
+                "max_abs_voltage_v": (
+                    max(r.summary["max_abs_voltage"]) if r.summary else None
+                ),
+                "diverged": r.diverged,
+                "notes": r.notes,
+            }
+        out[case] = {"fields": fields, "controllers": row}
+        log.info("case %s done", case)
+    return out
