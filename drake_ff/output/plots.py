@@ -55,6 +55,8 @@ def scenario_phrase(results) -> str:
         return "with the load torques"
     if scenario == "no-load":
         return "no load torques (motors alone)"
+    if scenario == "realistic":
+        return "realistic servo, with the load torques"
     return f"scenario {scenario}" if scenario else ""
 
 
