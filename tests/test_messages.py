@@ -133,3 +133,37 @@ def test_limit_warning_says_outside_and_quiet_hides_it(tmp_path, capsys):
     )
     assert status == 2 and len(lines) == 1, f"-q keeps the error alone: {lines}"
     assert lines[0].startswith("error: divergence guard"), lines[0]
+
+
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("trajectory: !MinimumJerk\n  move_time: 1000\n", "trajectory.move_time"),
+        (
+            "trajectory: !Waypoints\n  times: [0, 1000]\n"
+            "  positions: [[0, 0, 0, 0, 0, 0], [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]]\n",
+            "trajectory.times[1]",
+        ),
+    ],
+    ids=["minimum-jerk", "waypoints"],
+)
+def test_other_trajectory_times_in_milliseconds_warn(tmp_path, text, field):
+    from drake_ff.sim.limits import input_warnings
+
+    (line,) = input_warnings(load_config(write_config(tmp_path, text)))
+    assert line.startswith(f"{field} = 1000 s is 3.33e+03x"), line
+    sane = text.replace("1000", "1")
+    assert input_warnings(load_config(write_config(tmp_path, sane))) == []
+
+
+def test_waypoints_run_without_a_unit_warning(tmp_path, capsys):
+    cfg = write_config(
+        tmp_path,
+        "trajectory: !Waypoints\n  times: [0, 1]\n"
+        "  positions: [[0, 0, 0, 0, 0, 0], [0.3, 0.3, 0.3, 0.3, 0.3, 0.3]]\n",
+    )
+    status, lines = run_cli(
+        capsys, ["simulate", "--config", str(cfg), "--out", str(tmp_path / "o")]
+    )
+    assert status == 0, lines
+    assert not any("warning" in line for line in lines), lines

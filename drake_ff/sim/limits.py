@@ -154,37 +154,60 @@ def joint_lines(violations) -> list[str]:
     return lines
 
 
-#: A run that reaches less than this fraction of the stroke ``2 a`` of a
-#: joint's trajectory barely moves it [-] (``1 - cos x < 0.02`` for
-#: ``x < 0.2``: the period is more than 15.7x the duration).
+#: A run that reaches less than this fraction of a joint's move barely moves
+#: it [-] (for eq. (32), ``(1 - cos x) / 2 < 0.01`` for ``x < 0.2``: a period
+#: more than 15.7x the duration).
 LEAST_STROKE_FRACTION = 0.01
+
+
+def _slow_time_line(field: str, value: float, dur: float, reached: float) -> str:
+    return (
+        f"{field} = {value:g} s is {value / dur:.3g}x the run's duration {dur:g} s: "
+        f"the run covers only {100 * reached:.2g} % of the move; times are in "
+        f"seconds ({value:g} ms would be {value / 1000:g} s)"
+    )
 
 
 def input_warnings(cfg: Config) -> list[str]:
     """Inputs that are allowed but most likely a slip of units.
 
-    A trajectory period far longer than the run (e.g. ``period: 1000`` typed
-    in milliseconds for ``T = 1 s``) leaves the joint nearly at rest: each
-    period that takes its joints through less than ``LEAST_STROKE_FRACTION``
-    of their stroke ``2 a`` gets one line naming the joints.
+    A trajectory time far longer than the run (e.g. ``period: 1000`` typed in
+    milliseconds for ``T = 1 s``) leaves the joints nearly at rest. Checked
+    for the trajectory kinds with a time scale: eq. (32)'s periods (one line
+    per distinct period, naming its joints), a minimum-jerk move's
+    ``move_time`` and the waypoints' ``times``: each warns when the run
+    covers less than ``LEAST_STROKE_FRACTION`` of the move.
     """
+    from drake_ff.config.spec import MinimumJerk, PaperCosine, Waypoints
+
     tr = cfg.trajectory
     dur = cfg.simulation.duration
-    slow: dict[float, list[int]] = {}
-    for j, (a, period) in enumerate(zip(tr.amplitude, tr.period, strict=True)):
-        reached = 0.5 * (1.0 - math.cos(math.pi * min(dur, period) / period))
-        if a != 0 and reached < LEAST_STROKE_FRACTION:
-            slow.setdefault(float(period), []).append(j)
     out = []
-    for period, joints in slow.items():
-        reached = 0.5 * (1.0 - math.cos(math.pi * dur / period))
-        names = ", ".join(f"trajectory.period[{j}]" for j in joints)
-        out.append(
-            f"{names} = {period:g} s is {period / dur:.3g}x the run's duration "
-            f"{dur:g} s: the joint{'s' if len(joints) > 1 else ''} move only "
-            f"{100 * reached:.2g} % of the stroke 2 a; periods are in seconds "
-            f"(the paper uses T = 1 s; {period:g} ms would be {period / 1000:g} s)"
-        )
+    if isinstance(tr, PaperCosine):
+        slow: dict[float, list[int]] = {}
+        for j, (a, period) in enumerate(zip(tr.amplitude, tr.period, strict=True)):
+            reached = 0.5 * (1.0 - math.cos(math.pi * min(dur, period) / period))
+            if a != 0 and reached < LEAST_STROKE_FRACTION:
+                slow.setdefault(float(period), []).append(j)
+        for period, joints in slow.items():
+            reached = 0.5 * (1.0 - math.cos(math.pi * dur / period))
+            names = ", ".join(f"trajectory.period[{j}]" for j in joints)
+            out.append(_slow_time_line(names, period, dur, reached))
+    elif isinstance(tr, MinimumJerk):
+        s = min(max(dur - tr.start_time, 0.0) / tr.move_time, 1.0)
+        reached = 10 * s**3 - 15 * s**4 + 6 * s**5
+        if tr.start != tr.goal and reached < LEAST_STROKE_FRACTION:
+            out.append(
+                _slow_time_line("trajectory.move_time", tr.move_time, dur, reached)
+            )
+    elif isinstance(tr, Waypoints) and len(tr.times) > 1:
+        # The quintic through the waypoints starts at rest: like the minimum-
+        # jerk move, it covers little of its first segment early on.
+        first = float(tr.times[1])
+        s = min(dur / first, 1.0)
+        reached = 10 * s**3 - 15 * s**4 + 6 * s**5
+        if reached < LEAST_STROKE_FRACTION:
+            out.append(_slow_time_line("trajectory.times[1]", first, dur, reached))
     return out
 
 
