@@ -108,13 +108,15 @@ def run(args) -> int:
         out / "report.md", paper.report_markdown(design, motors, results, figures)
     )
     animation = (
-        "not recorded (--no-animation)"
+        "not recorded: --no-animation"
         if args.no_animation
         else _record_animation(configs["paper"], out)
     )
     atomic_write_text(
         out / "report.html",
-        paper.report_html(design, motors, results, figures, animation=animation),
+        paper.report_html(
+            design, motors, results, figures, animation=animation, cfg=configs["paper"]
+        ),
     )
     worst = max(results["paper"].summary()["max_abs_tracking_error"])
     log.info(

@@ -129,13 +129,20 @@ def write_figures(out: Path, results: dict, motors) -> dict:
 
 
 def report_html(
-    design, motors, results: dict, figures: dict, *, animation=None, margins=None
+    design,
+    motors,
+    results: dict,
+    figures: dict,
+    *,
+    animation=None,
+    margins=None,
+    cfg=None,
 ) -> str:
     """report.html: the claims, the scenarios, the figures, the design, margins.
 
     Args:
         figures: as :func:`write_figures` returns.
-        animation, margins: as for :func:`report_sections`.
+        animation, margins, cfg: as for :func:`report_sections`.
     """
     from drake_ff.output.files import git_revision, package_versions
     from drake_ff.output.report import render
@@ -154,6 +161,7 @@ def report_html(
         {f["caption"]: f["png"] for f in figures.values()},
         animation=animation,
         margins=margins,
+        cfg=cfg,
     )
     return render("drake_ff: the paper's results reproduced", sections, meta=meta)
 
@@ -438,8 +446,49 @@ def margins_table(margins_rotors, margins_arm) -> dict:
     }
 
 
+def _values_text(values, unit: str) -> str:
+    values = [float(v) for v in values]
+    if len(set(values)) == 1:
+        return f"{values[0]:g} {unit} on every joint"
+    return "[" + ", ".join(f"{v:g}" for v in values) + f"] {unit}"
+
+
+def trajectory_text(cfg) -> str:
+    """What the joints follow, in words (the configuration's trajectory)."""
+    from drake_ff.config.spec import PaperCosine
+
+    tr = getattr(cfg, "trajectory", None)
+    if isinstance(tr, PaperCosine):
+        return (
+            "The joints follow eq. (32), theta_d = a (1 - cos(pi t / T)), with a = "
+            f"{_values_text(tr.amplitude, 'rad')} and T = "
+            f"{_values_text(tr.period, 's')}"
+        )
+    if tr is None:
+        return "The joints follow the configured trajectory"
+    return f"The joints follow a {type(tr).__name__} trajectory (the configuration's)"
+
+
+def motor_text(cfg) -> str:
+    """Which motor file, and what in the shipped one is assumed."""
+    path = getattr(getattr(cfg, "robot", None), "motor_file", "") if cfg else ""
+    if path:
+        return f"Motor parameters: {path}."
+    return (
+        "Motor parameters: models/puma560_motors.yaml (R, L, the wrist Km and all "
+        "limits are assumed)."
+    )
+
+
 def report_sections(
-    design, motors, results: dict, figures: dict, *, animation=None, margins=None
+    design,
+    motors,
+    results: dict,
+    figures: dict,
+    *,
+    animation=None,
+    margins=None,
+    cfg=None,
 ) -> list[dict]:
     """The sections of report.html (see :mod:`drake_ff.output.report`).
 
@@ -451,6 +500,8 @@ def report_sections(
             one-line reason why there is none.
         margins: ``(rotors only, with the arm at rest)`` from
             :func:`drake_ff.studies.analysis.margins`, or None to compute them.
+        cfg: the configuration that ran (for the trajectory and motor file
+            named in the text); None: described generically.
     """
     if margins is None:
         from drake_ff.studies import analysis
@@ -489,13 +540,11 @@ def report_sections(
             "below hold." + real_text
         },
         {
-            "text": "All six joints follow eq. (32), theta_d = a (1 - cos(pi t / T)), "
-            f"for {paper.t[-1]:.2f} s from rest at q = 0 (initial condition "
-            f"'{paper.info.get('initial_condition')}'; integrator "
-            f"{paper.info.get('integrator')} at accuracy "
-            f"{paper.info.get('accuracy')}). Motor parameters: "
-            "models/puma560_motors.yaml (R, L, the wrist Km and all limits are "
-            "assumed). The figures below are this project's, not the paper's."
+            "text": f"{trajectory_text(cfg)}, for {paper.t[-1]:.2f} s from rest "
+            f"(initial condition '{paper.info.get('initial_condition')}'; "
+            f"integrator {paper.info.get('integrator')} at accuracy "
+            f"{paper.info.get('accuracy')}). {motor_text(cfg)} The figures below "
+            "are this project's, not the paper's."
         },
         {"heading": "The paper's claims"},
         {
