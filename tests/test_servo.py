@@ -163,3 +163,37 @@ def test_compare_realistic_budget_command(tmp_path):
             alone["saturation"]["max_error_per_joint_rad"]
             == (ideal["max_error_per_joint_rad"])
         )
+
+
+def test_realistic_yaml_is_the_realistic_options():
+    """examples/realistic.yaml, --scenario realistic and REALISTIC: one spec."""
+    import argparse
+
+    from drake_ff.commands._common import config_from_args
+    from drake_ff.config import LoopSpec, load_config
+    from drake_ff.studies.servo import REALISTIC, servo_spec
+
+    root = Path(__file__).resolve().parent.parent
+    from_file = load_config(root / "examples" / "realistic.yaml")
+    assert from_file == servo_spec(LoopSpec(), REALISTIC)
+    args = argparse.Namespace(config=None, scenario="realistic")
+    assert config_from_args(args) == from_file
+
+
+def test_servo_sections_refuse_what_they_cannot_apply():
+    from drake_ff.config import LoopSpec, replace
+    from drake_ff.errors import ConfigError
+
+    for changes, match in (
+        ({"deviations.sensing.encoder": True}, "sampling.rate = 0"),
+        ({"deviations.friction.feedforward": True}, "sampling.rate"),
+        ({"deviations.sampling.delay": 1}, "delay = 1 with rate = 0"),
+        ({"deviations.sampling.rate": 1e3, "deviations.sampling.delay": 2}, "delay"),
+        (
+            {"deviations.sampling.rate": 1e3, "deviations.sampling.method": "z"},
+            "method",
+        ),
+        ({"deviations.friction.shape": "smooth"}, "shape"),
+    ):
+        with pytest.raises(ConfigError, match=match):
+            replace(LoopSpec(), **changes)

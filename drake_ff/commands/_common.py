@@ -27,18 +27,34 @@ def add_config_option(p) -> None:
     )
 
 
+#: Named scenarios beyond the plant kinds: the realistic servo of issue 12
+#: (examples/realistic.yaml's deviations and simulation settings applied on
+#: top of the configuration).
+REALISTIC_SCENARIO = "realistic"
+
+
 def add_scenario_option(p) -> None:
     p.add_argument(
         "--scenario",
-        choices=SCENARIOS,
+        choices=(*SCENARIOS, REALISTIC_SCENARIO),
         default=None,
-        help="override the configuration's scenario",
+        help="override the configuration's scenario; 'realistic': the paper run "
+        "on a realistic servo (examples/realistic.yaml)",
     )
+
+
+def realistic(cfg):
+    """``cfg`` with the realistic servo switched on (drake_ff.studies.servo)."""
+    from drake_ff.studies.servo import REALISTIC, servo_spec
+
+    return servo_spec(cfg, REALISTIC)
 
 
 def config_from_args(args):
     cfg = load_config(args.config)
     scenario = getattr(args, "scenario", None)
+    if scenario == REALISTIC_SCENARIO:
+        return realistic(cfg)
     if scenario is not None and scenario != cfg.scenario:
         cfg = replace(cfg, scenario=scenario)
     return cfg

@@ -45,6 +45,10 @@ SCENARIO_OF_PLANT = {"arm": "paper", "rotors_only": "no-load"}
 PLANT_OF_SCENARIO = {v: k for k, v in SCENARIO_OF_PLANT.items()}
 SCENARIOS = tuple(PLANT_OF_SCENARIO)
 INITIAL_CONDITIONS = ("held", "cold")
+#: Smoothing shapes of the simulated Coulomb friction (``deviations.friction``).
+FRICTION_SHAPES = ("tanh", "ramp")
+#: Designs of the sampled compensator (``deviations.sampling.method``).
+SAMPLED_METHODS = ("emulated", "discrete")
 #: Acceleration sources of the state feedback (``deviations.sensing``).
 ACCELERATION_SOURCES = ("measured", "filtered_derivative")
 
@@ -423,11 +427,25 @@ class Friction:
     coulomb: bool = False
     # Smoothing velocity of the Coulomb friction [rad/s, joint side] (> 0).
     velocity: float = 0.01
+    # How the sign is smoothed: "tanh" (tanh(qdot / velocity), a symbolic
+    # system) or "ramp" (clip(qdot / velocity, -1, 1), C++ blocks, faster).
+    shape: str = "tanh"
+    # Factor on the motor file's Tc+ and Tc- in the simulated plant (> 0);
+    # the compensator's feedforward keeps the file's values.
+    coulomb_scale: float = 1.0
+    # The sampled compensator's Coulomb feedforward R Tc / (|G| Km), a ramp
+    # of the desired velocity of half width `velocity` (needs sampling.rate
+    # > 0 and a RobustFeedforward or FeedforwardOnly controller).
+    feedforward: bool = False
 
     def validate(self, where: str = "deviations.friction") -> None:
-        if not self.velocity > 0:
+        for name in ("velocity", "coulomb_scale"):
+            v = getattr(self, name)
+            if not v > 0:
+                raise ConfigError(f"{where}.{name} = {v!r}; allowed: a number > 0")
+        if self.shape not in FRICTION_SHAPES:
             raise ConfigError(
-                f"{where}.velocity = {self.velocity!r}; allowed: a number > 0"
+                f"{where}.shape = {self.shape!r}; allowed: {', '.join(FRICTION_SHAPES)}"
             )
 
 
@@ -455,12 +473,35 @@ class Sampling:
     """Sampled-data control."""
 
     # Controller sample rate [Hz] (>= 0); 0 = continuous. The measurements are
-    # sampled and the voltage held (zero-order hold) at this rate.
+    # sampled and the voltage held (zero-order hold) at this rate; the paper's
+    # compensator then runs as the sampled law of
+    # drake_ff.systems.discrete_compensator.
     rate: float = 0.0
+    # Computation delay [samples]: 0, or 1 (the voltage computed from the
+    # sample at k is applied at k + 1).
+    delay: int = 0
+    # Design of the sampled compensator: "emulated" (the continuous gains,
+    # integrators discretized exactly) or "discrete" (designed for the
+    # sampled, delayed plant: poles mapped z = exp(s h)).
+    method: str = "emulated"
 
     def validate(self, where: str = "deviations.sampling") -> None:
         if not self.rate >= 0:
             raise ConfigError(f"{where}.rate = {self.rate!r}; allowed: >= 0 [Hz]")
+        if self.delay not in (0, 1) or isinstance(self.delay, bool):
+            raise ConfigError(
+                f"{where}.delay = {self.delay!r}; allowed: 0 or 1 [samples]"
+            )
+        if self.delay and self.rate == 0:
+            raise ConfigError(
+                f"{where}.delay = {self.delay!r} with rate = 0; allowed: a delay "
+                "only with a sample rate > 0"
+            )
+        if self.method not in SAMPLED_METHODS:
+            raise ConfigError(
+                f"{where}.method = {self.method!r}; allowed: "
+                f"{', '.join(SAMPLED_METHODS)}"
+            )
 
 
 @dataclass
@@ -482,8 +523,40 @@ class Sensing:
     acceleration_source: str = "measured"
     # Bandwidth of the filtered differentiator [rad/s] (> 0).
     estimator_bandwidth: float = 2000.0
+    # Incremental encoders on the motor shafts (needs sampling.rate > 0): the
+    # angle is counted in steps of 2 pi / (counts |G|), theta' and theta''
+    # come from a kinematic observer on the counts (drake_ff.systems.encoder).
+    encoder: bool = False
+    # Encoder lines per motor revolution (x4 quadrature); 0 = the motor
+    # file's encoder_counts.
+    encoder_lines: float = 0.0
+    # Std of the angle noise added before the count, in counts (>= 0), per
+    # joint (so per joint a different angle); seeded by noise_seed.
+    encoder_noise_counts: float = 0.0
+    # Bandwidth w_o of the observer [rad/s] (> 0): its poles at exp(-w_o h).
+    observer_bandwidth: float = 1000.0
 
     def validate(self, where: str = "deviations.sensing") -> None:
+        for name in ("encoder_lines", "encoder_noise_counts"):
+            v = getattr(self, name)
+            if not v >= 0:
+                raise ConfigError(f"{where}.{name} = {v!r}; allowed: a number >= 0")
+        if not self.observer_bandwidth > 0:
+            raise ConfigError(
+                f"{where}.observer_bandwidth = {self.observer_bandwidth!r}; "
+                "allowed: a number > 0 [rad/s]"
+            )
+        if self.encoder and (
+            self.angle_noise_std > 0
+            or self.velocity_noise_std > 0
+            or self.acceleration_source != "measured"
+        ):
+            raise ConfigError(
+                f"{where}.encoder = true with angle_noise_std / velocity_noise_std "
+                "/ acceleration_source set; allowed: the encoder's own noise "
+                "(encoder_noise_counts) and observer, or the noise model without "
+                "the encoder"
+            )
         for name in ("noise_rate", "estimator_bandwidth"):
             v = getattr(self, name)
             if not v > 0:
@@ -504,6 +577,7 @@ class Sensing:
             self.angle_noise_std > 0
             or self.velocity_noise_std > 0
             or self.acceleration_source != "measured"
+            or self.encoder
         )
 
 
@@ -525,6 +599,18 @@ class Deviations:
         self.saturation.validate(f"{where}.saturation")
         self.sampling.validate(f"{where}.sampling")
         self.sensing.validate(f"{where}.sensing")
+        if self.sensing.encoder and self.sampling.rate == 0:
+            raise ConfigError(
+                f"{where}.sensing.encoder = true with {where}.sampling.rate = 0; "
+                "allowed: the encoder with a sample rate > 0 (its observer runs at "
+                "the controller's rate)"
+            )
+        if self.friction.feedforward and self.sampling.rate == 0:
+            raise ConfigError(
+                f"{where}.friction.feedforward = true with {where}.sampling.rate "
+                "= 0; allowed: the feedforward with a sample rate > 0 (it is part "
+                "of the sampled compensator)"
+            )
         masses = self.mismatch.per_joint("mass_scale", n)
         if plant != "arm" and (np.any(masses != 1.0) or self.payload.mass != 0.0):
             raise ConfigError(
@@ -576,6 +662,10 @@ class SimulationConfig:
     initial_condition: str = "held"
     # Offset of q(0) from theta_d(0) per joint [rad]; null = none.
     initial_offset: list[float] | None = None
+    # Error control of the integrator; false = fixed steps of max_step (the
+    # realistic servo: RK3 at half a sample keeps q within 1.3e-7 rad of an
+    # error-controlled run at 0.1 ms steps, with a fifth of the steps).
+    error_control: bool = True
 
     def validate(self, n: int, where: str = "simulation") -> None:
         for name in ("duration", "accuracy", "max_step"):

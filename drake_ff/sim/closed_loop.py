@@ -332,7 +332,7 @@ def simulator_for(diagram, cfg: Config) -> Simulator:
             integration_scheme=s.integrator,
             accuracy=s.accuracy,
             max_step_size=s.max_step,
-            use_error_control=True,
+            use_error_control=s.error_control,
             target_realtime_rate=0.0,
             publish_every_time_step=False,
         ),

@@ -110,6 +110,10 @@ def plant_motors(cfg: LoopSpec, nominal: MotorSet) -> MotorSet:
         "rotor_inertia": m.per_joint("rotor_inertia_scale", n),
         "viscous_friction": m.per_joint("viscous_friction_scale", n),
     }
+    f = cfg.deviations.friction
+    if f.coulomb and f.coulomb_scale != 1.0:
+        scales["coulomb_friction_positive"] = np.full(n, f.coulomb_scale)
+        scales["coulomb_friction_negative"] = np.full(n, f.coulomb_scale)
     scales = {k: v.tolist() for k, v in scales.items() if np.any(v != 1.0)}
     return nominal.replace(**scales) if scales else nominal
 
@@ -143,9 +147,13 @@ def add_plant(builder, cfg: LoopSpec, motors: MotorSet):
     plant.set_name("plant")
     f = cfg.deviations.friction
     if f.coulomb:
-        from drake_ff.systems.friction import coulomb_friction_system
+        from drake_ff.systems.friction import CoulombFriction, coulomb_friction_system
 
-        fr = builder.AddSystem(coulomb_friction_system(motors, f.velocity))
+        fr = builder.AddSystem(
+            CoulombFriction(motors, f.velocity)
+            if f.shape == "ramp"
+            else coulomb_friction_system(motors, f.velocity)
+        )
         builder.Connect(plant.get_state_output_port(), fr.get_input_port())
         builder.Connect(
             fr.get_output_port(), plant.get_applied_generalized_force_input_port()
@@ -305,6 +313,11 @@ def make_controller(
     duration = cfg.simulation.duration
     plain = limit is None and period == 0.0 and sensing is None
     name = controller_name(spec)
+    paper_law = law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly)
+    if period > 0 and (paper_law or dev.sampling.delay or dev.sensing.encoder):
+        return _sampled_controller(
+            cfg, spec, design, nominal, law=law, model_plant=model_plant
+        )
     if law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly):
         if plain:
             return control_law(spec, design, nominal, cfg)
@@ -335,5 +348,84 @@ def make_controller(
         duration=duration,
         sample_period=period,
     )
+    ctrl.set_name(name)
+    return ctrl
+
+
+def encoder_sensing(cfg: LoopSpec, nominal: MotorSet):
+    """The EncoderSensing of ``deviations.sensing`` (None without the encoder)."""
+    sens, rate = cfg.deviations.sensing, cfg.deviations.sampling.rate
+    if not sens.encoder:
+        return None
+    from drake_ff.systems.encoder import EncoderSensing, encoder_resolutions
+
+    counts = 4.0 * sens.encoder_lines if sens.encoder_lines else None
+    res = encoder_resolutions(nominal, counts)
+    return EncoderSensing(
+        res,
+        1.0 / rate,
+        bandwidth=sens.observer_bandwidth,
+        noise_std=sens.encoder_noise_counts * res,
+        seed=sens.noise_seed,
+        duration=cfg.simulation.duration,
+    )
+
+
+def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=None):
+    """The sampled controller of issue 12 (``deviations.sampling.rate > 0``).
+
+    The paper's compensator (and its feedforward-only branch) as the sampled
+    law (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`:
+    ``sampling.method``, ``.delay``, the saturation with anti-windup on every
+    integrator state, the friction feedforward) behind the encoder sensing;
+    any other law sampled at the same rate and delay
+    (:class:`~drake_ff.systems.sampled_servo.SampledController`) behind the
+    same sensing and clip (without the friction feedforward, which is a term
+    of the paper's law). The noise model of ``deviations.sensing`` without
+    the encoder (Gaussian noise, filtered differentiator) sits in front.
+    """
+    from drake_ff.systems.discrete_compensator import DiscreteCompensator
+    from drake_ff.systems.friction import coulomb_torques
+    from drake_ff.systems.sampled_servo import SampledController, SampledServo
+    from drake_ff.systems.sensing import SensedController
+
+    dev = cfg.deviations
+    period = 1.0 / dev.sampling.rate
+    limit = voltage_limit(cfg, nominal)
+    encoder = encoder_sensing(cfg, nominal)
+    name = controller_name(spec)
+    if law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly):
+        feedback = isinstance(spec, RobustFeedforward)
+        friction = None
+        if dev.friction.feedforward:
+            up, down = coulomb_torques(nominal)
+            friction = (up, down, dev.friction.velocity)
+        comp = DiscreteCompensator(
+            design,
+            period,
+            delay=dev.sampling.delay,
+            method=dev.sampling.method if feedback else "emulated",
+            feedback=feedback,
+            voltage_limit=limit,
+            anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
+            friction=friction,
+        )
+        ctrl = SampledServo(comp, encoder)
+    else:
+        # friction.feedforward is a term of the paper's sampled law; the
+        # baselines (compare runs them on the same specification) have none.
+        if law is None:
+            law = control_law(spec, design, nominal, cfg, model_plant=model_plant)
+        ctrl = SampledController(
+            law, period, delay=dev.sampling.delay, sensing=encoder, voltage_limit=limit
+        )
+    if dev.sensing.active() and not dev.sensing.encoder:
+        ctrl.set_name(f"{name}_sampled")
+        ctrl = SensedController(
+            ctrl,
+            len(nominal),
+            sensing=dev.sensing,
+            duration=cfg.simulation.duration,
+        )
     ctrl.set_name(name)
     return ctrl

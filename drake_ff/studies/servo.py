@@ -212,28 +212,59 @@ class ServoOptions:
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %).
 REALISTIC = ServoOptions(encoder_lines=1000.0)
 
-#: Integrator settings of servo runs: RK3 with its step capped at half a
-#: sample and the error control effectively off (accuracy 1), logs once per
-#: sample. On the realistic scenario without noise this keeps q within
-#: 1.3e-6 rad of an RK3 run at accuracy 1e-5 with 0.1 ms steps, at a third
-#: of the steps of the default settings (the 1 kHz voltage steps make the
-#: error control shrink every step).
-SERVO_SIMULATION = {
-    "simulation.integrator": "runge_kutta3",
-    "simulation.accuracy": 1.0,
-}
 
+def servo_spec(cfg, opts: ServoOptions):
+    """``cfg`` with the servo's deviations and integrator settings set.
 
-def servo_simulation(cfg, opts: ServoOptions):
-    """``cfg`` with :data:`SERVO_SIMULATION` (max step h/2, logs every h)."""
+    Every option maps onto a field of the loop specification
+    (``deviations.sampling``, ``.sensing``, ``.friction``, ``.saturation``,
+    ``.mismatch``), so the same run is ``drake-ff simulate --config
+    examples/realistic.yaml`` for :data:`REALISTIC`. Simulation: RK3 at fixed
+    steps of half a sample (``simulation.error_control: false``), logs once per
+    sample: on the realistic scenario without noise this keeps q within
+    1.3e-7 rad of an error-controlled RK3 run with 0.1 ms steps, at a fifth of
+    its steps (error control shrinks every step after a voltage step).
+    """
     from drake_ff.config import replace
 
+    opts.validate()
     h = 1.0 / opts.sample_rate
     return replace(
         cfg,
-        **SERVO_SIMULATION,
-        **{"simulation.max_step": 0.5 * h, "simulation.log_period": h},
+        **{
+            "deviations.sampling.rate": opts.sample_rate,
+            "deviations.sampling.delay": opts.delay,
+            "deviations.sampling.method": opts.method,
+            "deviations.sensing.encoder": opts.encoder,
+            "deviations.sensing.encoder_lines": opts.encoder_lines,
+            "deviations.sensing.encoder_noise_counts": opts.angle_noise_counts
+            if opts.encoder
+            else 0.0,
+            "deviations.sensing.observer_bandwidth": opts.observer_bandwidth,
+            "deviations.sensing.noise_seed": opts.noise_seed,
+            "deviations.saturation.enabled": opts.voltage_saturation,
+            "deviations.saturation.anti_windup_time_constant": (
+                opts.anti_windup_time_constant
+            ),
+            "deviations.friction.coulomb": opts.friction,
+            "deviations.friction.shape": "ramp",
+            "deviations.friction.velocity": opts.friction_velocity,
+            "deviations.friction.coulomb_scale": opts.friction_scale,
+            "deviations.friction.feedforward": opts.friction_feedforward,
+            "deviations.mismatch.viscous_friction_scale": opts.friction_scale,
+            "deviations.mismatch.resistance_scale": opts.resistance_scale,
+            "deviations.mismatch.torque_constant_scale": opts.torque_constant_scale,
+            "simulation.integrator": "runge_kutta3",
+            "simulation.error_control": False,
+            "simulation.max_step": 0.5 * h,
+            "simulation.log_period": h,
+        },
     )
+
+
+def servo_simulation(cfg, opts: ServoOptions):
+    """The specification of a servo run (kept name): :func:`servo_spec`."""
+    return servo_spec(cfg, opts)
 
 
 def build_servo_kwargs(
@@ -241,94 +272,29 @@ def build_servo_kwargs(
 ) -> dict:
     """``build_closed_loop`` arguments of one controller on the real servo.
 
-    The paper's compensator runs as the sampled law
-    (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`,
-    ``opts.method``); the baselines run sampled at the same rate and delay
-    (:class:`~drake_ff.systems.sampled_servo.SampledController`), all behind
-    the same encoder and observer and the same voltage clip.
+    Built by the factories from :func:`servo_spec` (the paper's compensator
+    as the sampled law, the baselines sampled at the same rate and delay
+    behind the same encoder and clip); ``build_closed_loop(servo_spec(cfg,
+    opts), **kwargs)`` runs it (``cfg`` may already be that spec).
     """
     from drake_ff.config import controller_of_name
-    from drake_ff.sim.closed_loop import design_for, motors_for
-    from drake_ff.sim.factories import control_law
-    from drake_ff.systems.discrete_compensator import DiscreteCompensator
-    from drake_ff.systems.encoder import EncoderSensing, encoder_resolutions
-    from drake_ff.systems.friction import CoulombFriction, coulomb_torques
-    from drake_ff.systems.sampled_servo import SampledController, SampledServo
+    from drake_ff.sim import factories
 
-    opts.validate()
-    nominal = motors_for(cfg)
-    design = design_for(cfg, nominal) if design is None else design
-    n = len(nominal)
-    h = 1.0 / opts.sample_rate
-    plant_motors = nominal.replace(
-        resistance=opts.resistance_scale,
-        torque_constant=opts.torque_constant_scale,
-        back_emf_constant=opts.torque_constant_scale,
-        coulomb_friction_positive=opts.friction_scale,
-        coulomb_friction_negative=opts.friction_scale,
-        viscous_friction=opts.friction_scale,
-    )
-    sensing = None
-    if opts.encoder:
-        counts = 4.0 * opts.encoder_lines if opts.encoder_lines else None
-        res = encoder_resolutions(nominal, counts)
-        sensing = EncoderSensing(
-            res,
-            h,
-            bandwidth=opts.observer_bandwidth,
-            noise_std=opts.angle_noise_counts * res,
-            seed=opts.noise_seed,
-            duration=cfg.simulation.duration,
-        )
-    limit = (
-        np.array(nominal.column("voltage_limit")) if opts.voltage_saturation else None
-    )
-    if controller in ("robust_feedforward", "feedforward_only"):
-        feedback = controller == "robust_feedforward"
-        up, down = coulomb_torques(nominal)
-        comp = DiscreteCompensator(
-            design,
-            h,
-            delay=opts.delay,
-            method=opts.method if feedback else "emulated",
-            feedback=feedback,
-            voltage_limit=limit,
-            anti_windup_time_constant=opts.anti_windup_time_constant,
-            friction=(up, down, opts.friction_velocity)
-            if opts.friction_feedforward
-            else None,
-        )
-        ctrl = SampledServo(comp, sensing)
-    else:
-        spec = controller_of_name(controller, cfg.controller)
-        inner = control_law(spec, design, nominal, cfg)
-        ctrl = SampledController(
-            inner, h, delay=opts.delay, sensing=sensing, voltage_limit=limit
-        )
-    ctrl.set_name(controller)
-    hooks = []
-    if opts.friction:
+    spec_cfg = servo_spec(cfg, opts)
+    nominal = factories.nominal_motors(spec_cfg)
+    design = factories.design_for(spec_cfg, nominal) if design is None else design
+    from drake_ff.robots.motors import MotorSet
 
-        def add_friction(builder, plant, scene_graph):
-            f = builder.AddSystem(CoulombFriction(plant_motors, opts.friction_velocity))
-            builder.Connect(plant.get_state_output_port(), f.get_input_port())
-            builder.Connect(
-                f.get_output_port(), plant.get_applied_generalized_force_input_port()
-            )
-
-        hooks.append(add_friction)
-
-    def extend(builder, plant, scene_graph):
-        for hook in hooks:
-            hook(builder, plant, scene_graph)
-
+    nominal = MotorSet(joints=[d.motor for d in design])
+    spec = controller_of_name(controller, spec_cfg.controller)
+    ctrl = factories.make_controller(spec_cfg, design, nominal, spec=spec)
     return {
         "design": design,
-        "plant_motors": plant_motors,
+        "plant_motors": factories.plant_motors(spec_cfg, nominal),
         "controller": ctrl,
-        "extend": extend,
-        "sample_period": h,
-        "num_joints": n,
+        "extend": None,
+        "sample_period": 1.0 / opts.sample_rate,
+        "num_joints": len(nominal),
     }
 
 

@@ -1,0 +1,48 @@
+# The paper's run on a realistic servo (issue 12): every effect a real servo
+# card and a real motor add, switched on at once. The same as
+# drake_ff.studies.servo.REALISTIC and as `--scenario realistic` on the
+# command line; `drake-ff paper` runs it beside the ideal scenario.
+#   drake-ff simulate --config examples/realistic.yaml --out results/realistic
+#   drake-ff compare --scenario realistic --study budget --out results/budget
+deviations:
+  sampling:
+    # the compensator as a sampled law at 1 kHz [Hz]
+    rate: 1000.0
+    # one sample of computation delay: computed at k, applied at k + 1
+    delay: 1
+    # designed for the sampled, delayed plant (poles mapped z = exp(s h))
+    method: discrete
+  sensing:
+    # a 1000-line incremental encoder (x4 quadrature) on every motor shaft
+    encoder: true
+    encoder_lines: 1000.0
+    # angle noise before the count, std in counts (per joint, seeded)
+    encoder_noise_counts: 1.0
+    noise_seed: 0
+    # kinematic observer for theta' and theta'' [rad/s]
+    observer_bandwidth: 1000.0
+  saturation:
+    # the motor file's voltage limit, back-calculation anti-windup [s]
+    enabled: true
+    limit_scale: 1.0
+    anti_windup_time_constant: 0.005
+  friction:
+    # the motor file's Coulomb friction (Tc+, Tc-) in the plant, with the
+    # compensator's feedforward from the same values; ramp of half width
+    # velocity [rad/s] through zero speed
+    coulomb: true
+    shape: ramp
+    velocity: 0.01
+    coulomb_scale: 1.0
+    feedforward: true
+  mismatch:
+    # a warm motor: R +30 %, Km = Kb -5 % (the design keeps the file's)
+    resistance_scale: 1.3
+    torque_constant_scale: 0.95
+simulation:
+  duration: 2.0
+  # RK3 at fixed steps of half a sample, logs once per sample
+  integrator: runge_kutta3
+  error_control: false
+  max_step: 0.0005
+  log_period: 0.001
