@@ -125,15 +125,17 @@ def test_linearize_command_output(tmp_path, capsys):
     assert main(["linearize", "--out", str(out)]) == 0
     text = capsys.readouterr().out
     assert "repeats a pole 4 times" in text and "charpoly column is the check" in text
-    rows = re.findall(r"^  (joint\d)  \[.*\]  ([\d.e+-]+)\s+([\d.e+-]+)$", text, re.M)
+    rows = re.findall(r"^(joint\d)\s+4 x -\d+\s+([\d.e+-]+)\s+([\d.e+-]+)$", text, re.M)
     assert [r[0] for r in rows] == [f"joint{j}" for j in range(1, 7)], text
     eps4 = np.finfo(float).eps ** 0.25
     for name, single, charpoly in rows:
         assert 0.1 * eps4 < float(single) < 10 * eps4, f"{name}: {single}"
         assert float(charpoly) < 1e-12, f"{name}: charpoly {charpoly}"
-    assert re.search(r"^  joint5\s+cont\.\s+[\d.]+\s+[\d.]+\s+[\d.]+$", text, re.M), (
-        text
-    )
+    margins = re.search(r"^joint5\s+cont\.\s+[\d.]+\s+[\d.]+\s+[\d.]+$", text, re.M)
+    assert margins, text
+    for number in re.findall(r"(?<![\w.-])\d+\.\d+", text):
+        digits = number.replace(".", "").lstrip("0")
+        assert len(digits) <= 3, f"{number}: more than 3 significant digits"
     for name in (
         "linearize.json",
         "disturbance_bode.json",

@@ -198,6 +198,48 @@ CLAIMS = {
 }
 
 
+#: Sentences of the README's prose about what commands print or write (as they
+#: read with the line breaks taken out) -> the checks of each.
+PROSE = {
+    "Errors from bad input are one line on stderr and exit status 2": [
+        "tests/test_bad_inputs.py::test_bad_command_line_option",
+        "tests/test_bad_inputs.py::test_bad_input_in_a_real_process",
+    ],
+    "`drake-ff design` prints them with the reason for each": [check_design],
+    "Then open `results/paper/report.html` in a browser": [
+        "tests/test_report.py::test_report_is_self_contained",
+        "tests/test_report.py::test_report_opens_in_chromium",
+    ],
+    "The test suite opens the exported animation in headless Chromium": [
+        "tests/test_animation.py::test_page_renders_the_robot_in_chromium",
+    ],
+    "the message names the joint, the time and the likely causes, the best "
+    "evidenced first": [
+        "tests/test_messages.py::test_amplitudes_in_degrees_name_the_trajectory_first",
+        "tests/test_messages.py::test_resistance_in_milliohm_names_the_voltage_demand",
+    ],
+    "`-q` leaves only errors": [
+        "tests/test_messages.py::test_limit_warning_says_outside_and_quiet_hides_it"
+    ],
+    "a plain CSV file, column names first": [
+        "tests/test_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader"
+    ],
+    "summarise every row of `samples.csv`": [
+        "tests/test_sweep.py::test_fewer_samples_keep_the_summary_of_every_row"
+    ],
+}
+
+
+def flat_readme() -> str:
+    return re.sub(r"\s+", " ", README.read_text().replace("\n  ", " "))
+
+
+def test_prose_claims_are_in_the_readme_and_checked():
+    text = flat_readme()
+    for sentence in PROSE:
+        assert sentence in text, f"the README no longer says {sentence!r}: update PROSE"
+
+
 def claim_for(line: str) -> str:
     matches = [k for k in CLAIMS if line.startswith(k)]
     assert matches, (
@@ -215,7 +257,7 @@ def test_every_readme_command_line_has_a_check():
 
 
 def test_referenced_tests_exist():
-    for key, checks in CLAIMS.items():
+    for key, checks in {**CLAIMS, **PROSE}.items():
         for check in checks:
             if callable(check):
                 continue
@@ -225,7 +267,12 @@ def test_referenced_tests_exist():
 
 
 LOCAL = sorted(
-    {c for checks in CLAIMS.values() for c in checks if callable(c)},
+    {
+        c
+        for checks in (*CLAIMS.values(), *PROSE.values())
+        for c in checks
+        if callable(c)
+    },
     key=lambda c: c.__name__,
 )
 

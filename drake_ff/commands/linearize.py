@@ -156,42 +156,63 @@ def mismatch_note(joints) -> list[str]:
 
 
 def table(data) -> str:
-    """A short text report."""
+    """The text report: 3 significant digits, units in the column names."""
+    from drake_ff.output.text import poles, sig
+    from drake_ff.output.text import table as text_table
+
     lines = [
         f"rotors-only linearization (p = {data['p']}): {data['num_eigenvalues']} "
         f"eigenvalues, expected {data['expected_count']}",
-        "  joint   designed outer poles           max rel. mismatch  charpoly mismatch",
+        text_table(
+            [
+                "joint",
+                "designed outer poles [1/s]",
+                "max rel. mismatch",
+                "charpoly mismatch",
+            ],
+            [
+                [
+                    j["name"],
+                    poles(j["designed_poles"]),
+                    sig(j["max_relative_mismatch"]),
+                    sig(j["charpoly_mismatch"]),
+                ]
+                for j in data["joints"]
+            ],
+        ),
+        *mismatch_note(data["joints"]),
+        "",
+        "full arm along the paper run:",
+        text_table(
+            ["t [s]", "max relative shift", "slowest Re [1/s]"],
+            [
+                [sig(r["t"]), sig(r["max_relative_shift"]), sig(r["max_real_part"])]
+                for r in data["along_trajectory"]["rows"]
+            ],
+        ),
+        "",
+        "margins (rotors only, the loop broken at the motor's voltage input):",
     ]
-    for j in data["joints"]:
-        poles = ", ".join(
-            f"{re:g}{im:+g}j" if im else f"{re:g}" for re, im in j["designed_poles"]
-        )
-        lines.append(
-            f"  {j['name']}  [{poles}]  {j['max_relative_mismatch']:.2e}"
-            f"           {j['charpoly_mismatch']:.2e}"
-        )
-    lines += mismatch_note(data["joints"])
-    lines.append(
-        "full arm along the paper run: t [s], max relative shift, slowest Re [1/s]"
-    )
-    for row in data["along_trajectory"]["rows"]:
-        lines.append(
-            f"  {row['t']:5.2f}  {row['max_relative_shift']:.3f}  "
-            f"{row['max_real_part']:9.2f}"
-        )
-    lines.append(
-        "margins (rotors only): joint, rate [Hz], PM [deg], delay margin [ms], "
-        "upper GM [dB]"
-    )
+    rows = []
     for m in data["margins_rotors_only"]:
         for c in m["cases"]:
             gm = c["upper_gain_margin_db"]
-            lines.append(
-                f"  {m['name']}  {c['sample_rate_hz'] or 'cont.':>6}  "
-                f"{c['phase_margin_deg'] or float('nan'):6.1f}  "
-                f"{(c['delay_margin_s'] or float('nan')) * 1e3:6.3f}  "
-                f"{'inf' if gm is None else f'{gm:.1f}'}"
+            dm = c["delay_margin_s"]
+            rows.append(
+                [
+                    m["name"],
+                    sig(c["sample_rate_hz"]) if c["sample_rate_hz"] else "cont.",
+                    sig(c["phase_margin_deg"]),
+                    sig(None if dm is None else 1e3 * dm),
+                    "inf" if gm is None else sig(gm),
+                ]
             )
+    lines.append(
+        text_table(
+            ["joint", "rate [Hz]", "PM [deg]", "delay margin [ms]", "upper GM [dB]"],
+            rows,
+        )
+    )
     return "\n".join(lines)
 
 

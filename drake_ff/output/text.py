@@ -29,7 +29,13 @@ def sig(value, digits: int = DIGITS, unit: str = "") -> str:
         text = str(value)
     else:
         value = float(value)
-        text = f"{value:.{digits}g}" if math.isfinite(value) else str(value)
+        if not math.isfinite(value):
+            text = str(value)
+        elif value == round(value) and abs(value) < 1e6:
+            # Whole numbers as they are: 1000 Hz, not 1e+03 Hz.
+            text = str(int(round(value)))
+        else:
+            text = f"{value:.{digits}g}"
     if unit and unit not in ("-", ""):
         return f"{text} {unit}"
     return text
@@ -62,3 +68,27 @@ def table(columns, rows) -> str:
     for r in cells:
         lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)))
     return "\n".join(line.rstrip() for line in lines)
+
+
+def poles(values, digits: int = DIGITS) -> str:
+    """Poles [1/s] as "4 x -300" for a repeated one, else listed.
+
+    Args:
+        values: complex numbers, or ``[re, im]`` pairs as in the JSON files.
+    """
+    zs = [complex(*v) if isinstance(v, list | tuple) else complex(v) for v in values]
+    groups: list[list] = []
+    for z in zs:
+        for g in groups:
+            if abs(g[0] - z) <= 1e-9 * max(abs(z), 1.0):
+                g[1] += 1
+                break
+        else:
+            groups.append([z, 1])
+    parts = []
+    for z, count in groups:
+        text = sig(z.real, digits)
+        if abs(z.imag) > 1e-12 * max(abs(z), 1.0):
+            text += f"{z.imag:+.{digits}g}j"
+        parts.append(f"{count} x {text}" if count > 1 else text)
+    return ", ".join(parts)
