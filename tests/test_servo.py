@@ -197,3 +197,28 @@ def test_servo_sections_refuse_what_they_cannot_apply():
     ):
         with pytest.raises(ConfigError, match=match):
             replace(LoopSpec(), **changes)
+
+
+def test_continuous_variant_p2_anti_windup_on_every_state():
+    """The continuous compensator at a 36 V limit, p = 2: 0.1.0 gave 0.58 rad.
+
+    Back-calculation now corrects both states of each chain (eigenvalues of
+    the saturated chain at -1/T_t); joint 2 still saturates (it needs about
+    39 V of back-emf at the trajectory's peak speed), so the error is the
+    lag while clipped, and it stays below 0.1 rad.
+    """
+    from drake_ff.config import LoopSpec, replace
+    from drake_ff.studies.robustness import run_case
+
+    cfg = replace(
+        LoopSpec(),
+        **{
+            "controller.p": 2,
+            "deviations.saturation.enabled": True,
+            "deviations.saturation.limit_scale": 0.6,
+        },
+    )
+    r = run_case(cfg)
+    assert not r.diverged
+    assert r.max_error <= 0.1
+    assert max(r.summary["max_abs_voltage"]) <= 36.0 + 1e-9

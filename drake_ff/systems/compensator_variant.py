@@ -43,9 +43,13 @@ class CompensatorVariant(Diagram):
     The law is the one of :func:`compensator_matrices`, split into its
     integrators (state ``w``, no feedthrough) and its static part ``D y``, so
     that the anti-windup signal ``u_sat - u_raw`` can be fed back into the
-    integrators without an algebraic loop. Back-calculation: the last state of
-    each joint's integrator chain gets ``(u_sat - u_raw) / (k0 T_t)``, which
-    pulls ``k0 w`` back to the limit with time constant ``T_t``.
+    integrators without an algebraic loop. Back-calculation on every state of
+    each joint's integrator chain: ``E (u_sat - u_raw)`` with ``E`` placing
+    all eigenvalues of ``A_j - E C_j`` (the chain closed through the voltage
+    it outputs) at ``-1 / T_t``; for p = 1 that is ``(1/T_t + b1) / k0`` on
+    ``w``, for p = 2 both ``w`` and ``w'`` are corrected (0.1.0 corrected
+    only ``w'``, which leaves the saturated chain a lightly damped double
+    integrator: 0.58 rad at a 36 V limit, worse than no anti-windup).
 
     Args:
         design: the nominal design.
@@ -75,8 +79,13 @@ class CompensatorVariant(Diagram):
         saturate = voltage_limit is not None
         Baw = np.zeros((p * n, n))
         if saturate and feedback:
-            for j, d in enumerate(design):
-                Baw[p * j + p - 1, j] = 1.0 / (d.k0 * anti_windup_time_constant)
+            from drake_ff.systems.discrete_compensator import continuous_injection
+
+            for j in range(n):
+                sl = slice(p * j, p * j + p)
+                Baw[sl, j] = continuous_injection(
+                    A[sl, sl], C[j, sl], -1.0 / anti_windup_time_constant
+                )
         Bfull = np.hstack([B, Baw])
         b = DiagramBuilder()
         inputs = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))

@@ -161,6 +161,15 @@ def _injection(A, C, z: float) -> np.ndarray:
     return _ackermann(A.T, C.reshape(p, 1), real_poly([z] * p)).T
 
 
+def continuous_injection(A, C, s: float) -> np.ndarray:
+    """Gain E (p) with every eigenvalue of ``A - E C`` at ``s`` [1/s].
+
+    The continuous-time back-calculation of
+    :class:`~drake_ff.systems.compensator_variant.CompensatorVariant`.
+    """
+    return _injection(np.atleast_2d(A), np.atleast_2d(C), s)[:, 0]
+
+
 def _x(j, k, n):  # column of measured quantity k (0 angle, 1 velocity, 2 acc)
     return k * n + j
 
