@@ -10,7 +10,9 @@ whole run (the two runs take the same integrator steps, so it is a
 pointwise comparison) and of the voltages at every sample.
 
 Run it as ``python examples/sil.py --out results/sil`` (the exported folder
-is written there). The configuration defaults to examples/export.yaml.
+is written there). The configuration defaults to examples/realistic.yaml,
+the realistic servo of issue 12 (``--config examples/export.yaml``: the
+sampled compensator without delay and encoder).
 """
 
 from __future__ import annotations
@@ -26,22 +28,17 @@ from drake_ff.config import load_config
 from drake_ff.export.build import build_library, find_compiler
 from drake_ff.export.runs import controller_and_law, record_run, sil_run
 from drake_ff.export.writer import export_folder, load_law
-from drake_ff.studies.servo import REALISTIC
 
 HERE = Path(__file__).resolve().parent
 
 
-def simulate(
-    *, config=HERE / "export.yaml", out=None, duration=None, options=None
-) -> dict:
+def simulate(*, config=HERE / "realistic.yaml", out=None, duration=None) -> dict:
     """Exports, compiles, and runs the all-Drake and the C-in-the-loop runs.
 
     Args:
         config: configuration file (a sampled one).
         out: folder for the export (a temporary one when None).
         duration: simulated time [s]; default the configuration's.
-        options: a ServoOptions (e.g. drake_ff.studies.servo.REALISTIC) for
-            the realistic servo, or None for the configuration's.
 
     Returns:
         ``{"max_angle_diff_rad", "max_voltage_diff_v", "samples",
@@ -54,12 +51,12 @@ def simulate(
         cfg = replace(cfg, **{"simulation.duration": duration})
     with tempfile.TemporaryDirectory(prefix="drake_ff_sil_") as tmp:
         folder = Path(out) if out is not None else Path(tmp) / "controller"
-        export_folder(cfg, folder, allow_uncertified=True, check=False, options=options)
+        export_folder(cfg, folder, allow_uncertified=True, check=False)
         law = load_law(folder)
         controller = build_library(folder, law, build_dir=Path(tmp))
         # Two fresh builds: a Drake system belongs to one diagram only.
-        drake = record_run(controller_and_law(cfg, options=options))
-        sil = sil_run(controller_and_law(cfg, options=options), controller)
+        drake = record_run(controller_and_law(cfg))
+        sil = sil_run(controller_and_law(cfg), controller)
     if drake.q.shape != sil.q.shape or not np.array_equal(drake.t, sil.t):
         # Different step sequences: compare on the Drake run's times.
         q_sil = np.column_stack(
@@ -90,16 +87,14 @@ def _has(law, name: str) -> bool:
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--config", type=Path, default=HERE / "export.yaml")
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=HERE / "realistic.yaml",
+        help="a sampled configuration (default: the realistic servo)",
+    )
     parser.add_argument("--out", type=Path, default=None, help="export folder")
     parser.add_argument("--duration", type=float, default=None, help="[s]")
-    parser.add_argument(
-        "--realistic",
-        action="store_true",
-        help="the realistic servo of issue 12 (drake_ff.studies.servo.REALISTIC: "
-        "1 kHz, one sample of delay, encoder and observer, friction and its "
-        "feedforward, saturation, warm motor)",
-    )
     args = parser.parse_args()
     if find_compiler() is None:
         print("sil: no C compiler (set CC or install cc)", file=sys.stderr)
@@ -108,7 +103,6 @@ def main() -> int:
         config=args.config,
         out=args.out,
         duration=args.duration,
-        options=REALISTIC if args.realistic else None,
     )
     print(f"samples: {r['samples']} ({r['saturated_samples']} with a clipped voltage)")
     print(f"max |q_C - q_Drake| over the run = {r['max_angle_diff_rad']:.3g} rad")

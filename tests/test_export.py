@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from drake_ff.cli import main as cli_main
-from drake_ff.config import load_config
+from drake_ff.config import load_config, replace
 from drake_ff.design import design_all
 from drake_ff.export import build
 from drake_ff.export.bindings import discrete_compensator_law
@@ -45,12 +45,13 @@ from drake_ff.export.writer import (
     load_law,
     sampled_loop_poles,
 )
-from drake_ff.studies.servo import REALISTIC
+from drake_ff.studies.servo import REALISTIC, servo_spec
 from drake_ff.systems.compensator import holding_state
 from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
 ROOT = Path(__file__).resolve().parent.parent
 EXPORT_YAML = ROOT / "examples" / "export.yaml"
+REALISTIC_YAML = ROOT / "examples" / "realistic.yaml"
 
 needs_cc = pytest.mark.skipif(
     build.find_compiler() is None, reason="no C compiler (set CC or install cc)"
@@ -283,12 +284,10 @@ def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
     out = tmp_path_factory.mktemp("export") / "controller"
-    cfg = load_config(EXPORT_YAML)
-    # Everything the export binds: delay, encoder and observer, friction
-    # feedforward, saturation with anti-windup.
-    summary = export_folder(
-        cfg, out, allow_uncertified=True, check=False, options=REALISTIC
-    )
+    # The realistic servo: everything the export binds (delay, encoder and
+    # observer, friction feedforward, saturation with anti-windup).
+    cfg = load_config(REALISTIC_YAML)
+    summary = export_folder(cfg, out, allow_uncertified=True, check=False)
     return out, summary
 
 
@@ -390,14 +389,15 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
 
 
 @needs_cc
-@pytest.mark.parametrize("realistic", [False, True], ids=["config", "realistic"])
-def test_software_in_the_loop_example_agrees_with_drake(tmp_path, realistic):
+@pytest.mark.parametrize("config", [EXPORT_YAML, REALISTIC_YAML], ids=["plain", "real"])
+def test_software_in_the_loop_example_agrees_with_drake(tmp_path, config):
     """examples/sil.py: the compiled C law in the loop = the all-Drake run."""
     proc = subprocess.run(
         [
             sys.executable,
             str(ROOT / "examples" / "sil.py"),
-            *(["--realistic"] if realistic else []),
+            "--config",
+            str(config),
             "--out",
             str(tmp_path / "c"),
         ],
@@ -455,7 +455,7 @@ def test_per_joint_loops_make_up_the_whole_spectrum(motors):
     """The joints' blocks of the realistic servo's loop hold all of its poles."""
     from drake_ff.export.writer import joint_spectral_radii, sampled_loop_matrix
 
-    servo = controller_and_law(load_config(EXPORT_YAML), options=REALISTIC)
+    servo = controller_and_law(load_config(REALISTIC_YAML))
     A = sampled_loop_matrix(servo.law, servo.design)
     radii = joint_spectral_radii(servo.law, servo.design)
     assert radii.shape == (6,) and np.all(radii > 0)
@@ -464,7 +464,7 @@ def test_per_joint_loops_make_up_the_whole_spectrum(motors):
     # The same design with the exact state instead of the observer: each
     # joint's loop is no less stable (the observer's lag costs margin).
     exact = controller_and_law(
-        load_config(EXPORT_YAML), options=REALISTIC.replace(encoder=False)
+        replace(load_config(REALISTIC_YAML), **{"deviations.sensing.encoder": False})
     )
     assert np.all(joint_spectral_radii(exact.law, exact.design) <= radii + 1e-12)
 
@@ -493,7 +493,7 @@ def test_bench_times_the_exported_step_and_counts_its_flops():
 
     cfg = load_config(EXPORT_YAML)
     out = c_step_figures(cfg)
-    law = controller_and_law(cfg, options=REALISTIC).law
+    law = controller_and_law(servo_spec(cfg, REALISTIC)).law
     assert out["flops_per_step"] == law.flops(), "bench flops differ from the law's"
     assert 0 < out["ns_per_call"] < 1e6, f"implausible time {out['ns_per_call']} ns"
     assert len(out["runs_ns"]) == 5
@@ -583,3 +583,16 @@ def test_export_takes_a_saved_design(tmp_path, capsys):
     assert data["design"]["joints"][0]["mu"] == stored["joints"][0]["mu"]
     # p = 2: two integrator states per joint in the exported law.
     assert {s["name"]: s["size"] for s in data["states"]}["w"] == 12
+
+
+def test_export_refuses_the_realistic_servo_of_the_default_design(tmp_path, capsys):
+    """--scenario realistic: the default design's sampled loop, observer and
+    delay included, is unstable on the rotor models; the refusal names the
+    joints (joint 1 and the wrist)."""
+    code, err = _cli(
+        ["export", "--scenario", "realistic", "--out", str(tmp_path)], capsys
+    )
+    assert code == 2 and len(err.splitlines()) == 1, err
+    named = set(re.findall(r"(joint\d) \|z\| = (\S+?)[;,)]", err))
+    assert {j for j, _ in named} >= {"joint4", "joint5", "joint6"}, err
+    assert all(float(z) >= 1.0 for _, z in named), err

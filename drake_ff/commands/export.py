@@ -21,7 +21,12 @@ from __future__ import annotations
 
 import sys
 
-from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+from drake_ff.commands._common import (
+    add_config_option,
+    add_parser,
+    add_scenario_option,
+    config_from_args,
+)
 
 
 def register(sub) -> None:
@@ -33,6 +38,7 @@ def register(sub) -> None:
         "drake-ff export --config examples/export.yaml --out results/controller",
     )
     add_config_option(p)
+    add_scenario_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument(
         "--design", metavar="FILE", help="a design saved by 'drake-ff design --json'"
@@ -42,13 +48,6 @@ def register(sub) -> None:
         action="store_true",
         help="export a design that is unstable or not certified (the reason is "
         "written at the top of the generated header)",
-    )
-    p.add_argument(
-        "--realistic",
-        action="store_true",
-        help="export the realistic servo of issue 12 (1 kHz, one sample of "
-        "delay, encoder and observer, friction feedforward, saturation) for "
-        "the configuration's design",
     )
     p.add_argument(
         "--no-check",
@@ -71,18 +70,12 @@ def run(args) -> int:
         design = load_design_file(args.design, motors_for(cfg))
     from drake_ff.export.writer import export_folder
 
-    options = None
-    if args.realistic:
-        from drake_ff.studies.servo import REALISTIC
-
-        options = REALISTIC
     summary = export_folder(
         cfg,
         args.out,
         design=design,
         allow_uncertified=args.allow_uncertified,
         check=not args.no_check,
-        options=options,
     )
     if args.json:
         sys.stdout.write(to_json_text(summary))

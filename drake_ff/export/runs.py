@@ -1,7 +1,7 @@
 """The closed-loop runs behind the export: test vectors and software in the loop.
 
-:func:`controller_and_law` builds, for a configuration, the sampled servo of
-issue 12 that the simulation runs (the
+:func:`controller_and_law` takes, for a configuration, the sampled servo of
+issue 12 that the simulation runs (the factories' SampledServo: the
 :class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`, behind
 the :class:`~drake_ff.systems.encoder.EncoderSensing` when an encoder is
 configured) and the :class:`~drake_ff.export.law.DiscreteLaw` of that same
@@ -36,7 +36,7 @@ def sample_period_of(cfg: Config) -> float:
         raise ConfigError(
             f"deviations.sampling.rate = {rate!r}: a continuous-time compensator "
             "has no sample period to export; allowed: a rate > 0 [Hz] (e.g. "
-            "1000.0), or the realistic servo (--realistic)"
+            "1000.0, or --scenario realistic)"
         )
     return 1.0 / rate
 
@@ -46,12 +46,9 @@ class Servo:
     """A sampled Drake servo, its law, and how to build its twin for the SIL.
 
     Attributes:
-        cfg: the configuration the runs use (the servo scenario's integrator
-            settings when ``options`` is given).
-        kwargs: build_closed_loop arguments, the servo as the controller.
+        cfg: the configuration the runs use.
+        kwargs: build_closed_loop arguments (the design, the servo).
         law: the servo's :class:`~drake_ff.export.law.DiscreteLaw`.
-        options: the :class:`~drake_ff.studies.servo.ServoOptions`, or None
-            for the configuration's sampled compensator.
         make_sensing: builds a fresh copy of the servo's encoder stage (None
             without an encoder).
         compensator: the DiscreteCompensator inside ``kwargs["controller"]``.
@@ -61,7 +58,6 @@ class Servo:
     cfg: Config
     kwargs: dict
     law: DiscreteLaw
-    options: object = None
     make_sensing: object = None
     compensator: object = None
     sensing: object = None
@@ -93,98 +89,70 @@ class Servo:
         return np.concatenate(parts)
 
 
-def controller_and_law(cfg: Config, design: Design | None = None, options=None):
-    """The sampled servo to export, as a :class:`Servo`.
+def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
+    """The configuration's sampled servo and its law, as a :class:`Servo`.
 
-    Args:
-        cfg: the configuration.
-        design: the design (default the configuration's).
-        options: a :class:`~drake_ff.studies.servo.ServoOptions` (e.g.
-            :data:`~drake_ff.studies.servo.REALISTIC`): the realistic servo of
-            issue 12, built by :func:`drake_ff.studies.servo.build_servo_kwargs`
-            (encoder and observer, delay, design method, saturation, friction
-            feedforward; the warm motor and friction in the plant). None: the
-            configuration's sampled compensator (``deviations.sampling.rate``,
-            saturation and anti-windup; no delay, the emulated design), on the
-            plant the configuration's deviations give.
+    The servo is the controller the loop's factories build for the
+    specification (:func:`drake_ff.sim.factories.make_controller`: with
+    ``deviations.sampling.rate > 0`` the paper's compensator is issue 12's
+    :class:`~drake_ff.systems.sampled_servo.SampledServo`, a
+    DiscreteCompensator with the configured delay, design method,
+    saturation and friction feedforward, behind the encoder and its
+    observer when ``deviations.sensing.encoder``); ``--scenario realistic``
+    and examples/realistic.yaml give the realistic one. The plant side
+    (mismatch, payload, friction) is the specification's too.
 
     Raises:
-        ConfigError: a continuous-time configuration, or one with an effect
-            the exported law cannot contain.
+        ConfigError: a continuous-time configuration, another controller than
+            the paper's, or sensing the exported law cannot contain.
     """
-    if options is not None:
-        return _servo_of_options(cfg, design, options)
     from drake_ff.config import RobustFeedforward
-    from drake_ff.sim.factories import design_for
-    from drake_ff.systems.discrete_compensator import DiscreteCompensator
+    from drake_ff.robots.motors import MotorSet
+    from drake_ff.sim import factories
+    from drake_ff.systems.sampled_servo import SampledServo
 
-    h = sample_period_of(cfg)
+    sample_period_of(cfg)
     dev = cfg.deviations
     if type(cfg.controller) is not RobustFeedforward:
         raise ConfigError(
             f"controller = !{type(cfg.controller).__name__}: only the paper's "
             "compensator is exported; allowed: !RobustFeedforward"
         )
-    if dev.sensing.active():
+    if dev.sensing.active() and not dev.sensing.encoder:
         raise ConfigError(
-            "deviations.sensing.angle_noise_std / velocity_noise_std / "
-            "acceleration_source: noise and the continuous differentiator act "
-            "upstream of the sampled law and are not exported; allowed: 0, 0, "
-            "'measured' (the realistic servo, --realistic, has the encoder and "
-            "its observer)"
+            "deviations.sensing: Gaussian angle/velocity noise and the "
+            "continuous differentiator act upstream of the sampled law and are "
+            "not exported; allowed: sensing.encoder: true (the encoder and its "
+            "observer, exported) or no sensing deviation"
         )
-    # The plant side (mismatch, payload, friction) is the specification's,
-    # built by build_closed_loop's factories; the controller is the servo.
-    design = design_for(cfg) if design is None else design
-    kwargs = {"design": design}
-    limit = None
-    if dev.saturation.enabled:
-        # The controller's limit is the nominal motor file's, as in the factory.
-        limit = np.array([d.motor.voltage_limit for d in design]) * (
-            dev.saturation.limit_scale
+    nominal = factories.nominal_motors(cfg)
+    design = factories.design_for(cfg, nominal) if design is None else design
+    # The design's motors are the nominal ones (a saved design carries its own).
+    nominal = MotorSet(joints=[d.motor for d in design])
+    servo = factories.make_controller(cfg, design, nominal)
+    if not isinstance(servo, SampledServo):
+        raise ConfigError(
+            f"the configuration's controller is {type(servo).__name__}, not the "
+            "sampled servo; allowed: deviations.sampling.rate > 0 with the "
+            "paper's compensator"
         )
-    comp = DiscreteCompensator(
-        design,
-        h,
-        voltage_limit=limit,
-        anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
-    )
-    kwargs["controller"] = comp
-    law = discrete_compensator_law(comp.discrete_law(), design)
-    return Servo(cfg, kwargs, law, compensator=comp)
-
-
-def _servo_of_options(cfg: Config, design, options) -> Servo:
-    from drake_ff.studies.servo import build_servo_kwargs, servo_simulation
-    from drake_ff.systems.encoder import EncoderSensing
-
-    run_cfg = servo_simulation(cfg, options)
-    kwargs = build_servo_kwargs(run_cfg, options, design=design)
-    kwargs.pop("sample_period")
-    kwargs.pop("num_joints")
-    servo = kwargs["controller"]
     sensing = servo.sensing
     law = discrete_compensator_law(
-        servo.compensator.discrete_law(), kwargs["design"], sensing=sensing
+        servo.compensator.discrete_law(), design, sensing=sensing
     )
     make_sensing = None
     if sensing is not None:
-        res = np.asarray(sensing.resolution, dtype=float)
 
         def make_sensing():
-            # The same encoder as build_servo_kwargs builds (the SIL test
-            # proves it: any difference would show in the trajectory).
-            return EncoderSensing(
-                res,
-                sensing.period,
-                bandwidth=sensing.bandwidth,
-                noise_std=options.angle_noise_counts * res,
-                seed=options.noise_seed,
-                duration=run_cfg.simulation.duration,
-            )
+            return factories.encoder_sensing(cfg, nominal)
 
     return Servo(
-        run_cfg, kwargs, law, options, make_sensing, servo.compensator, sensing
+        cfg,
+        {"design": design, "controller": servo},
+        law,
+        make_sensing,
+        servo.compensator,
+        sensing,
     )
 
 

@@ -26,7 +26,6 @@ header, controller.json and the summary.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import io
 import json
 import re
@@ -476,20 +475,18 @@ def export_folder(
     design: Design | None = None,
     allow_uncertified: bool = False,
     check: bool = True,
-    options=None,
 ) -> dict:
     """Writes the exported folder (module docstring); returns its summary.
 
     Args:
-        cfg: a configuration with a sample rate (``deviations.sampling.rate``).
+        cfg: a configuration with a sample rate (``deviations.sampling.rate``;
+            examples/realistic.yaml or ``--scenario realistic``: the realistic
+            servo).
         out: the output folder (new, empty, or written by a previous export).
         design: the design to export (default ``design_for(cfg)``).
         allow_uncertified: export a design that is unstable or uncertified;
             the reasons are written at the top of the header.
         check: compile and replay the vectors when a compiler is present.
-        options: a :class:`~drake_ff.studies.servo.ServoOptions` to export
-            the realistic servo of issue 12 (e.g. ``REALISTIC``); None: the
-            configuration's sampled compensator.
 
     Raises:
         ConfigError: continuous time, a foreign output folder, bad options.
@@ -498,7 +495,7 @@ def export_folder(
     from drake_ff.export.runs import controller_and_law, record_run
 
     out = Path(out)
-    built = controller_and_law(cfg, design, options)
+    built = controller_and_law(cfg, design)
     law, design = built.law, built.design
     cert = certify(built.cfg, design, law)
     if not (cert["stable"] and cert["certified"]) and not allow_uncertified:
@@ -526,9 +523,6 @@ def export_folder(
             "allow_uncertified": overridden,
             "design": design.to_json(),
             "config": to_dict(built.cfg),
-            "servo_options": (
-                dataclasses.asdict(options) if options is not None else None
-            ),
             "test_vectors": {
                 "file": VECTORS,
                 "rows": len(run.vectors["t"]),

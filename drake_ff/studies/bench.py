@@ -761,14 +761,14 @@ def c_step_figures(cfg: Config) -> dict:
     """Time per call and flops of the exported C step (drake_ff.export.timing).
 
     The law timed is the realistic servo of issue 12 that ``drake-ff export
-    --realistic`` writes for the configuration's design (1 kHz, one sample of
+    --scenario realistic`` writes for the configuration (1 kHz, one sample of
     delay, the encoder observer, the friction feedforward, saturation).
     """
     from drake_ff.export.runs import controller_and_law
     from drake_ff.export.timing import time_step
-    from drake_ff.studies.servo import REALISTIC
+    from drake_ff.studies.servo import REALISTIC, servo_spec
 
-    law = controller_and_law(cfg, options=REALISTIC).law
+    law = controller_and_law(servo_spec(cfg, REALISTIC)).law
     out = time_step(law)
     out["law"] = law.description
     return out
