@@ -52,6 +52,29 @@ from drake_ff.systems.discrete_compensator import DiscreteCompensator
 ROOT = Path(__file__).resolve().parent.parent
 EXPORT_YAML = ROOT / "examples" / "export.yaml"
 REALISTIC_YAML = ROOT / "examples" / "realistic.yaml"
+#: The 0.1.0 default design's outer poles, pinned: the refusal tests need a
+#: design whose sampled loops are known to be unstable, whatever the default
+#: design becomes.
+POLES_010 = (
+    "controller: !RobustFeedforward\n  outer_poles: ["
+    + ", ".join(f"[{p}, {p}, {p}, {p}]" for p in (-300, -200, -200, -150, -150, -150))
+    + "]\n"
+)
+
+
+def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False) -> Path:
+    """examples/realistic.yaml, with half the voltage limit (so that joint 2,
+    which needs about 41 V, saturates whatever the design) or pinned poles."""
+    text = REALISTIC_YAML.read_text()
+    if limit_scale is not None:
+        assert "limit_scale: 1.0" in text
+        text = text.replace("limit_scale: 1.0", f"limit_scale: {limit_scale}")
+    if poles:
+        text += POLES_010
+    path = tmp_path / "realistic.yaml"
+    path.write_text(text)
+    return path
+
 
 needs_cc = pytest.mark.skipif(
     build.find_compiler() is None, reason="no C compiler (set CC or install cc)"
@@ -283,10 +306,11 @@ def test_sampled_loop_poles_converge_to_the_designed_poles(motors):
 
 @pytest.fixture(scope="module")
 def exported(tmp_path_factory):
-    out = tmp_path_factory.mktemp("export") / "controller"
+    tmp = tmp_path_factory.mktemp("export")
+    out = tmp / "controller"
     # The realistic servo: everything the export binds (delay, encoder and
     # observer, friction feedforward, saturation with anti-windup).
-    cfg = load_config(REALISTIC_YAML)
+    cfg = load_config(_realistic_yaml(tmp, limit_scale=0.5))
     summary = export_folder(cfg, out, allow_uncertified=True, check=False)
     return out, summary
 
@@ -389,9 +413,10 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
 
 
 @needs_cc
-@pytest.mark.parametrize("config", [EXPORT_YAML, REALISTIC_YAML], ids=["plain", "real"])
-def test_software_in_the_loop_example_agrees_with_drake(tmp_path, config):
+@pytest.mark.parametrize("realistic", [False, True], ids=["plain", "realistic"])
+def test_software_in_the_loop_example_agrees_with_drake(tmp_path, realistic):
     """examples/sil.py: the compiled C law in the loop = the all-Drake run."""
+    config = _realistic_yaml(tmp_path, limit_scale=0.5) if realistic else EXPORT_YAML
     proc = subprocess.run(
         [
             sys.executable,
@@ -440,8 +465,9 @@ def test_export_refuses_uncertified_without_flag(tmp_path, capsys):
 
 def test_export_refuses_unstable_design(tmp_path, capsys):
     cfg = tmp_path / "slow.yaml"
-    # 50 Hz is far below the default design's bandwidth: the sampled loop is unstable.
-    cfg.write_text("robustness:\n  sample_rate: 50.0\n")
+    # 50 Hz is far below the design's 150-300 rad/s poles: the sampled loop is
+    # unstable.
+    cfg.write_text("deviations:\n  sampling:\n    rate: 50.0\n" + POLES_010)
     code, err = _cli(
         ["export", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys
     )
@@ -451,11 +477,12 @@ def test_export_refuses_unstable_design(tmp_path, capsys):
     assert re.search(r"joint\d \|z\| = ", err), "the unstable joints are not named"
 
 
-def test_per_joint_loops_make_up_the_whole_spectrum(motors):
+def test_per_joint_loops_make_up_the_whole_spectrum(tmp_path):
     """The joints' blocks of the realistic servo's loop hold all of its poles."""
     from drake_ff.export.writer import joint_spectral_radii, sampled_loop_matrix
 
-    servo = controller_and_law(load_config(REALISTIC_YAML))
+    cfg = load_config(_realistic_yaml(tmp_path, poles=True))
+    servo = controller_and_law(cfg)
     A = sampled_loop_matrix(servo.law, servo.design)
     radii = joint_spectral_radii(servo.law, servo.design)
     assert radii.shape == (6,) and np.all(radii > 0)
@@ -463,9 +490,7 @@ def test_per_joint_loops_make_up_the_whole_spectrum(motors):
     assert np.max(radii) == pytest.approx(whole, rel=1e-9)
     # The same design with the exact state instead of the observer: each
     # joint's loop is no less stable (the observer's lag costs margin).
-    exact = controller_and_law(
-        replace(load_config(REALISTIC_YAML), **{"deviations.sensing.encoder": False})
-    )
+    exact = controller_and_law(replace(cfg, **{"deviations.sensing.encoder": False}))
     assert np.all(joint_spectral_radii(exact.law, exact.design) <= radii + 1e-12)
 
 
@@ -585,12 +610,13 @@ def test_export_takes_a_saved_design(tmp_path, capsys):
     assert {s["name"]: s["size"] for s in data["states"]}["w"] == 12
 
 
-def test_export_refuses_the_realistic_servo_of_the_default_design(tmp_path, capsys):
-    """--scenario realistic: the default design's sampled loop, observer and
-    delay included, is unstable on the rotor models; the refusal names the
-    joints (joint 1 and the wrist)."""
+def test_export_refuses_the_realistic_servo_of_the_010_design(tmp_path, capsys):
+    """The realistic servo of the 0.1.0 default design: its sampled loop,
+    observer and delay included, is unstable on the rotor models; the
+    refusal names the joints (joint 1 and the wrist)."""
+    cfg = _realistic_yaml(tmp_path, poles=True)
     code, err = _cli(
-        ["export", "--scenario", "realistic", "--out", str(tmp_path)], capsys
+        ["export", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys
     )
     assert code == 2 and len(err.splitlines()) == 1, err
     named = set(re.findall(r"(joint\d) \|z\| = (\S+?)[;,)]", err))
