@@ -622,3 +622,13 @@ def test_export_refuses_the_realistic_servo_of_the_010_design(tmp_path, capsys):
     named = set(re.findall(r"(joint\d) \|z\| = (\S+?)[;,)]", err))
     assert {j for j, _ in named} >= {"joint4", "joint5", "joint6"}, err
     assert all(float(z) >= 1.0 for _, z in named), err
+
+
+def test_export_refuses_a_file_as_output_folder(tmp_path, capsys):
+    target = tmp_path / "file.txt"
+    target.write_text("not a folder")
+    argv = ["export", "--config", str(EXPORT_YAML), "--allow-uncertified"]
+    code, err = _cli([*argv, "--out", str(target)], capsys)
+    assert code == 2 and len(err.splitlines()) == 1, err
+    assert "file.txt" in err and "not a folder" in err
+    assert target.read_text() == "not a folder"

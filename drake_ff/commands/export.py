@@ -35,7 +35,8 @@ def register(sub) -> None:
         "export",
         "export the sampled compensator as C99 with test vectors and a proof",
         __doc__,
-        "drake-ff export --config examples/export.yaml --out results/controller",
+        "drake-ff export --scenario realistic --out results/controller "
+        "--allow-uncertified",
     )
     add_config_option(p)
     add_scenario_option(p)
