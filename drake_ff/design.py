@@ -31,7 +31,7 @@ coefficients on ``y', y'', ...`` (the tracking error and its derivatives) first,
 then the three on ``z``. For ``p = 1`` that is the paper's Table 2 order
 ``[mu_1, mu_2, mu_3, mu_4]``.
 
-A consequence (DESIGN.md, "a property of the design"): the total feedback on
+A consequence (docs/design.md, "A property of the design"): the total feedback on
 the tracking error, ``K + k0 mu_z`` on the state and ``k0 mu_y`` on the
 integrals, depends on the quotient and remainder of ``P`` alone, so the
 nominal closed loop has exactly the outer poles, and the inner poles only

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as D
-from drake_ff.config import Config, replace
+from drake_ff.config import Config, load_config, replace
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
 
 N = 6
@@ -361,3 +361,50 @@ def test_cold_start_has_larger_joint2_error(paper_run):
     # joint 2 until the loop builds the current up; held starts with it.
     assert cold.current[0, 1] == 0.0, f"cold initial current {cold.current[0, 1]}"
     assert held.current[0, 1] > 0.5, f"held initial current {held.current[0, 1]} A"
+
+
+#: Max |theta - theta_d| per joint [rad] of drake_ff 0.1.0 (commit 16b2a8d,
+#: before the loop specification), default integrator settings, the 0.1.0
+#: default poles written out (outer poles of joint 1 at -300, joints 2-3 at
+#: -200, joints 4-6 at -150 1/s, p = 1), measured with that version.
+POLES_010 = [[-w] * 4 for w in (300.0, 200.0, 200.0, 150.0, 150.0, 150.0)]
+ERRORS_010 = {
+    "paper": [
+        8.531701382724909e-05,
+        7.186596319537324e-05,
+        7.314936040488167e-05,
+        3.585204047848711e-05,
+        3.901176748168951e-05,
+        2.8791631965154513e-05,
+    ],
+    "no-load": [
+        7.028196992814193e-06,
+        1.6032531284405045e-05,
+        1.6032531284405045e-05,
+        2.8602236892229596e-05,
+        2.860223689222954e-05,
+        2.8602236892229623e-05,
+    ],
+}
+STEPS_010 = {"paper": 1743, "no-load": 1826}
+
+
+@pytest.mark.parametrize("scenario", ["paper", "no-load"])
+def test_the_paper_scenarios_are_unchanged_since_0_1(scenario):
+    """The redesign changed no number: 1e-12 rad of 0.1.0's, same steps."""
+    cfg = replace(
+        load_config(),
+        scenario=scenario,
+        **{
+            "controller.p": 1,
+            "controller.outer_poles": POLES_010,
+            "simulation.integrator": "runge_kutta3",
+            "simulation.accuracy": 5e-3,
+            "simulation.max_step": 0.002,
+        },
+    )
+    res = simulate(cfg)
+    got = np.array(res.summary()["max_abs_tracking_error"])
+    diff = np.max(np.abs(got - ERRORS_010[scenario]))
+    assert diff <= 1e-12, f"{scenario}: max error moved by {diff:.3g} rad"
+    assert res.steps == STEPS_010[scenario], res.steps

@@ -175,6 +175,9 @@ CLAIMS = {
         "tests/test_cli_config.py::test_diagram_svg_shows_the_loop"
     ],
     "drake-ff config --print-defaults": [check_config],
+    "drake-ff simulate --config examples/csv_trajectory.yaml": [
+        "tests/test_trajectories.py::test_each_kind_runs_from_the_command_line_held_at_its_start"
+    ],
     "drake-ff simulate --config my.yaml": [
         "tests/test_cli_config.py::test_print_defaults_then_simulate_reproduces_the_default_run"
     ],

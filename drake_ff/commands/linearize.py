@@ -151,7 +151,7 @@ def mismatch_note(joints) -> list[str]:
         f"{eps ** (1 / worst):.0e} for m = {worst}),",
         "  so single eigenvalues match only to that (max rel. mismatch) while the "
         "characteristic polynomial's coefficients are well conditioned: the "
-        "charpoly column is the check (DESIGN.md, README 'Linearization')",
+        "charpoly column is the check (docs/design.md, README 'Linearization')",
     ]
 
 

@@ -59,19 +59,19 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff.config import replace
     from drake_ff.errors import SimulationError
     from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.limits import check_before_run
     from drake_ff.sim.runs import guarded_run, refuse_unused_sections, write_run
     from drake_ff.studies import paper
+    from drake_ff.studies.paper import without_arm
 
     cfg = config_from_args(args)
     refuse_unused_sections(cfg, "paper")
     motors = motors_for(cfg)
     design = design_for(cfg, motors)
-    configs = {s: replace(cfg, scenario=s) for s in SCENARIOS}
+    configs = {s: without_arm(cfg) if s == "no-load" else cfg for s in SCENARIOS}
     # Both scenarios are checked before either runs, so that --strict refuses
     # before anything is written.
     checks = {

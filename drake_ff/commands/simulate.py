@@ -98,11 +98,14 @@ def run(args) -> int:
         write_plots(out, results, motors)
     errs = summary["max_abs_tracking_error"]
     log.info(
-        "%s scenario: max |theta - theta_d| = %s rad; %d steps in %.3f s -> %s",
+        "%s scenario: max |theta - theta_d| = %s rad; %d steps in %.3f s "
+        "(!%s, !%s) -> %s",
         cfg.scenario,
         ", ".join(f"{e:.2e}" for e in errs),
         summary["steps"],
         summary["wall_time_s"],
+        type(cfg.trajectory).__name__,
+        summary["config"]["controller"]["kind"],
         out,
     )
     return 0

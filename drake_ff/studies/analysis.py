@@ -7,7 +7,7 @@
 - :func:`eigenvalues_along_trajectory`: the same on the full arm at several
   states of the nominal paper run: how far the arm moves the poles.
 - :func:`inner_pole_equivalence`: two designs with the same outer and
-  different inner poles give the same closed loop (DESIGN.md, "a property of
+  different inner poles give the same closed loop (docs/design.md, "A property of
   the design").
 - :func:`margins`: per joint, the loop broken at the motor's voltage input,
   continuous and sampled, with python-control.

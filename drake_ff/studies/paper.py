@@ -22,20 +22,39 @@ from drake_ff.sim.runs import limits_of, within_limits
 PAPER_ERROR_BOUND = 0.0014
 
 
+def without_arm(cfg: Config) -> Config:
+    """``cfg`` on the rotors alone (the no-load scenario, Fig. 2).
+
+    The arm's deviations (link masses, payload) have nothing to act on there
+    and are reset; they apply to the paper run.
+    """
+    import dataclasses
+
+    from drake_ff.config import replace
+
+    dev = cfg.deviations
+    dev = dataclasses.replace(
+        dev,
+        mismatch=dataclasses.replace(dev.mismatch, mass_scale=1.0),
+        payload=dataclasses.replace(dev.payload, mass=0.0),
+    )
+    return replace(dataclasses.replace(cfg, deviations=dev), scenario="no-load")
+
+
 def run_scenarios(cfg: Config):
     """Runs both plant kinds ("no-load", "paper") with one design (no guard).
 
     Returns:
         ``(design, motors, {scenario: Results})``.
     """
-    from drake_ff.config import replace
     from drake_ff.sim.factories import design_for, nominal_motors
 
     motors = nominal_motors(cfg)
     design = design_for(cfg, motors)
     results = {}
     for scenario in ("no-load", "paper"):
-        results[scenario] = simulate(replace(cfg, scenario=scenario), design=design)
+        c = without_arm(cfg) if scenario == "no-load" else cfg
+        results[scenario] = simulate(c, design=design)
     return design, motors, results
 
 
