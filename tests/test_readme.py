@@ -192,8 +192,9 @@ CLAIMS = {
         "tests/test_export.py::test_exported_folder_files_and_header",
         "tests/test_export.py::test_open_loop_driver_reproduces_drake_voltages_exactly",
     ],
-    "drake-ff export --realistic": [
+    "drake-ff export --scenario realistic": [
         "tests/test_export.py::test_software_in_the_loop_example_agrees_with_drake",
+        "tests/test_export.py::test_export_refuses_the_realistic_servo_of_the_010_design",
     ],
     "drake-ff sweep ... --scheduler": [
         "tests/test_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
@@ -243,20 +244,20 @@ def test_prose_claims_are_in_the_readme_and_checked():
         assert sentence in text, f"the README no longer says {sentence!r}: update PROSE"
 
 
-def claim_for(line: str) -> str:
+def claim_for(line: str) -> str | None:
+    """The CLAIMS key of a README line (the longest prefix), or None."""
     matches = [k for k in CLAIMS if line.startswith(k)]
-    assert matches, (
-        f"README line without a check: {line!r}; add it to CLAIMS in "
-        "tests/test_readme.py with the test that checks what the line claims"
-    )
-    return max(matches, key=len)
+    return max(matches, key=len) if matches else None
 
 
 def test_every_readme_command_line_has_a_check():
     lines = readme_command_lines()
     assert len(lines) > 10, f"found only {len(lines)} README command lines"
-    for line in lines:
-        claim_for(line)
+    missing = [line for line in lines if claim_for(line) is None]
+    assert missing == [], (
+        f"README lines without a check: {missing}; add each to CLAIMS in "
+        "tests/test_readme.py with the test that checks what the line claims"
+    )
 
 
 def test_referenced_tests_exist():
