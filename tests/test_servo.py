@@ -8,11 +8,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from drake_ff.design import design_all
 from drake_ff.studies.servo import sampled_margins
 
 
-def test_discrete_design_keeps_margin_where_emulation_loses_it(default_design):
-    """Joint 1 at 1 kHz with one sample of delay (default poles, rotors only).
+def test_discrete_design_keeps_margin_where_emulation_loses_it(motors):
+    """Joint 1 at 1 kHz with one sample of delay (0.1.0 poles, rotors only).
 
     Emulating the continuous design keeps about 6 degrees of phase margin
     and 0.8 dB of gain margin; the design made for the sampled, delayed plant
@@ -21,7 +22,9 @@ def test_discrete_design_keeps_margin_where_emulation_loses_it(default_design):
     """
     rows = {
         (r["sample_rate_hz"], r["method"]): r
-        for r in sampled_margins(_first(default_design), delays=(1,))
+        for r in sampled_margins(
+            _first(design_all(motors, outer_poles=POLES_010)), delays=(1,)
+        )
     }
     emu, disc = rows[(1000.0, "emulated")], rows[(1000.0, "discrete")]
     assert emu["stable"] and emu["phase_margin_deg"] < 10.0

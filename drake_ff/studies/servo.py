@@ -106,6 +106,10 @@ def sampled_margins(
 ) -> list[dict]:
     """Margins of each joint's sampled loop, per rate, delay and design method.
 
+    ``extra_inertia`` (per joint, [kg m^2], added to the rotor's ``G^2 Jm``)
+    defaults to what the design assumes (its design inertia minus the rotor's,
+    0 for a rotor-only design), the plant the gains were computed for.
+
     Returns:
         rows ``{"joint", "sample_rate_hz", "delay", "method", "stable",
         "phase_margin_deg", "upper_gain_margin_db", "lower_gain_margin_db",
@@ -114,7 +118,11 @@ def sampled_margins(
     rows = []
     for j, jd in enumerate(design):
         one = Design(joints=[jd])
-        extra = 0.0 if extra_inertia is None else float(extra_inertia[j])
+        if extra_inertia is None:
+            rotor = jd.motor.gear_ratio**2 * jd.motor.rotor_inertia
+            extra = max(0.0, float(getattr(jd, "design_inertia", rotor)) - rotor)
+        else:
+            extra = float(extra_inertia[j])
         for rate in sample_rates:
             for d in delays:
                 for method in methods:
