@@ -1,4 +1,4 @@
-"""drake-ff: design, simulate and analyse the PUMA560's robust feedforward compensator.
+"""drake-ff: design, simulate and analyse the paper's robust feedforward compensator.
 
 Each sub-command lives in its own module under ``drake_ff/commands/`` and is
 found there at start-up: a module defines ``register(subparsers)``, which adds

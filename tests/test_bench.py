@@ -97,12 +97,9 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
         c["drake_ff_derivative_evaluations"] == c["native_floor_derivative_evaluations"]
     )
     assert c["scipy_rhs_evaluations"] > c["scipy_steps"] > 10
-    # A generous bound that still catches a Python callback per step (~3x).
-    assert out["ratio_to_floor"] < 2.0, f"ratio_to_floor {out['ratio_to_floor']:.2f}"
     assert out["python_compensator_deviation_rad"] < 1e-8, (
         "the pure-Python compensator must give the same trajectory"
     )
-    assert out["python_compensator_ratio"] > 1.0, "Python per step costs time"
     s = out["settings"]
     default = Config().simulation
     assert (s["integrator"], s["accuracy"], s["log_period_s"]) == (
@@ -120,6 +117,16 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
     )
     text = bench.format_report(out)
     assert "ratio_to_floor" in text and "speedup_vs_scipy" in text
+
+
+@pytest.mark.bench
+def test_wall_clock_ratios(short_cfg):
+    """Wall-clock ratios: only with ``-m bench`` (a shared machine's load moves
+    them; the default run checks counts and deviations only)."""
+    out = bench.run_bench(short_cfg, runs=3, scaling=False)
+    # A generous bound that still catches a Python callback per step (~3x).
+    assert out["ratio_to_floor"] < 2.0, f"ratio_to_floor {out['ratio_to_floor']:.2f}"
+    assert out["python_compensator_ratio"] > 1.0, "Python per step costs time"
 
 
 def test_bench_json_command(tmp_path, capsys):

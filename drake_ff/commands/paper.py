@@ -14,7 +14,7 @@ stability margins, and a link to the animation.
 
 Before the runs, each scenario's trajectory is checked against the joint,
 speed, voltage and current limits (warnings, or an error with --strict): the
-paper's trajectory takes joint 3 to 1 rad, beyond the PUMA560's +45 degree
+paper's trajectory takes joint 3 to 1 rad, beyond its +45 degree
 limit, and this is reported. A run the divergence guard stops is written as
 DIR/<scenario>/results_partial.npz with "partial": true in its summary.json;
 no figures, claims or report are written then, and the command exits non-zero.
@@ -105,7 +105,8 @@ def run(args) -> int:
     figures = paper.write_figures(out, results, motors)
     atomic_write_json(out / "claims.json", paper.claims(design, motors, results))
     atomic_write_text(
-        out / "report.md", paper.report_markdown(design, motors, results, figures)
+        out / "report.md",
+        paper.report_markdown(design, motors, results, figures, cfg=cfg),
     )
     animation = (
         "not recorded: --no-animation"

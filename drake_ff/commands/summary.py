@@ -8,7 +8,7 @@ import argparse
 def register(sub) -> None:
     p = sub.add_parser(
         "summary",
-        help="build the PUMA560 plants and print a summary of model and motors",
+        help="build the robot's plants and print a summary of model and motors",
         description=__doc__,
         epilog="example:\n  drake-ff summary --motor-file my_motors.yaml",
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -67,11 +67,12 @@ class RobotSpec:
     """The robot: model, motors and which plant is simulated."""
 
     # Multibody model (URDF or SDFormat) of the arm; "" = the default robot's
-    # shipped model (models/puma560.urdf). Its joints are named as the motors.
+    # shipped model (drake-ff summary names it). Its joints are named as the
+    # motors.
     # A relative path is relative to the configuration file that names it.
     model_file: str = _path_field()
-    # Motor parameter file; "" = the default robot's shipped file
-    # (models/puma560_motors.yaml). The number of joints is the number of
+    # Motor parameter file; "" = the default robot's shipped file (in
+    # models/, sourced value by value). The number of joints is the number of
     # motors it lists. A relative path is relative to the configuration file.
     motor_file: str = _path_field()
     # "arm": the full arm, gravity on (the paper's Figs. 3-6); "rotors_only":

@@ -25,7 +25,7 @@ from drake_ff.export.law import (
 )
 
 DESIGN_SRC = "drake_ff.design (pole placement of the configured design)"
-MOTOR_SRC = "the motor file (models/puma560_motors.yaml unless configured)"
+MOTOR_SRC = "the motor file (the robot's shipped one unless configured)"
 
 
 def _desired_vector(n: int) -> Vector:

@@ -194,7 +194,7 @@ def record_animation(
 ) -> Animation:
     """Simulates ``cfg`` with Meshcat recording and writes ``animation.html``.
 
-    The page shows the PUMA560's visual geometry moving as simulated, plus
+    The page shows the arm's visual geometry moving as simulated, plus
     the desired (green) and actual (orange) end-effector paths as lines. It
     is written atomically, replacing an earlier ``animation.html`` in
     ``out_dir``.

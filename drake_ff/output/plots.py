@@ -4,8 +4,8 @@ Every function takes ``ax=None`` (a new figure when None), draws, and returns
 the axes; none calls ``plt.show()``.
 
 Every joint has its own colour, line style and marker (``JOINT_STYLES``), so
-that curves which coincide stay visible: on the paper's trajectory all six
-joints follow the same theta_d, joints 2 and 3 have the same design and hence
+that curves which coincide stay visible: on the paper's trajectory every
+joint follows the same theta_d, joints 2 and 3 have the same design and hence
 the same no-load error, and so do the three wrist joints. Joint 1 is the only
 solid line and each later joint is drawn thinner, broken and with markers at
 its own offset, so a curve on top never hides the one beneath. The desired
@@ -62,8 +62,8 @@ def scenario_phrase(results) -> str:
 
 def joints_phrase(joints) -> str:
     joints = list(joints)
-    if len(joints) == 6 and joints == list(range(6)):
-        return "all six joints"
+    if joints == list(range(len(joints))) and len(joints) > 3:
+        return "all joints"
     if joints == list(range(joints[0], joints[-1] + 1)) and len(joints) > 2:
         return f"joints {joints[0] + 1}-{joints[-1] + 1}"
     return "joints " + ", ".join(str(j + 1) for j in joints)
@@ -208,7 +208,7 @@ def figure_grid(results, plotter, joints=None, **kwargs):
 def run_figures(results, motors) -> dict:
     """The figures of ``drake-ff simulate --plots``: {file name: figure}.
 
-    All six joints in each (the paper's Figs. 2-6 are ``drake-ff paper``'s),
+    Every joint in each (the paper's Figs. 2-6 are ``drake-ff paper``'s),
     titles naming the run's scenario. The caller closes them.
     """
     everything = list(range(results.q.shape[1]))

@@ -15,7 +15,7 @@
   joint to its tracking error.
 
 The per-joint models of :func:`joint_loop` are the rotors-only plant of
-``drake_ff.robots.puma560.plant`` (``J = G^2 Jm`` plus an optional arm inertia, damping
+``drake_ff.robots.make_plant`` (``J = G^2 Jm`` plus an optional arm inertia, damping
 ``G^2 Bm``) with the DC motor and the compensator's matrices; tests check them
 against the Drake linearization.
 

@@ -60,7 +60,7 @@ def run_scenarios(cfg: Config):
 
 #: The figures of the paper command: file name, scenario, plotter, its
 #: arguments. Figs. 2-6 carry the paper's numbers and show what the paper's
-#: do (joints 1-3, Fig. 6 all six); the last one is this project's own.
+#: do (joints 1-3, Fig. 6 every joint); the last one is this project's own.
 FIGURES = (
     (
         "fig2_tracking_error_no_load.png",
@@ -249,19 +249,18 @@ def claims(design, motors, results) -> list[dict]:
     return rows
 
 
-def report_markdown(design, motors, results, figure_names) -> str:
+def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
     """A short report: the measured figures beside the paper's claims."""
     paper, no_load = results["paper"], results["no-load"]
     sp, sn = paper.summary(), no_load.summary()
     lines = [
         "# drake_ff: the paper's results reproduced",
         "",
-        "Scenario: all six joints follow eq. (32), a = 0.5 rad, T = 1 s, from "
-        f"q = 0 for {paper.t[-1]:.2f} s; initial condition "
+        f"Scenario: {trajectory_text(cfg)}, from theta_d(0) for "
+        f"{paper.t[-1]:.2f} s; initial condition "
         f"'{paper.info.get('initial_condition')}'; integrator "
         f"{paper.info.get('integrator')} at accuracy {paper.info.get('accuracy')}.",
-        "Motor parameters: models/puma560_motors.yaml (R, L, the wrist Km and all "
-        "limits are assumed; see that file). Gains: the default design "
+        f"{motor_text(cfg)} Gains: the configured design "
         f"(p = {design.p}; outer poles per joint "
         + ", ".join(f"{abs(d.outer_poles[0].real):g}" for d in design)
         + " rad/s).",
@@ -302,9 +301,10 @@ def report_markdown(design, motors, results, figure_names) -> str:
         "directly: they were tuned for motor parameters the paper does not give. "
         "`drake-ff paper-gains` shows what they imply under the shipped parameters.",
         "",
-        "Note: the trajectory takes joint 3 to 1 rad, beyond the PUMA560's +45 "
-        "degree limit (0.785 rad); a continuous-time MultibodyPlant does not "
-        "enforce joint limits, so the run goes on past it, as in the paper.",
+        "Note: a continuous-time MultibodyPlant does not enforce joint limits, "
+        "so a run goes on past them, as in the paper (whose trajectory takes "
+        "joint 3 to 1 rad, past its +45 degree limit); the limit checks' "
+        "findings are in each scenario's summary.json (limit_warnings).",
         "",
         "## Figures",
         "",
@@ -493,9 +493,11 @@ def motor_text(cfg) -> str:
     path = getattr(getattr(cfg, "robot", None), "motor_file", "") if cfg else ""
     if path:
         return f"Motor parameters: {path}."
+    from drake_ff.robots import default_motor_file
+
     return (
-        "Motor parameters: models/puma560_motors.yaml (R, L, the wrist Km and all "
-        "limits are assumed)."
+        f"Motor parameters: models/{default_motor_file().name} (R, L, the wrist "
+        "Km and all limits are assumed)."
     )
 
 
@@ -583,7 +585,7 @@ def report_sections(
             {
                 "link": {
                     "href": animation,
-                    "text": "Open the animation: the PUMA560 following the "
+                    "text": "Open the animation: the arm following the "
                     "trajectory in Meshcat (plays offline)",
                 }
             }

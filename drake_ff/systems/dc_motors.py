@@ -3,7 +3,7 @@
 Per joint ``L di/dt = v - R i - Kb G qdot`` with joint torque ``G Km i``
 (``G = |G|``, every signal in the joint's positive direction). The mechanical
 side, ``G^2 Jm`` of rotor inertia and ``G^2 Bm`` of damping, lives in the
-MultibodyPlant's actuators and joints (see drake_ff.robots.puma560.plant), so
+MultibodyPlant's actuators and joints (see the robot's plant, drake_ff.robots), so
 that together
 they are exactly the paper's eq. (30) with the arm's rigid-body torque as the
 load ``tau_l``. The torque output depends on the current (the state) only,

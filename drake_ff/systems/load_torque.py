@@ -32,7 +32,7 @@ class LoadTorque(Diagram):
 
     Args:
         bare_plant: a finalized MultibodyPlant of the bare arm
-            (``drake_ff.robots.puma560.plant.make_plant(kind="bare")``).
+            (``drake_ff.robots.make_plant(kind="bare")``).
     """
 
     def __init__(self, bare_plant):

@@ -41,6 +41,9 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_ff.errors import ConfigError
 
+#: Degree of the waypoint and CSV splines and of the minimum-jerk move.
+QUINTIC = 5
+
 
 def trajectory_values(t, amplitude, period):
     """theta_d and its first three derivatives at times ``t`` (analytic).
@@ -234,9 +237,11 @@ def quintic_spline(times, positions) -> PiecewisePolynomial:
     q = np.asarray(positions, dtype=float)
     n = q.shape[1]
     rest = [(1, np.zeros(n)), (2, np.zeros(n))]
-    spline = make_interp_spline(t, q, k=5, bc_type=(rest, rest))
+    spline = make_interp_spline(t, q, k=QUINTIC, bc_type=(rest, rest))
     # Taylor coefficients of each piece at its start, ascending powers.
-    coeffs = np.stack([spline(t[:-1], nu=k) / math.factorial(k) for k in range(6)])
+    coeffs = np.stack(
+        [spline(t[:-1], nu=k) / math.factorial(k) for k in range(QUINTIC + 1)]
+    )
     pieces = [
         np.array([[Polynomial(coeffs[:, i, j])] for j in range(n)])
         for i in range(t.size - 1)
@@ -254,7 +259,7 @@ def minimum_jerk(start, goal, move_time: float, start_time: float = 0.0):
     q0 = np.asarray(start, dtype=float)
     q1 = np.asarray(goal, dtype=float)
     T = float(move_time)
-    shape = np.array([0.0, 0.0, 0.0, 10.0, -15.0, 6.0]) / T ** np.arange(6)
+    shape = np.array([0.0, 0.0, 0.0, 10.0, -15.0, 6.0]) / T ** np.arange(QUINTIC + 1)
     d = q1 - q0
     rows = [
         [Polynomial(np.concatenate([[q0[j]], np.zeros(5)]) + d[j] * shape)]
