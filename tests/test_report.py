@@ -9,6 +9,7 @@ screenshot).
 from __future__ import annotations
 
 import base64
+import html
 import html.parser
 import json
 import re
@@ -143,3 +144,14 @@ def test_paper_writes_what_the_readme_says(paper_out):
     assert [f[:4] for f in figs] == ["fig2", "fig3", "fig4", "fig5", "fig6"], figs
     for name in ("report.html", "report.md", "animation.html", "claims.json"):
         assert (paper_out / name).stat().st_size > 500, name
+
+
+def test_headline_counts_the_claims_that_hold(paper_out):
+    text = html.unescape((paper_out / "report.html").read_text())
+    claims = json.loads((paper_out / "claims.json").read_text())
+    held = sum(c["holds"] for c in claims)
+    assert f"{held} of the {len(claims)} claims below hold on the ideal loop" in text
+    real = [c["realistic"]["holds"] for c in claims if c.get("realistic")]
+    real = [h for h in real if h is not None]
+    if real:
+        assert f"{sum(real)} of the {len(real)} claims it can be checked" in text

@@ -544,21 +544,24 @@ def report_sections(
         if checked[0]["holds"]
         else f"above the paper's {PAPER_ERROR_BOUND} rad"
     )
-    held = sum(1 for v in verdicts if v)
+    held = sum(1 for c in checked if c["holds"])
     real = checked[0].get("realistic")
     real_text = ""
     if real is not None:
+        known = [c["realistic"]["holds"] for c in checked if c.get("realistic")]
+        known = [h for h in known if h is not None]
         real_text = (
             f" On the realistic servo (1 kHz, one sample of delay, encoder, "
             f"friction, warm motor) it is {real['measured']:.2g} rad, "
             + ("within" if real["holds"] else "above")
-            + " the bound."
+            + f" the bound; {sum(known)} of the {len(known)} claims it can be "
+            "checked against hold there."
         )
     sections = [
         {
             "text": f"With the load torques the worst tracking error is "
-            f"{worst:.2g} rad, {verdict}; {held} of the {len(verdicts)} claims "
-            "below hold." + real_text
+            f"{worst:.2g} rad, {verdict}; {held} of the {len(checked)} claims "
+            "below hold on the ideal loop." + real_text
         },
         {
             "text": f"{trajectory_text(cfg)}, for {paper.t[-1]:.2f} s from rest "
