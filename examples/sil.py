@@ -26,7 +26,7 @@ import numpy as np
 
 from drake_ff.config import load_config
 from drake_ff.export.build import build_library, find_compiler
-from drake_ff.export.runs import controller_and_law, record_run, sil_run
+from drake_ff.export.runs import controller_and_law, sil_run
 from drake_ff.export.writer import export_folder, load_law
 
 HERE = Path(__file__).resolve().parent
@@ -51,11 +51,13 @@ def simulate(*, config=HERE / "realistic.yaml", out=None, duration=None) -> dict
         cfg = replace(cfg, **{"simulation.duration": duration})
     with tempfile.TemporaryDirectory(prefix="drake_ff_sil_") as tmp:
         folder = Path(out) if out is not None else Path(tmp) / "controller"
-        export_folder(cfg, folder, allow_uncertified=True, check=False)
+        # The export records the all-Drake run (its test vectors); the SIL
+        # run needs a fresh build: a Drake system belongs to one diagram only.
+        drake = export_folder(
+            cfg, folder, allow_uncertified=True, check=False, keep_run=True
+        )["run"]
         law = load_law(folder)
         controller = build_library(folder, law, build_dir=Path(tmp))
-        # Two fresh builds: a Drake system belongs to one diagram only.
-        drake = record_run(controller_and_law(cfg))
         sil = sil_run(controller_and_law(cfg), controller)
     if drake.q.shape != sil.q.shape or not np.array_equal(drake.t, sil.t):
         # Different step sequences: compare on the Drake run's times.

@@ -62,6 +62,13 @@ POLES_010 = (
 )
 
 
+def _short_yaml(tmp_path) -> Path:
+    """examples/export.yaml for 0.3 s: for tests of the files, not the run."""
+    path = tmp_path / "short.yaml"
+    path.write_text(EXPORT_YAML.read_text() + "simulation:\n  duration: 0.3\n")
+    return path
+
+
 def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False) -> Path:
     """examples/realistic.yaml, with half the voltage limit (so that joint 2,
     which needs about 41 V, saturates whatever the design) or pinned poles."""
@@ -414,29 +421,28 @@ def test_open_loop_driver_reproduces_drake_voltages_exactly(exported, tmp_path):
 
 @needs_cc
 @pytest.mark.parametrize("realistic", [False, True], ids=["plain", "realistic"])
-def test_software_in_the_loop_example_agrees_with_drake(tmp_path, realistic):
-    """examples/sil.py: the compiled C law in the loop = the all-Drake run."""
+def test_software_in_the_loop_example_agrees_with_drake(
+    tmp_path, realistic, monkeypatch, capsys
+):
+    """examples/sil.py (its main, in this process): the compiled C law in the
+    loop gives the all-Drake run's trajectory."""
+    import importlib.util
+
     config = _realistic_yaml(tmp_path, limit_scale=0.5) if realistic else EXPORT_YAML
-    proc = subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "examples" / "sil.py"),
-            "--config",
-            str(config),
-            "--out",
-            str(tmp_path / "c"),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 0, proc.stdout + proc.stderr[-2000:]
-    diff = float(
-        re.search(r"max \|q_C - q_Drake\| over the run = (\S+)", proc.stdout)[1]
-    )
+    spec = importlib.util.spec_from_file_location("sil", ROOT / "examples" / "sil.py")
+    sil = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(sil)
+    argv = ["sil.py", "--config", str(config), "--out", str(tmp_path / "c")]
+    monkeypatch.setattr(sys, "argv", argv)
+    code = sil.main()
+    out = capsys.readouterr().out
+    assert code == 0, out
+    diff = float(re.search(r"max \|q_C - q_Drake\| over the run = (\S+)", out)[1])
     assert diff <= 1e-9, f"SIL trajectory differs by {diff} rad"
-    clipped = int(re.search(r"\((\d+) with a clipped voltage\)", proc.stdout)[1])
+    clipped = int(re.search(r"\((\d+) with a clipped voltage\)", out)[1])
     assert clipped > 0, "the SIL run never saturates"
+    samples = int(re.search(r"samples: (\d+)", out)[1])
+    assert samples == 1999, f"{samples} samples: not the whole 2 s run"
 
 
 # --- Bad input ------------------------------------------------------------------
@@ -501,7 +507,8 @@ def test_export_refuses_foreign_folder_and_reexports_its_own(
     foreign = tmp_path / "mine"
     foreign.mkdir()
     (foreign / "notes.txt").write_text("keep me")
-    argv = ["export", "--config", str(EXPORT_YAML), "--allow-uncertified", "--no-check"]
+    short = _short_yaml(tmp_path)
+    argv = ["export", "--config", str(short), "--allow-uncertified", "--no-check"]
     code, err = _cli([*argv, "--out", str(foreign)], capsys)
     assert code == 2 and len(err.splitlines()) == 1, err
     assert "notes.txt" in err and (foreign / "notes.txt").read_text() == "keep me"
@@ -595,12 +602,12 @@ def test_bad_laws_are_refused_with_the_field(change, words):
 def test_export_takes_a_saved_design(tmp_path, capsys):
     """--design FILE: the exported gains are the file's (a p = 2 design here)."""
     cfg = tmp_path / "p2.yaml"
-    cfg.write_text(EXPORT_YAML.read_text() + "design:\n  p: 2\n")
+    cfg.write_text(EXPORT_YAML.read_text() + "controller: !RobustFeedforward\n  p: 2\n")
     assert cli_main(["design", "--json", "--config", str(cfg)]) == 0
     saved = tmp_path / "design.json"
     saved.write_text(capsys.readouterr().out)
     out = tmp_path / "c"
-    argv = ["export", "--design", str(saved), "--config", str(EXPORT_YAML)]
+    argv = ["export", "--design", str(saved), "--config", str(_short_yaml(tmp_path))]
     code = cli_main([*argv, "--out", str(out), "--allow-uncertified", "--no-check"])
     assert code == 0, capsys.readouterr().err
     data = json.loads((out / "controller.json").read_text())

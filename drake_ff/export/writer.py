@@ -475,6 +475,7 @@ def export_folder(
     design: Design | None = None,
     allow_uncertified: bool = False,
     check: bool = True,
+    keep_run: bool = False,
 ) -> dict:
     """Writes the exported folder (module docstring); returns its summary.
 
@@ -487,6 +488,8 @@ def export_folder(
         allow_uncertified: export a design that is unstable or uncertified;
             the reasons are written at the top of the header.
         check: compile and replay the vectors when a compiler is present.
+        keep_run: also return the recorded Drake run (key ``run``, a
+            :class:`~drake_ff.export.runs.Run`; not JSON).
 
     Raises:
         ConfigError: continuous time, a foreign output folder, bad options.
@@ -552,6 +555,7 @@ def export_folder(
         "allow_uncertified": overridden,
         "open_loop_check": result,
         "rows": len(run.vectors["t"]),
+        **({"run": run} if keep_run else {}),
     }
 
 
