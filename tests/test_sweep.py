@@ -361,3 +361,15 @@ def test_histograms_say_how_many_samples_they_cannot_show(tmp_path, monkeypatch)
     assert sw._histograms([*rows, diverged], tmp_path)
     assert titles == ["3 samples: 2 shown, 1 diverged not shown (no finite metrics)"]
     assert sw.histogram_title(rows) == "2 samples"
+
+
+def test_a_010_samples_file_is_named_as_such(tmp_path):
+    cfg = short_config(duration=0.2)
+    (tmp_path / sw.SAMPLES_FILE).write_text(
+        "# drake-ff sweep samples; format=1; seed=0; config_sha256=ab\n"
+        + ",".join(sw.COLUMNS)
+        + "\n"
+    )
+    with pytest.raises(ConfigError, match="0.1.0's layout") as e:
+        sw.run_sweep(cfg, samples=1, seed=0, out=tmp_path, workers=1, plots=False)
+    assert "--force" in str(e.value) and "sweep.json" in str(e.value), str(e.value)

@@ -396,6 +396,15 @@ def read_samples(path) -> tuple[dict, int]:
 def _check_identity(out: Path, identity: dict) -> None:
     """Refuses a folder whose sweep.json names another format, seed or config."""
     path = out / META_FILE
+    samples = out / SAMPLES_FILE
+    with open(samples, "rb") as f:
+        first = f.readline()
+    if first.startswith(b"# drake-ff sweep samples"):
+        raise ConfigError(
+            f"'{samples}' is in drake-ff 0.1.0's layout (its metadata in a first "
+            f"comment line; now in {META_FILE}); allowed: --force to start over, "
+            "or another --out"
+        )
     if not path.exists():
         raise ConfigError(
             f"'{out / SAMPLES_FILE}' has no {META_FILE} beside it, so it cannot "
