@@ -9,8 +9,10 @@ screenshot).
 from __future__ import annotations
 
 import base64
+import contextlib
 import html
 import html.parser
+import io
 import json
 import re
 
@@ -58,7 +60,10 @@ def paper_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("paper")
     cfg = out / "short.yaml"
     cfg.write_text(f"simulation:\n  duration: {DURATION}\n")
-    assert main(["-q", "paper", "--config", str(cfg), "--out", str(out / "run")]) == 0
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        assert main(["paper", "--config", str(cfg), "--out", str(out / "run")]) == 0
+    (out / "run" / "stderr.txt").write_text(err.getvalue())
     return out / "run"
 
 
@@ -155,3 +160,10 @@ def test_headline_counts_the_claims_that_hold(paper_out):
     real = [h for h in real if h is not None]
     if real:
         assert f"{sum(real)} of the {len(real)} claims it can be checked" in text
+
+
+def test_paper_says_where_the_report_is_and_nothing_about_meshcat(paper_out):
+    err = (paper_out / "stderr.txt").read_text()
+    assert "Meshcat listening" not in err, "the recording server is not for the user"
+    last = err.strip().splitlines()[-1]
+    assert last.endswith(f"open {paper_out / 'report.html'}"), last

@@ -133,6 +133,11 @@ def _record_animation(cfg, out) -> str:
     """Writes out/animation.html; returns its name, or why there is none."""
     from drake_ff.output.animation import HTML_NAME, record_animation
 
+    # The Meshcat server only records here: its "listening for connections"
+    # line would invite the user to a page that closes with the command.
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(max(level, logging.WARNING))
     try:
         record_animation(cfg, out)
     except (RuntimeError, OSError) as e:
@@ -140,4 +145,6 @@ def _record_animation(cfg, out) -> str:
         reason = f"recording failed: {type(e).__name__}: {e}".splitlines()[0]
         log.warning("warning: animation %s", reason)
         return reason
+    finally:
+        drake_log.setLevel(level)
     return HTML_NAME
