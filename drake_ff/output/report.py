@@ -35,8 +35,9 @@ table { border-collapse: collapse; margin: 0.8em 0; font-size: 0.9em; }
 th, td { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }
 th { background: #f3f3f3; }
 td:first-child, th:first-child { text-align: left; }
-tr.holds td.verdict { color: #0a6b1f; font-weight: 600; }
-tr.fails td.verdict { color: #b00020; font-weight: 600; }
+td.verdict { font-weight: 600; }
+span.holds { color: #0a6b1f; }
+span.fails { color: #b00020; }
 div.figures { display: grid; grid-template-columns: 1fr 1fr; gap: 1em; }
 figure { margin: 0.6em 0; }
 figure img { max-width: 100%; border: 1px solid #eee; }
@@ -82,12 +83,23 @@ def _table(spec: dict) -> str:
             text = html.escape(value if isinstance(value, str) else number(value))
             last = verdicts is not None and c == len(row) - 1
             cells.append(
-                f'<td class="verdict">{text}</td>' if last else f"<td>{text}</td>"
+                f'<td class="verdict">{_verdict(text)}</td>'
+                if last
+                else f"<td>{text}</td>"
             )
         rows.append(f"<tr{cls}>{''.join(cells)}</tr>")
     return (
         f"<table><thead><tr>{cols}</tr></thead><tbody>{''.join(rows)}</tbody></table>"
     )
+
+
+def _verdict(text: str) -> str:
+    """Each part of "holds / does not hold" in its own colour."""
+    parts = []
+    for part in text.split(" / "):
+        cls = {"holds": "holds", "does not hold": "fails"}.get(part)
+        parts.append(f'<span class="{cls}">{part}</span>' if cls else part)
+    return " / ".join(parts)
 
 
 def _figure(spec: dict) -> str:
