@@ -100,6 +100,16 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
     assert out["python_compensator_deviation_rad"] < 1e-8, (
         "the pure-Python compensator must give the same trajectory"
     )
+    # The leaf path (simulation.systems: leaf) is the same simulation.
+    assert out["leaf_deviation_rad"] < 1e-8, (
+        f"the leaf systems' run departs by {out['leaf_deviation_rad']:.2e} rad"
+    )
+    assert out["leaf_ratio"] == pytest.approx(
+        out["leaf_s"] / out["drake_ff_s"], rel=1e-12
+    )
+    assert abs(out["leaf_steps"] - c["drake_ff_steps"]) <= 2, (
+        f"leaf {out['leaf_steps']} steps vs compiled {c['drake_ff_steps']}"
+    )
     s = out["settings"]
     default = Config().simulation
     assert (s["integrator"], s["accuracy"], s["log_period_s"]) == (
@@ -117,6 +127,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
     )
     text = bench.format_report(out)
     assert "ratio_to_floor" in text and "speedup_vs_scipy" in text
+    assert "leaf systems" in text, "the report shows the leaf path's time"
 
 
 @pytest.mark.bench
@@ -127,6 +138,7 @@ def test_wall_clock_ratios(short_cfg):
     # A generous bound that still catches a Python callback per step (~3x).
     assert out["ratio_to_floor"] < 2.0, f"ratio_to_floor {out['ratio_to_floor']:.2f}"
     assert out["python_compensator_ratio"] > 1.0, "Python per step costs time"
+    assert out["leaf_ratio"] > 1.0, "three Python systems per step cost time"
 
 
 def test_bench_json_command(tmp_path, capsys):

@@ -16,7 +16,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as D
-from drake_ff.config import Config, load_config, replace
+from drake_ff.config import SYSTEM_KINDS, Config, FeedforwardOnly, load_config, replace
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
 
 N = 6
@@ -301,10 +301,15 @@ def zero_amplitude_no_load(p):
     )
 
 
+@pytest.mark.parametrize("systems", SYSTEM_KINDS)
 @pytest.mark.parametrize("p", (1, 2))
-def test_linearization_has_the_outer_poles(motors, p):
-    """Distinct outer poles: A's eigenvalues are exactly them, 4 or 5 per joint."""
-    cfg = zero_amplitude_no_load(p)
+def test_linearization_has_the_outer_poles(motors, p, systems):
+    """Distinct outer poles: A's eigenvalues are exactly them, 4 or 5 per joint.
+
+    With ``systems = "leaf"`` Drake converts the pure-Python LeafSystems to
+    AutoDiffXd (TemplateSystem) and linearizes them the same way.
+    """
+    cfg = replace(zero_amplitude_no_load(p), **{"simulation.systems": systems})
     rng = np.random.default_rng([42, p])
     outer = []
     for _ in range(N):
@@ -315,6 +320,9 @@ def test_linearization_has_the_outer_poles(motors, p):
         )
     design = D.design_all(motors, p=p, outer_poles=outer)
     loop, A = linearize_no_load(cfg, design)
+    kinds = {type(s).__name__.split("_")[0] for s in (loop.motors, loop.compensator)}
+    leaf = {"DCMotorsLeaf", "RobustFeedforwardCompensatorLeaf"}
+    assert (kinds == leaf) == (systems == "leaf"), f"{systems}: built {kinds}"
     assert A.shape == ((3 + p) * N, (3 + p) * N), f"A is {A.shape}"
     eigs = np.linalg.eigvals(A)
     wanted = np.concatenate([d.outer_poles for d in design])
@@ -344,6 +352,80 @@ def test_linearization_default_design_charpoly(motors, p):
             D.charpoly(A[np.ix_(idx, idx)]), D.real_poly(design[j].outer_poles)
         )
         assert err <= 1e-6, f"p={p}, joint {j + 1}: charpoly mismatch {err:.3g}"
+
+
+# --- compiled and leaf systems ----------------------------------------------------
+
+#: A tight accuracy and a common log grid, so that the two kinds' runs are
+#: compared at the same times and differ by rounding, not by integration error.
+TIGHT = {
+    "simulation.integrator": "runge_kutta5",
+    "simulation.accuracy": 1e-10,
+    "simulation.log_period": 1e-3,
+}
+
+
+def both_kinds(cfg):
+    """The run of ``cfg`` with the compiled and with the leaf systems."""
+    return [simulate(replace(cfg, **{"simulation.systems": k})) for k in SYSTEM_KINDS]
+
+
+def assert_same_run(compiled, leaf, what, bound=1e-9):
+    assert compiled.t.shape == leaf.t.shape, f"{what}: {compiled.t.shape} samples"
+    assert np.max(np.abs(compiled.t - leaf.t)) == 0.0, f"{what}: sample times"
+    dq = np.max(np.abs(compiled.q - leaf.q))
+    assert dq <= bound, f"{what}: leaf q differs from compiled by {dq:.3g} rad"
+    dv = np.max(np.abs(compiled.voltage - leaf.voltage))
+    assert dv <= 1e3 * bound, f"{what}: voltages differ by {dv:.3g} V"
+
+
+@pytest.mark.parametrize(
+    "controller", ("p2", "feedforward_only"), ids=("p2", "feedforward_only")
+)
+def test_leaf_systems_give_the_compiled_run(controller):
+    """The paper scenario (arm, held start) both ways, 0.1 s at RK5 1e-10.
+
+    (The p = 1 default runs both ways from the command line in
+    test_commands.py; the whole 2 s in the slow test below.)
+    """
+    change = {"controller.p": 2} if controller == "p2" else {}
+    cfg = replace(Config(), **TIGHT, **change, **{"simulation.duration": 0.1})
+    if controller == "feedforward_only":
+        cfg = replace(cfg, controller=FeedforwardOnly())
+    compiled, leaf = both_kinds(cfg)
+    assert leaf.info["systems"] == "leaf", leaf.info
+    assert_same_run(compiled, leaf, controller)
+    # The held start (both ways): at rest at q(0) = theta_d(0) = 0 with the
+    # currents holding gravity, so qddot(0) = 0, the voltage is the holding
+    # one R i(0) plus what eq. (32)'s theta_d''(0) = a w^2 adds through the
+    # feedforward (al2 / b) and, with the mu loop, through -k0 mu_z3 e_th''.
+    design = design_for(cfg)
+    a = np.asarray(cfg.trajectory.amplitude)
+    w = np.pi / np.asarray(cfg.trajectory.period)
+    al2 = np.array([d.inner_coeffs[0] for d in design])
+    b = np.array([d.model.b for d in design])
+    expected = al2 / b * a * w**2
+    if controller == "p2":
+        R = np.array([d.motor.resistance for d in design])
+        mu_z3 = np.array([d.mu_z[2] for d in design])
+        k0 = np.array([d.k0 for d in design])
+        expected = expected + R * compiled.current[0] + k0 * mu_z3 * a * w**2
+    for kind, run in zip(SYSTEM_KINDS, (compiled, leaf), strict=True):
+        assert np.max(np.abs(run.q[0] - run.q_desired[0])) == 0.0, f"{kind}: q(0)"
+        np.testing.assert_allclose(
+            run.voltage[0],
+            expected,
+            rtol=1e-9,
+            err_msg=f"{controller}, {kind}: voltage at t = 0 (held start)",
+        )
+
+
+@pytest.mark.slow
+def test_leaf_systems_give_the_compiled_paper_run():
+    """The whole paper run (2 s, held start) both ways at RK5 1e-10."""
+    compiled, leaf = both_kinds(replace(Config(), **TIGHT))
+    assert compiled.t[-1] == pytest.approx(2.0), f"ends at {compiled.t[-1]}"
+    assert_same_run(compiled, leaf, "paper, 2 s")
 
 
 # --- g. cold start --------------------------------------------------------------

@@ -181,3 +181,83 @@ def test_summary_records_the_design_that_ran(tmp_path, capsys):
     s = json.loads((plain / "summary.json").read_text())
     assert s["design"]["p"] == s["config"]["controller"]["p"] == 1
     assert s["design"]["source"] == "the configuration's design section"
+
+
+def test_simulate_leaf_systems_from_the_command_line(tmp_path):
+    """``python -m drake_ff simulate --systems leaf`` gives the compiled run.
+
+    The paper scenario (arm, held start, p = 1), 0.2 s at RK5 1e-10 with a
+    common 1 ms log grid: every logged signal agrees, q to 1e-9 rad.
+    """
+    import subprocess
+    import sys
+
+    cfg = tmp_path / "tight.yaml"
+    cfg.write_text(
+        "simulation:\n  duration: 0.2\n  integrator: runge_kutta5\n"
+        "  accuracy: 1.0e-10\n  log_period: 1.0e-3\n"
+    )
+    runs = {}
+    for kind in ("compiled", "leaf"):
+        out = tmp_path / kind
+        argv = ["-q", "simulate", "--config", str(cfg), "--out", str(out)]
+        done = subprocess.run(
+            [sys.executable, "-m", "drake_ff", *argv, "--systems", kind],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert done.returncode == 0, f"{kind}: exit {done.returncode}: {done.stderr}"
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["systems"] == kind, f"summary.json says {summary['systems']}"
+        runs[kind] = np.load(out / "results.npz")
+    compiled, leaf = runs["compiled"], runs["leaf"]
+    assert compiled["t"].shape == leaf["t"].shape == (201,), compiled["t"].shape
+    dq = np.max(np.abs(compiled["q"] - leaf["q"]))
+    assert dq <= 1e-9, f"leaf q differs from compiled by {dq:.3g} rad"
+    for name in ("qd", "voltage", "current", "load_torque"):
+        scale = np.max(np.abs(compiled[name]))
+        d = np.max(np.abs(compiled[name] - leaf[name]))
+        assert d <= 1e-9 * scale, f"{name}: leaf differs by {d:.3g} of {scale:.3g}"
+
+
+def test_leaf_systems_refuse_a_part_without_a_leaf_kind(tmp_path, capsys):
+    cfg = tmp_path / "waypoints.yaml"
+    cfg.write_text("trajectory: !MinimumJerk {goal: [0.1, 0.2, 0.3, 0.1, 0.1, 0.1]}\n")
+    argv = ["simulate", "--config", str(cfg), "--out", str(tmp_path / "o")]
+    code, _, err = run_cli([*argv, "--systems", "leaf"], capsys)
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert code == 2 and len(lines) == 1, f"exit {code}, stderr {lines}"
+    for part in ("simulation.systems = 'leaf'", "!MinimumJerk", "!PaperCosine"):
+        assert part in lines[0], f"{part!r} missing from {lines[0]!r}"
+    assert not (tmp_path / "o").exists(), "bad input must write nothing"
+    code, _, err = run_cli(["simulate", "--systems", "leef", *argv[3:]], capsys)
+    assert code == 2 and "--systems" in err and "'leef'" in err, err
+
+
+@pytest.mark.slow
+def test_paper_command_leaf_systems_give_the_compiled_runs(tmp_path, capsys):
+    """``paper --systems leaf``: both 2 s scenarios as with the compiled systems.
+
+    RK5 at 1e-10 on a common 1 ms log grid, the realistic run skipped (it has
+    its own sampled controller): q agrees to 1e-9 rad in each scenario.
+    """
+    cfg = tmp_path / "tight.yaml"
+    cfg.write_text(
+        "simulation:\n  integrator: runge_kutta5\n  accuracy: 1.0e-10\n"
+        "  log_period: 1.0e-3\n"
+    )
+    for kind in ("compiled", "leaf"):
+        argv = ["paper", "--config", str(cfg), "--no-realistic", "--systems", kind]
+        code, _, err = run_cli([*argv, "--out", str(tmp_path / kind)], capsys)
+        assert code == 0, f"{kind}: exit {code}: {err[-400:]}"
+    for scenario in ("paper", "no-load"):
+        a = np.load(tmp_path / "compiled" / scenario / "results.npz")
+        b = np.load(tmp_path / "leaf" / scenario / "results.npz")
+        assert a["t"].shape == b["t"].shape == (2001,), f"{scenario}: {a['t'].shape}"
+        dq = np.max(np.abs(a["q"] - b["q"]))
+        assert dq <= 1e-9, f"{scenario}: leaf q differs from compiled by {dq:.3g} rad"
+        summary = json.loads(
+            (tmp_path / "leaf" / scenario / "summary.json").read_text()
+        )
+        assert summary["systems"] == "leaf", f"{scenario}: {summary['systems']}"

@@ -177,3 +177,44 @@ def test_sweep_section_is_refused_outside_sweep(tmp_path, capsys):
     assert main(["simulate", "--config", str(f), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "sweep:" in err and "drake-ff sweep" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "text, needles",
+    [
+        (
+            "simulation: {systems: leef}\n",
+            ["simulation.systems = 'leef'", "did you mean 'leaf'", "compiled, leaf"],
+        ),
+        (
+            "simulation: {systems: leaf}\ncontroller: !PD {}\n",
+            ["simulation.systems = 'leaf'", "!PD", "!RobustFeedforward"],
+        ),
+        (
+            "simulation: {systems: leaf}\ntrajectory: !Waypoints {times: [0.0, 1.0]}\n",
+            ["simulation.systems = 'leaf'", "!Waypoints", "!PaperCosine"],
+        ),
+        (
+            "simulation: {systems: leaf}\ndeviations: {saturation: {enabled: true}}\n",
+            ["simulation.systems = 'leaf'", "deviations.saturation"],
+        ),
+        (
+            "simulation: {systems: leaf}\ndeviations: {sampling: {rate: 1000.0}}\n",
+            ["simulation.systems = 'leaf'", "deviations.sampling"],
+        ),
+    ],
+)
+def test_leaf_systems_refuse_what_they_cannot_run(text, needles):
+    with pytest.raises(ConfigError) as e:
+        load_text(text)
+    for needle in needles:
+        assert needle in str(e.value), f"{needle!r} not in: {e.value}"
+
+
+def test_systems_field_is_documented_and_round_trips(capsys):
+    assert main(["config", "--print-defaults"]) == 0
+    text = capsys.readouterr().out
+    assert "systems: compiled" in text, "print-defaults lacks simulation.systems"
+    cfg = load_text("simulation: {systems: leaf}\ncontroller: !FeedforwardOnly {}\n")
+    assert cfg.simulation.systems == "leaf", cfg.simulation
+    assert config_from_data(config_to_data(cfg)) == cfg

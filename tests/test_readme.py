@@ -163,6 +163,13 @@ CLAIMS = {
     "drake-ff design [--json]": [check_design],
     "drake-ff simulate --out DIR [--plots]": [check_simulate],
     "drake-ff simulate --design design.json": [check_simulate_saved_design],
+    "drake-ff simulate --systems leaf": [
+        "tests/test_commands.py::test_simulate_leaf_systems_from_the_command_line",
+        "tests/test_closed_loop.py::test_leaf_systems_give_the_compiled_paper_run",
+    ],
+    "drake-ff paper --systems leaf": [
+        "tests/test_commands.py::test_paper_command_leaf_systems_give_the_compiled_runs"
+    ],
     "drake-ff paper-gains": [check_paper_gains],
     "drake-ff summary": [check_summary],
     "drake-ff --help": [check_help],

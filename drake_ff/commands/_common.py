@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from drake_ff.config import SCENARIOS, load_config, replace
+from drake_ff.config import SCENARIOS, SYSTEM_KINDS, load_config, replace
 
 
 def add_parser(sub, name: str, help: str, doc: str, example: str):
@@ -50,8 +50,22 @@ def realistic(cfg):
     return servo_spec(cfg, REALISTIC)
 
 
+def add_systems_option(p) -> None:
+    p.add_argument(
+        "--systems",
+        choices=SYSTEM_KINDS,
+        default=None,
+        help="override simulation.systems: the card's motors, trajectory "
+        "generator and compensator as compiled C++ blocks or as pure-Python "
+        "LeafSystems",
+    )
+
+
 def config_from_args(args):
     cfg = load_config(args.config)
+    systems = getattr(args, "systems", None)
+    if systems is not None and systems != cfg.simulation.systems:
+        cfg = replace(cfg, **{"simulation.systems": systems})
     scenario = getattr(args, "scenario", None)
     if scenario == REALISTIC_SCENARIO:
         return realistic(cfg)

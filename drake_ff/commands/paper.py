@@ -4,7 +4,9 @@ Runs the "no-load" and "paper" scenarios with the default design (or the
 configuration's), then the paper run on a realistic servo (issue 12: the
 sampled compensator at 1 kHz with one sample of delay, a 1000-line encoder
 and observer, angle noise, the motor file's voltage limit, the sourced
-friction with its feedforward and a warm motor; --no-realistic skips it),
+friction with its feedforward and a warm motor; --no-realistic skips it;
+with --systems leaf the two scenarios run the card's LeafSystems and the
+realistic one, whose sampled controller has no leaf kind, the compiled ones),
 writes Figs. 2-6 as PNG files, results.npz and summary.json
 of each scenario, report.md, which sets the measured figures beside the
 paper's claims, animation.html (the paper run in Meshcat; --no-animation
@@ -24,7 +26,12 @@ from __future__ import annotations
 
 import logging
 
-from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+from drake_ff.commands._common import (
+    add_config_option,
+    add_parser,
+    add_systems_option,
+    config_from_args,
+)
 from drake_ff.commands.simulate import add_strict_option
 
 log = logging.getLogger("drake_ff")
@@ -42,6 +49,7 @@ def register(sub) -> None:
         "drake-ff paper --out results/paper",
     )
     add_config_option(p)
+    add_systems_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     add_strict_option(p)
     p.add_argument(
@@ -59,6 +67,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from drake_ff.config import replace
     from drake_ff.errors import SimulationError
     from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
     from drake_ff.sim.closed_loop import design_for, motors_for
@@ -94,7 +103,16 @@ def run(args) -> int:
     if not args.no_realistic:
         from drake_ff.studies.servo import guarded_servo_run
 
-        real, guard, real_cfg = guarded_servo_run(cfg, design=design)
+        servo_cfg = cfg
+        if cfg.simulation.systems == "leaf":
+            # The realistic servo's sampled controller has no leaf kind, so
+            # that run keeps the compiled systems (its summary.json says so).
+            log.info(
+                "realistic servo scenario: its sampled controller has no leaf "
+                "kind; it runs with simulation.systems: compiled"
+            )
+            servo_cfg = replace(cfg, **{"simulation.systems": "compiled"})
+        real, guard, real_cfg = guarded_servo_run(servo_cfg, design=design)
         write_run(out / paper.REALISTIC, real, real_cfg, design, guard, [], motors)
         if real.partial:
             log.warning(

@@ -22,6 +22,7 @@ from drake_ff.commands._common import (
     add_config_option,
     add_parser,
     add_scenario_option,
+    add_systems_option,
     config_from_args,
 )
 
@@ -38,6 +39,7 @@ def register(sub) -> None:
     )
     add_config_option(p)
     add_scenario_option(p)
+    add_systems_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
     p.add_argument(
         "--design", metavar="FILE", help="a design saved by 'drake-ff design --json'"

@@ -49,6 +49,8 @@ INITIAL_CONDITIONS = ("held", "cold")
 FRICTION_SHAPES = ("tanh", "ramp")
 #: Designs of the sampled compensator (``deviations.sampling.method``).
 SAMPLED_METHODS = ("emulated", "discrete")
+#: The kinds of the card's three systems (``simulation.systems``).
+SYSTEM_KINDS = ("compiled", "leaf")
 #: Acceleration sources of the state feedback (``deviations.sensing``).
 ACCELERATION_SOURCES = ("measured", "filtered_derivative")
 
@@ -667,6 +669,14 @@ class SimulationConfig:
     # realistic servo: RK3 at half a sample keeps q within 1.3e-7 rad of an
     # error-controlled run at 0.1 ms steps, with a fifth of the steps).
     error_control: bool = True
+    # The kind of the card's three systems (DC motors, eq. 32 trajectory
+    # generator, robust feedforward compensator): "compiled", Diagrams of
+    # Drake's C++ blocks (no Python per step); "leaf", pure-Python
+    # LeafSystems with the equations written out (same ports, held start and
+    # results to 1e-9 rad, about 4x slower). "leaf" needs a !PaperCosine
+    # trajectory and a !RobustFeedforward or !FeedforwardOnly controller
+    # without saturation, sampling or sensing (those have no leaf kind).
+    systems: str = "compiled"
 
     def validate(self, n: int, where: str = "simulation") -> None:
         for name in ("duration", "accuracy", "max_step"):
@@ -697,6 +707,14 @@ class SimulationConfig:
             )
         if self.initial_offset is not None:
             _check_joint_list(self.initial_offset, n, f"{where}.initial_offset", "rad")
+        if self.systems not in SYSTEM_KINDS:
+            from drake_ff.config.loader import nearest
+
+            raise ConfigError(
+                f"{where}.systems = {self.systems!r}"
+                f"{nearest(str(self.systems), SYSTEM_KINDS)}"
+                f"; allowed: {', '.join(SYSTEM_KINDS)}"
+            )
 
 
 # --------------------------------------------------------------------------
@@ -757,6 +775,36 @@ class LoopSpec:
         self.deviations.validate(n, self.robot.plant)
         self.simulation.validate(n)
         self.sweep.validate(plant=self.robot.plant, n=n)
+        if self.simulation.systems == "leaf":
+            self._check_leaf_parts()
+
+    def _check_leaf_parts(self) -> None:
+        """The parts ``simulation.systems: leaf`` has a LeafSystem for."""
+        value = "simulation.systems = 'leaf'"
+        if not isinstance(self.trajectory, PaperCosine):
+            raise ConfigError(
+                f"{value} with trajectory !{type(self.trajectory).__name__}: "
+                "the leaf trajectory generator is eq. (32); allowed: trajectory "
+                "!PaperCosine, or simulation.systems: compiled"
+            )
+        if not isinstance(self.controller, RobustFeedforward | FeedforwardOnly):
+            raise ConfigError(
+                f"{value} with controller !{type(self.controller).__name__}: "
+                "allowed: controller !RobustFeedforward or !FeedforwardOnly, or "
+                "simulation.systems: compiled"
+            )
+        d = self.deviations
+        for name, active in (
+            ("saturation", d.saturation.enabled),
+            ("sampling", d.sampling.rate > 0),
+            ("sensing", d.sensing.active()),
+        ):
+            if active:
+                raise ConfigError(
+                    f"{value} with deviations.{name}: the leaf compensator is the "
+                    f"continuous paper law; allowed: no deviations.{name}, or "
+                    "simulation.systems: compiled"
+                )
 
 
 #: The name the rest of the package (and 0.1.0) uses.

@@ -30,7 +30,7 @@ from drake_ff.errors import ConfigError, DesignError
 from drake_ff.robots.motors import MotorSet
 from drake_ff.sim import factories
 from drake_ff.sim.factories import design_for, nominal_motors
-from drake_ff.systems import DCMotors, LoadTorque
+from drake_ff.systems import LoadTorque
 from drake_ff.systems.controller import set_initial_state
 
 #: Where the tracking error counts as "after the start transient" [s].
@@ -62,7 +62,8 @@ class ClosedLoop:
     diagram: object
     plant: object
     scene_graph: object
-    motors: DCMotors
+    # DCMotors or DCMotorsLeaf (simulation.systems); both have set_current.
+    motors: object
     compensator: object
     trajectory: object
     design: design_mod.Design
@@ -221,7 +222,7 @@ def build_closed_loop(
     n = len(simulated)
     builder = DiagramBuilder()
     plant, scene_graph = factories.add_plant(builder, cfg, simulated)
-    motors = builder.AddSystem(DCMotors(simulated))
+    motors = builder.AddSystem(factories.make_motors(cfg, simulated))
     traj = builder.AddSystem(factories.make_trajectory(cfg, n))
     if controller is None:
         controller = factories.make_controller(cfg, design, nominal)
@@ -446,6 +447,7 @@ def simulate(
         "integrator": cfg.simulation.integrator,
         "accuracy": cfg.simulation.accuracy,
         "initial_condition": cfg.simulation.initial_condition,
+        "systems": cfg.simulation.systems,
         "scenario": cfg.scenario,
         "trajectory": type(cfg.trajectory).__name__,
         "controller": loop.compensator.get_name(),

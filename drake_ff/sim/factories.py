@@ -10,10 +10,16 @@ another:
 - :func:`plant_motors`, :func:`plant_options`, :func:`add_plant`: the
   simulated plant, with ``deviations.mismatch``, ``.payload`` and
   ``.friction``;
+- :func:`make_motors`: the DC motors system (``simulation.systems``);
 - :func:`make_trajectory`: the desired trajectory system (``trajectory``);
 - :func:`make_controller`: the controller system (``controller``, with
   ``deviations.saturation``, ``.sampling`` and ``.sensing``), which keeps the
   contract of :mod:`drake_ff.systems.controller`.
+
+``simulation.systems`` picks the kind of the card's three systems (motors,
+eq. 32 generator, paper compensator): the compiled Diagrams of C++ blocks or
+the pure-Python LeafSystems (``*Leaf``); the specification's validation
+refuses "leaf" with a part that has no leaf kind.
 """
 
 from __future__ import annotations
@@ -210,18 +216,36 @@ def _(spec: Piecewise, n: int):
     return spec.polynomial
 
 
+def leaf_systems(cfg: LoopSpec) -> bool:
+    """Whether the card's systems are the pure-Python LeafSystems."""
+    return cfg.simulation.systems == "leaf"
+
+
+def make_motors(cfg: LoopSpec, motors: MotorSet):
+    """The DC motors system of the simulated ``motors``, of the chosen kind."""
+    from drake_ff.systems import DCMotors, DCMotorsLeaf
+
+    return DCMotorsLeaf(motors) if leaf_systems(cfg) else DCMotors(motors)
+
+
 def make_trajectory(cfg: LoopSpec, n: int):
     """The trajectory system of ``cfg.trajectory`` for ``n`` joints.
 
-    Eq. (32) keeps its analytic Sine-based system; every other kind is a
-    spline in a C++ TrajectorySource. Both have ``values(t)``.
+    Eq. (32) keeps its analytic Sine-based system (or its LeafSystem with
+    ``simulation.systems: leaf``); every other kind is a spline in a C++
+    TrajectorySource. All have ``values(t)``.
     """
-    from drake_ff.systems.trajectory import SplineTrajectory, TrajectoryGenerator
+    from drake_ff.systems.trajectory import (
+        SplineTrajectory,
+        TrajectoryGenerator,
+        TrajectoryGeneratorLeaf,
+    )
 
     spec = cfg.trajectory
     spec.validate(n)
     if isinstance(spec, PaperCosine):
-        return TrajectoryGenerator(spec.amplitude, spec.period)
+        kind = TrajectoryGeneratorLeaf if leaf_systems(cfg) else TrajectoryGenerator
+        return kind(spec.amplitude, spec.period)
     return SplineTrajectory(
         trajectory_polynomial(spec, n), hold_until=cfg.simulation.duration
     )
@@ -249,8 +273,16 @@ def control_law(spec, design, nominal: MotorSet, cfg: LoopSpec, *, model_plant=N
         cfg: the whole specification (computed torque's arm model).
         model_plant: computed torque's arm model (default: the nominal one).
     """
-    from drake_ff.systems import RobustFeedforwardCompensator, baselines
+    from drake_ff.systems import (
+        RobustFeedforwardCompensator,
+        RobustFeedforwardCompensatorLeaf,
+        baselines,
+    )
 
+    if leaf_systems(cfg) and isinstance(spec, RobustFeedforward | FeedforwardOnly):
+        return RobustFeedforwardCompensatorLeaf(
+            design, feedback=isinstance(spec, RobustFeedforward)
+        )
     if isinstance(spec, RobustFeedforward):
         return RobustFeedforwardCompensator(design)
     if isinstance(spec, FeedforwardOnly):

@@ -151,6 +151,7 @@ def summary_data(results: Results, cfg: Config, design, **extra) -> dict:
     s["integrator"] = cfg.simulation.integrator
     s["accuracy"] = cfg.simulation.accuracy
     s["initial_condition"] = cfg.simulation.initial_condition
+    s["systems"] = cfg.simulation.systems
     s["scenario"] = cfg.scenario
     s["units"] = {
         "tracking_error": "rad",

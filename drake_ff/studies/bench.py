@@ -23,6 +23,12 @@ compared with a tight reference (DOP853 at rtol = atol = 1e-10 of the numpy
 equations, read through its dense output at each trajectory's own sample
 times, so no interpolation error of the coarse runs enters): the largest
 deviation of q shows that they are the same simulation.
+
+Beside them (``python_variant``): ``leaf``, the same specification with
+``simulation.systems: leaf`` (the card's three systems as pure-Python
+LeafSystems, run by ``simulate`` like ``drake_ff``), and the project's
+diagram with only the compensator in Python; each reports its ratio to
+``drake_ff`` and its largest deviation of q from it.
 """
 
 from __future__ import annotations
@@ -471,6 +477,40 @@ def run_python_compensator(cfg: Config, loop=None) -> dict:
     }
 
 
+def leaf_path_figures(
+    cfg: Config, runs: int, compiled: dict, drake_ff_s: float, say
+) -> dict:
+    """``leaf_s``: the run with ``simulation.systems: leaf``, and its ratio.
+
+    The leaf loop is built once and run like the compiled one (a warm-up,
+    then the median of ``runs`` runs through ``simulate``). ``compiled`` is
+    the last ``drake_ff`` run (:func:`run_drake_ff`) and ``drake_ff_s`` its
+    median wall time [s]. A specification with a part that has no leaf kind
+    gives ``{"leaf_skipped": reason}``.
+    """
+    try:
+        leaf_cfg = replace(cfg, **{"simulation.systems": "leaf"})
+    except ConfigError as e:
+        return {"leaf_skipped": str(e)}
+    say("leaf path (simulation.systems: leaf)")
+    loop = build_closed_loop(leaf_cfg)
+    run_drake_ff(leaf_cfg, loop)
+    walls, res = [], None
+    for _ in range(runs):
+        res = run_drake_ff(leaf_cfg, loop)
+        walls.append(res["wall_s"])
+    leaf_s = _median(walls)
+    same = res["q"].shape == compiled["q"].shape
+    return {
+        "leaf_s": leaf_s,
+        "leaf_ratio": leaf_s / drake_ff_s,
+        "leaf_steps": res["steps"],
+        "leaf_deviation_rad": (
+            float(np.max(np.abs(res["q"] - compiled["q"]))) if same else np.inf
+        ),
+    }
+
+
 # --------------------------------------------------------------------------
 # Profiling helpers.
 
@@ -704,6 +744,8 @@ def run_bench(
             else np.inf
         )
 
+        out |= leaf_path_figures(cfg, runs, last["drake_ff"], drake_ff_s, say)
+
     if c_step:
         say("exported C controller step")
         out["c_step"] = c_step_figures(cfg)
@@ -873,6 +915,12 @@ def format_report(out: dict) -> str:
         f"  max deviation from the tight reference {out['max_deviation_rad']:.2e} rad "
         f"({mark('max_deviation_rad')})",
     ]
+    if "leaf_s" in out:
+        lines.append(
+            f"  leaf systems    {out['leaf_s'] * 1e3:8.1f} ms  "
+            f"{out['leaf_ratio']:.2f}x drake_ff ({out['leaf_steps']} steps, "
+            f"q within {out['leaf_deviation_rad']:.1e} rad of drake_ff)"
+        )
     if "python_compensator_s" in out:
         lines.append(
             f"  pure-Python compensator variant {out['python_compensator_s'] * 1e3:.1f}"
