@@ -620,109 +620,160 @@ def run_bench(
         raise ConfigError(f"runs = {runs!r}; allowed: a whole number >= 1")
     cfg = paper_bench_config(cfg)
     say = progress or (lambda message: None)
-
-    say("building")
-    t0 = time.perf_counter()
-    loop = build_closed_loop(cfg)
-    build_s = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    floor = build_native_floor(cfg)
-    floor_build_s = time.perf_counter() - t0
-    model = scipy_closed_loop(cfg)
-
-    say(f"reference ({REFERENCE_METHOD}, tol {REFERENCE_TOL:g})")
-    reference, reference_s, _ = run_scipy(
-        cfg,
-        method=REFERENCE_METHOD,
-        rtol=REFERENCE_TOL,
-        atol=REFERENCE_TOL,
-        dense_output=True,
-        model=model,
-    )
-
-    say("warm-up")
-    last = {
-        "drake_ff": run_drake_ff(cfg, loop),
-        "floor": run_native_floor(cfg, floor),
-    }
-    sp_sol, _, _ = run_scipy(cfg, model=model)
-    walls = {"drake_ff": [], "floor": [], "scipy": []}
-    for k in range(runs):
-        say(f"timed run {k + 1}/{runs}")
-        last["drake_ff"] = run_drake_ff(cfg, loop)
-        walls["drake_ff"].append(last["drake_ff"]["wall_s"])
-        last["floor"] = run_native_floor(cfg, floor)
-        walls["floor"].append(last["floor"]["wall_s"])
-        sp_sol, wall, sp_evals = run_scipy(cfg, model=model)
-        walls["scipy"].append(wall)
-
-    drake_ff_s = _median(walls["drake_ff"])
-    floor_s = _median(walls["floor"])
-    scipy_s = _median(walls["scipy"])
-    n = loop.plant.num_positions()
-    deviations = {
-        "drake_ff": _dev(reference, last["drake_ff"]["t"], last["drake_ff"]["q"]),
-        "native_floor": _dev(reference, last["floor"]["t"], last["floor"]["q"]),
-        "scipy_baseline": _dev(reference, sp_sol.t, sp_sol.y[:n].T),
-    }
-    duration = cfg.simulation.duration
-    out = {
-        "drake_ff_s": drake_ff_s,
-        "scipy_baseline_s": scipy_s,
-        "native_floor_s": floor_s,
-        "speedup_vs_scipy": scipy_s / drake_ff_s,
-        "ratio_to_floor": drake_ff_s / floor_s,
-        "realtime_factor": duration / drake_ff_s,
-        "max_deviation_rad": max(deviations.values()),
-        "deviation_rad": deviations,
-        "runs_s": walls,
-        "counts": {
-            "drake_ff_steps": last["drake_ff"]["steps"],
-            "drake_ff_derivative_evaluations": drake_ff_derivative_evaluations(
-                cfg, loop
-            ),
-            "native_floor_steps": last["floor"]["steps"],
-            "native_floor_derivative_evaluations": last["floor"][
-                "derivative_evaluations"
-            ],
-            "scipy_steps": int(sp_sol.t.size - 1),
-            "scipy_rhs_evaluations": int(sp_evals),
-            "reference_steps": int(reference.t.size - 1),
-        },
-        "build_s": {"drake_ff": build_s, "native_floor": floor_build_s},
-        "reference_s": reference_s,
-    }
-
+    m = _Measured(cfg, runs)
+    m.build(say)
+    m.time_the_three(say)
+    out = m.figures()
     say("profile")
-    logging_s = {}
-    for level in ("none", "state"):
-        lean = build_native_floor(cfg, logging=level)
-        run_native_floor(cfg, lean)
-        logging_s[level] = _median(
-            [run_native_floor(cfg, lean)["wall_s"] for _ in range(runs)]
-        )
-    out["profile"] = {
-        "native_floor_no_logging_s": logging_s["none"],
-        "native_floor_state_logging_only_s": logging_s["state"],
-        "per_step_us": {
-            "drake_ff": drake_ff_s / last["drake_ff"]["steps"] * 1e6,
-            "native_floor": floor_s / last["floor"]["steps"] * 1e6,
-            "native_floor_no_logging": logging_s["none"] / last["floor"]["steps"] * 1e6,
-        },
-        "drake_ff_derivative_us": derivative_cost_us(loop.diagram),
-        "native_floor_derivative_us": derivative_cost_us(floor.diagram),
-        "scipy_rhs_us": scipy_s / max(sp_evals, 1) * 1e6,
-        "note": (
-            "drake wall time per step = derivative evaluations per step times "
-            "the derivative cost, plus the per-step logging and integrator work"
-        ),
-    }
-
+    out["profile"] = m.profile()
     if python_variant:
         say("pure-Python compensator variant")
-        design = design_for(cfg)
+        out |= m.python_variant()
+        out |= leaf_path_figures(cfg, runs, m.last["drake_ff"], m.drake_ff_s, say)
+    if c_step:
+        say("exported C controller step")
+        out["c_step"] = c_step_figures(cfg)
+    if scaling:
+        out["scaling"] = scaling_tables(
+            cfg,
+            runs=scaling_runs,
+            durations=durations,
+            accuracies=accuracies,
+            reference=m.reference,
+            progress=say,
+        )
+    if realistic:
+        from drake_ff.studies.servo import REALISTIC_REALTIME_MIN, realistic_timing
+
+        say("realistic servo scenario")
+        out |= realistic_timing(cfg, runs=max(1, min(runs, 3)))
+        out["realistic_realtime_min"] = REALISTIC_REALTIME_MIN
+    out["settings"] = _settings(cfg, runs, scaling_runs if scaling else 0)
+    out["targets"] = TARGETS
+    out["meets_targets"] = _meets_targets(out)
+    return out
+
+
+class _Measured:
+    """The three simulations of one benchmark, built, run and timed."""
+
+    def __init__(self, cfg: Config, runs: int):
+        self.cfg, self.runs = cfg, runs
+
+    def build(self, say) -> None:
+        """Builds the three (timing the two diagrams) and the tight reference."""
+        cfg = self.cfg
+        say("building")
+        t0 = time.perf_counter()
+        self.loop = build_closed_loop(cfg)
+        self.build_s = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        self.floor = build_native_floor(cfg)
+        self.floor_build_s = time.perf_counter() - t0
+        self.model = scipy_closed_loop(cfg)
+        say(f"reference ({REFERENCE_METHOD}, tol {REFERENCE_TOL:g})")
+        self.reference, self.reference_s, _ = run_scipy(
+            cfg,
+            method=REFERENCE_METHOD,
+            rtol=REFERENCE_TOL,
+            atol=REFERENCE_TOL,
+            dense_output=True,
+            model=self.model,
+        )
+
+    def time_the_three(self, say) -> None:
+        """One warm-up run, then ``runs`` interleaved timed runs of each."""
+        cfg = self.cfg
+        say("warm-up")
+        self.last = {
+            "drake_ff": run_drake_ff(cfg, self.loop),
+            "floor": run_native_floor(cfg, self.floor),
+        }
+        self.sp_sol, _, self.sp_evals = run_scipy(cfg, model=self.model)
+        self.walls = {"drake_ff": [], "floor": [], "scipy": []}
+        for k in range(self.runs):
+            say(f"timed run {k + 1}/{self.runs}")
+            self.last["drake_ff"] = run_drake_ff(cfg, self.loop)
+            self.walls["drake_ff"].append(self.last["drake_ff"]["wall_s"])
+            self.last["floor"] = run_native_floor(cfg, self.floor)
+            self.walls["floor"].append(self.last["floor"]["wall_s"])
+            self.sp_sol, wall, self.sp_evals = run_scipy(cfg, model=self.model)
+            self.walls["scipy"].append(wall)
+        self.drake_ff_s = _median(self.walls["drake_ff"])
+        self.floor_s = _median(self.walls["floor"])
+        self.scipy_s = _median(self.walls["scipy"])
+
+    def figures(self) -> dict:
+        """Median times, their ratios, deviations from the reference, counts."""
+        last, ref = self.last, self.reference
+        n = self.loop.plant.num_positions()
+        deviations = {
+            "drake_ff": _dev(ref, last["drake_ff"]["t"], last["drake_ff"]["q"]),
+            "native_floor": _dev(ref, last["floor"]["t"], last["floor"]["q"]),
+            "scipy_baseline": _dev(ref, self.sp_sol.t, self.sp_sol.y[:n].T),
+        }
+        return {
+            "drake_ff_s": self.drake_ff_s,
+            "scipy_baseline_s": self.scipy_s,
+            "native_floor_s": self.floor_s,
+            "speedup_vs_scipy": self.scipy_s / self.drake_ff_s,
+            "ratio_to_floor": self.drake_ff_s / self.floor_s,
+            "realtime_factor": self.cfg.simulation.duration / self.drake_ff_s,
+            "max_deviation_rad": max(deviations.values()),
+            "deviation_rad": deviations,
+            "runs_s": self.walls,
+            "counts": {
+                "drake_ff_steps": last["drake_ff"]["steps"],
+                "drake_ff_derivative_evaluations": drake_ff_derivative_evaluations(
+                    self.cfg, self.loop
+                ),
+                "native_floor_steps": last["floor"]["steps"],
+                "native_floor_derivative_evaluations": last["floor"][
+                    "derivative_evaluations"
+                ],
+                "scipy_steps": int(self.sp_sol.t.size - 1),
+                "scipy_rhs_evaluations": int(self.sp_evals),
+                "reference_steps": int(ref.t.size - 1),
+            },
+            "build_s": {"drake_ff": self.build_s, "native_floor": self.floor_build_s},
+            "reference_s": self.reference_s,
+        }
+
+    def profile(self) -> dict:
+        """What logging and one derivative evaluation cost, per step."""
+        cfg, runs = self.cfg, self.runs
+        logging_s = {}
+        for level in ("none", "state"):
+            lean = build_native_floor(cfg, logging=level)
+            run_native_floor(cfg, lean)
+            logging_s[level] = _median(
+                [run_native_floor(cfg, lean)["wall_s"] for _ in range(runs)]
+            )
+        steps_d = self.last["drake_ff"]["steps"]
+        steps_f = self.last["floor"]["steps"]
+        return {
+            "native_floor_no_logging_s": logging_s["none"],
+            "native_floor_state_logging_only_s": logging_s["state"],
+            "per_step_us": {
+                "drake_ff": self.drake_ff_s / steps_d * 1e6,
+                "native_floor": self.floor_s / steps_f * 1e6,
+                "native_floor_no_logging": logging_s["none"] / steps_f * 1e6,
+            },
+            "drake_ff_derivative_us": derivative_cost_us(self.loop.diagram),
+            "native_floor_derivative_us": derivative_cost_us(self.floor.diagram),
+            "scipy_rhs_us": self.scipy_s / max(self.sp_evals, 1) * 1e6,
+            "note": (
+                "drake wall time per step = derivative evaluations per step times "
+                "the derivative cost, plus the per-step logging and integrator work"
+            ),
+        }
+
+    def python_variant(self) -> dict:
+        """The same loop with the pure-Python compensator: time and agreement."""
         from drake_ff.systems import RobustFeedforwardCompensatorLeaf
 
+        cfg = self.cfg
+        design = design_for(cfg)
         # Build() probes the Python system's outputs with NaN inputs (its
         # feedthrough analysis), which numpy reports as invalid arithmetic.
         with np.errstate(invalid="ignore"):
@@ -733,52 +784,35 @@ def run_bench(
             )
         run_python_compensator(cfg, ploop)
         pw, pres = [], None
-        for _ in range(runs):
+        for _ in range(self.runs):
             pres = run_python_compensator(cfg, ploop)
             pw.append(pres["wall_s"])
-        out["python_compensator_s"] = _median(pw)
-        out["python_compensator_ratio"] = out["python_compensator_s"] / drake_ff_s
-        out["python_compensator_deviation_rad"] = float(
-            np.max(np.abs(pres["q"] - last["drake_ff"]["q"]))
-            if pres["q"].shape == last["drake_ff"]["q"].shape
-            else np.inf
-        )
+        q = self.last["drake_ff"]["q"]
+        return {
+            "python_compensator_s": _median(pw),
+            "python_compensator_ratio": _median(pw) / self.drake_ff_s,
+            "python_compensator_deviation_rad": float(
+                np.max(np.abs(pres["q"] - q)) if pres["q"].shape == q.shape else np.inf
+            ),
+        }
 
-        out |= leaf_path_figures(cfg, runs, last["drake_ff"], drake_ff_s, say)
 
-    if c_step:
-        say("exported C controller step")
-        out["c_step"] = c_step_figures(cfg)
-
-    if scaling:
-        out["scaling"] = scaling_tables(
-            cfg,
-            runs=scaling_runs,
-            durations=durations,
-            accuracies=accuracies,
-            reference=reference,
-            progress=say,
-        )
+def _settings(cfg: Config, runs: int, scaling_runs: int) -> dict:
+    """The settings the figures were measured at."""
     s = cfg.simulation
-    if realistic:
-        from drake_ff.studies.servo import REALISTIC_REALTIME_MIN, realistic_timing
-
-        say("realistic servo scenario")
-        out |= realistic_timing(cfg, runs=max(1, min(runs, 3)))
-        out["realistic_realtime_min"] = REALISTIC_REALTIME_MIN
-    out["settings"] = {
+    return {
         "scenario": cfg.scenario,
         "compensator": (
             f"continuous (RobustFeedforwardCompensator, p = {cfg.controller.p})"
         ),
-        "duration_s": duration,
+        "duration_s": s.duration,
         "integrator": s.integrator,
         "accuracy": s.accuracy,
         "max_step_s": s.max_step,
         "log_period_s": s.log_period,
         "initial_condition": s.initial_condition,
         "runs": runs,
-        "scaling_runs": scaling_runs if scaling else 0,
+        "scaling_runs": scaling_runs,
         "statistic": "median after one warm-up run, the three interleaved",
         "scipy": {"method": SCIPY_METHOD, "rtol": SCIPY_RTOL, "atol": SCIPY_ATOL},
         "reference": {
@@ -788,15 +822,16 @@ def run_bench(
         },
         "progress_bars_and_monitors": "off",
     }
-    out["targets"] = TARGETS
-    out["meets_targets"] = {
+
+
+def _meets_targets(out: dict) -> dict:
+    return {
         "ratio_to_floor": out["ratio_to_floor"] <= TARGETS["ratio_to_floor_max"],
         "speedup_vs_scipy": out["speedup_vs_scipy"] >= TARGETS["speedup_vs_scipy_min"],
         "realtime_factor": out["realtime_factor"] >= TARGETS["realtime_factor_min"],
         "max_deviation_rad": out["max_deviation_rad"]
         <= TARGETS["max_deviation_rad_max"],
     }
-    return out
 
 
 def c_step_figures(cfg: Config) -> dict:
