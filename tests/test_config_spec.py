@@ -218,3 +218,40 @@ def test_systems_field_is_documented_and_round_trips(capsys):
     cfg = load_text("simulation: {systems: leaf}\ncontroller: !FeedforwardOnly {}\n")
     assert cfg.simulation.systems == "leaf", cfg.simulation
     assert config_from_data(config_to_data(cfg)) == cfg
+
+
+def test_model_file_is_the_arm_that_runs(tmp_path):
+    """robot.model_file: a copy of the shipped URDF runs bit for bit the same;
+    a copy with link 2 twice as heavy does not; a broken file is refused."""
+    from drake_ff.robots import model_file
+    from drake_ff.sim.closed_loop import simulate
+
+    text = model_file("puma560.urdf").read_text()
+    (tmp_path / "arm.urdf").write_text(text)
+    (tmp_path / "same.yaml").write_text(
+        f"robot: {{model_file: arm.urdf}}\nsimulation: {{duration: {SHORT}}}\n"
+    )
+    ref = simulate(replace(load_config(), **{"simulation.duration": SHORT}))
+    same = simulate(load_config(tmp_path / "same.yaml"))
+    assert np.array_equal(same.q, ref.q), "the same model must give the same run"
+    import re
+
+    heavy = re.sub(
+        r'(<link name="link2">.*?<mass value=")([0-9.eE+-]+)',
+        lambda m: m[1] + repr(2 * float(m[2])),
+        text,
+        count=1,
+        flags=re.S,
+    )
+    assert heavy != text
+    (tmp_path / "heavy.urdf").write_text(heavy)
+    (tmp_path / "heavy.yaml").write_text(
+        f"robot: {{model_file: heavy.urdf}}\nsimulation: {{duration: {SHORT}}}\n"
+    )
+    moved = simulate(load_config(tmp_path / "heavy.yaml"))
+    diff = np.max(np.abs(moved.q[-1] - ref.q[-1]))
+    assert diff > 1e-9, "a heavier link 2 must show"
+    (tmp_path / "bad.urdf").write_text("<robot name='x'><link></robot>")
+    (tmp_path / "bad.yaml").write_text("robot: {model_file: bad.urdf}\n")
+    with pytest.raises(ConfigError, match="model file"):
+        simulate(load_config(tmp_path / "bad.yaml"))

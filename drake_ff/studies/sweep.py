@@ -32,6 +32,16 @@ Files in the output folder:
 - ``histograms.png``: histograms of the main metrics over the same rows (the
   title says how many diverged or failed samples it cannot show).
 
+Each sample is an ordinary specification (:func:`sample_spec`: the
+configuration with the sample's factors on its ``deviations``), built by the
+same factories as every run. Rebuilding the diagram per sample costs about
+45 ms (measured, 2 s paper run about 340 ms); the link-mass part of that,
+rewriting the URDF's inertias before parsing, about 7 ms. Setting the links'
+spatial inertias in a reused plant's context instead takes about 0.1 ms, but
+the motor parameters the sweep also varies are matrices of C++ LinearSystems
+fixed at construction, so the diagram is rebuilt anyway; the URDF rewrite
+stays (about 2 % of a sample).
+
 The one exception to "every file is written atomically" is ``samples.csv``
 while a sweep runs: it is appended to row by row on purpose, and each row is
 one ``write`` ended by its newline, which is how a partial row is recognised.
