@@ -255,3 +255,16 @@ def test_model_file_is_the_arm_that_runs(tmp_path):
     (tmp_path / "bad.yaml").write_text("robot: {model_file: bad.urdf}\n")
     with pytest.raises(ConfigError, match="model file"):
         simulate(load_config(tmp_path / "bad.yaml"))
+
+
+def test_check_says_a_file_uses_the_0_1_layout(tmp_path, capsys):
+    f = tmp_path / "old.yaml"
+    f.write_text(OLD)
+    assert main(["config", "--check", str(f)]) == 0
+    out = capsys.readouterr().out
+    assert "0.1.0 layout" in out and "robustness: -> deviations:" in out, out
+    assert "deviations.mismatch.resistance_scale: 1.3" in out, out
+    g = tmp_path / "new.yaml"
+    g.write_text(NEW)
+    assert main(["config", "--check", str(g)]) == 0
+    assert "0.1.0 layout" not in capsys.readouterr().out
