@@ -547,7 +547,7 @@ def realistic_timing(cfg, opts: ServoOptions = None, *, runs: int = 3, design=No
             "delay_samples": opts.delay,
             "integrator": run_cfg.simulation.integrator,
             "max_step_s": run_cfg.simulation.max_step,
-            "accuracy": run_cfg.simulation.accuracy,
+            "error_control": run_cfg.simulation.error_control,
         },
     }
 
