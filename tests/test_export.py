@@ -330,7 +330,12 @@ def test_exported_folder_files_and_header(exported):
     c = (out / SOURCE).read_text()
     for word in ("JOINT ORDER", "SIGN CONVENTION", "EXACTNESS", "COST"):
         assert word in h, f"header lacks {word}"
-    assert "EXPORTED WITH --allow-uncertified" in h, "override not in the header"
+    # The header says whether the override was needed (the design decides).
+    overridden = "EXPORTED WITH --allow-uncertified" in h
+    assert overridden == summary["allow_uncertified"], "override and header disagree"
+    assert ("robustness certificate: passed" in h) == (
+        summary["certification"]["certified"]
+    )
     includes = set(re.findall(r"#include [<\"](.+?)[>\"]", h + c))
     assert includes <= {"math.h", HEADER}, f"includes beyond <math.h>: {includes}"
     assert not re.search(r"\b(malloc|calloc|realloc|free)\b", c), "allocation"
@@ -461,8 +466,11 @@ def test_export_refuses_continuous_time(tmp_path, capsys):
 
 
 def test_export_refuses_uncertified_without_flag(tmp_path, capsys):
+    """The 0.1.0 design, stable at 1 kHz without delay, has no certificate."""
+    cfg = tmp_path / "old.yaml"
+    cfg.write_text(EXPORT_YAML.read_text() + POLES_010)
     code, err = _cli(
-        ["export", "--config", str(EXPORT_YAML), "--out", str(tmp_path / "c")], capsys
+        ["export", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys
     )
     assert code == 2 and len(err.splitlines()) == 1, err
     assert "certificate" in err and "--allow-uncertified" in err
@@ -602,7 +610,7 @@ def test_bad_laws_are_refused_with_the_field(change, words):
 def test_export_takes_a_saved_design(tmp_path, capsys):
     """--design FILE: the exported gains are the file's (a p = 2 design here)."""
     cfg = tmp_path / "p2.yaml"
-    cfg.write_text(EXPORT_YAML.read_text() + "controller: !RobustFeedforward\n  p: 2\n")
+    cfg.write_text("controller: !RobustFeedforward\n  p: 2\n")
     assert cli_main(["design", "--json", "--config", str(cfg)]) == 0
     saved = tmp_path / "design.json"
     saved.write_text(capsys.readouterr().out)
@@ -639,3 +647,45 @@ def test_export_refuses_a_file_as_output_folder(tmp_path, capsys):
     assert code == 2 and len(err.splitlines()) == 1, err
     assert "file.txt" in err and "not a folder" in err
     assert target.read_text() == "not a folder"
+
+
+def test_override_is_written_into_the_header(tmp_path, capsys):
+    """An unstable design exported with --allow-uncertified says so at the top."""
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(
+        "deviations:\n  sampling:\n    rate: 1000.0\n    delay: 1\n"
+        "    method: emulated\nsimulation:\n  duration: 0.2\n" + POLES_010
+    )
+    out = tmp_path / "c"
+    argv = ["export", "--config", str(cfg), "--out", str(out), "--no-check"]
+    code, err = _cli([*argv, "--allow-uncertified"], capsys)
+    assert code == 0, err
+    h = (out / HEADER).read_text()
+    assert "EXPORTED WITH --allow-uncertified" in h
+    top = re.sub(r"\n \* ?", " ", h.split("#ifndef")[0])  # the comment, unwrapped
+    assert "UNSTABLE" in top, top
+    # The emulated 0.1.0 design with one sample of delay: the wrist joints.
+    unstable = dict(re.findall(r"(joint\d) \|z\| = (\d\.\d+)", top))
+    assert set(unstable) == {"joint4", "joint5", "joint6"}, top
+    assert all(1.0 < float(z) < 1.01 for z in unstable.values()), top
+    assert "--allow-uncertified" in (out / "README.md").read_text().split("\n\n")[1]
+
+
+def test_a_certified_design_exports_without_the_flag(tmp_path, capsys):
+    """With drake_ff.studies.certificate, a stable certified design needs no flag."""
+    certificate = pytest.importorskip("drake_ff.studies.certificate")
+    from drake_ff.export.writer import certify
+
+    path = _realistic_yaml(tmp_path, limit_scale=0.5)
+    cfg = load_config(path)
+    servo = controller_and_law(cfg)
+    cert = certify(cfg, servo.design, servo.law)
+    expected = certificate.certificate_for(cfg, servo.design, linearize=False)["ok"]
+    assert cert["certified"] == (expected and cert["stable"])
+    if not cert["certified"]:
+        pytest.skip(f"the default design is not certified: {cert['reasons']}")
+    out = tmp_path / "c"
+    argv = ["export", "--config", str(path), "--out", str(out), "--no-check"]
+    code, err = _cli(argv, capsys)
+    assert code == 0, err
+    assert "robustness certificate: passed" in (out / HEADER).read_text()
