@@ -41,6 +41,7 @@ choose how the same controller is split into K and mu.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -231,6 +232,22 @@ class JointDesign:
     outer_poles: np.ndarray
     inner_mismatch: float = 0.0
     outer_mismatch: float = 0.0
+    # The motor model the gains were computed on (``model`` is its eq. 31
+    # form); None = ``motor``. It differs from ``motor`` (the simulated
+    # motor's parameters) only in the rotor inertia when the design inertia
+    # includes the arm: ``G^2 Jm' = G^2 Jm + M_arm``.
+    design_motor: MotorParameters | None = None
+
+    @property
+    def model_motor(self) -> MotorParameters:
+        """The motor the gains were designed for (``design_motor`` or ``motor``)."""
+        return self.motor if self.design_motor is None else self.design_motor
+
+    @property
+    def design_inertia(self) -> float:
+        """The joint-side inertia the design assumes, ``G^2 Jm'`` [kg m^2]."""
+        m = self.model_motor
+        return m.gear_ratio**2 * m.rotor_inertia
 
     @property
     def mu_y(self) -> np.ndarray:
@@ -266,11 +283,16 @@ def design_joint(
     inner_poles,
     p: int = 1,
     b_coeffs=None,
+    design_inertia: float | None = None,
 ) -> JointDesign:
     """Designs and verifies one joint's K, k0 and mu.
 
     Args:
         motor: the joint's motor parameters (SI, |G|).
+        design_inertia: the joint-side inertia [kg m^2] (> 0) the gains are
+            computed for, e.g. ``G^2 Jm`` plus the arm's mean ``M_jj``; None =
+            the rotor's ``G^2 Jm`` (the paper). The design motor is ``motor``
+            with ``Jm' = design_inertia / G^2``; ``motor`` stays the simulated one.
         outer_poles: the p + 3 poles of Lambda - psi mu [1/s].
         inner_poles: the 3 poles of A - B K [1/s].
         p: order of the disturbance model, 1 or 2.
@@ -297,7 +319,16 @@ def design_joint(
     b_coeffs = coeffs
     inner = check_poles(inner_poles, 3, f"joint '{name}': inner_poles")
     outer = check_poles(outer_poles, p + 3, f"joint '{name}': outer_poles")
-    model = MotorModel.from_parameters(motor)
+    design_motor = None
+    if design_inertia is not None:
+        J = float(design_inertia)
+        if not (math.isfinite(J) and J > 0):
+            raise DesignError(
+                f"joint '{name}': design inertia = {design_inertia!r}; allowed: a "
+                "finite number > 0 [kg m^2] (joint side)"
+            )
+        design_motor = dataclasses.replace(motor, rotor_inertia=J / motor.gear_ratio**2)
+    model = MotorModel.from_parameters(motor if design_motor is None else design_motor)
 
     alpha = real_poly(inner)  # [1, alpha2, alpha1, alpha0]
     K = np.array(
@@ -339,6 +370,7 @@ def design_joint(
         b_coeffs=b_coeffs,
         inner_poles=inner,
         outer_poles=outer,
+        design_motor=design_motor,
     )
     verify_joint(result)
     return result
@@ -417,57 +449,53 @@ class PoleChoice:
     reason: str = ""
 
 
-def default_poles(motor: MotorParameters, p: int = 1) -> PoleChoice:
-    """The default pole choice of one joint; see DEFAULT_POLE_RULE."""
-    w = DEFAULT_OUTER_BANDWIDTH[motor.name]
-    outer = [-w * k for k in _OUTER_PATTERN[p]]
-    inner = inner_poles_for(outer)
-    return PoleChoice(outer=outer, inner=inner, reason=DEFAULT_REASONS[motor.name])
+def default_poles(
+    motor: MotorParameters, p: int = 1, *, joint: int | None = None, preset=None
+) -> PoleChoice:
+    """The default pole choice of one joint, from the robot's design presets.
+
+    Args:
+        motor: the joint's motor (its name finds the joint when ``joint`` is None).
+        p: the disturbance-model order.
+        joint: the joint's index in the preset's lists (default: from the name).
+        preset: the preset's name (None: the default preset); see
+            models/puma560_design.yaml for how its poles were chosen.
+    """
+    from drake_ff.robots.motors import PUMA560_JOINTS
+    from drake_ff.robots.puma560.design_defaults import get_preset
+
+    chosen = get_preset(preset)
+    rows = chosen.poles(p)
+    if joint is None:
+        if motor.name not in PUMA560_JOINTS:
+            raise DesignError(
+                f"joint '{motor.name}': no default poles (preset {chosen.name!r} "
+                f"has {', '.join(PUMA560_JOINTS)}); give outer_poles"
+            )
+        joint = PUMA560_JOINTS.index(motor.name)
+    if not 0 <= joint < len(rows):
+        raise DesignError(
+            f"joint '{motor.name}': preset {chosen.name!r} has poles for "
+            f"{len(rows)} joints; give outer_poles"
+        )
+    outer = list(rows[joint])
+    return PoleChoice(
+        outer=outer,
+        inner=inner_poles_for(outer),
+        reason=f"preset {chosen.name!r} (models/puma560_design.yaml)",
+    )
 
 
 def inner_poles_for(outer) -> list:
     """Inner poles that split the controller into K and mu well conditioned.
 
-    Three real poles at half the geometric-mean magnitude of the outer poles
-    (the paper's rule: outer poles to the left of the inner ones), spread by a
-    factor 0.8-1.25 so that none is repeated.
+    Three real poles at half the magnitude of the slowest outer pole (the
+    paper's rule: outer poles to the left of the inner ones), spread by a
+    factor 0.8-1.25 so that none is repeated. (For outer poles all at one
+    point, as in the 0.1.0 design, that is half the common magnitude.)
     """
-    w = float(np.exp(np.mean(np.log(np.abs(np.asarray(outer, dtype=complex))))))
+    w = float(np.min(np.abs(np.asarray(outer, dtype=complex))))
     return [-0.5 * w * k for k in (0.8, 1.0, 1.25)]
-
-
-# The default outer poles: p + 3 real poles, all at -w per joint. A repeated real
-# pole gives the error dynamics no overshoot and the widest margin against the
-# arm's inertia, which the design treats as a disturbance: with the nominal
-# gains the loop must stay stable when the arm's inertia adds to the rotor's.
-_OUTER_PATTERN = {1: (1.0, 1.0, 1.0, 1.0), 2: (1.0, 1.0, 1.0, 1.0, 1.0)}
-
-#: Default outer bandwidth w [rad/s] per joint (outer poles at -w).
-DEFAULT_OUTER_BANDWIDTH = {
-    "joint1": 300.0,
-    "joint2": 200.0,
-    "joint3": 200.0,
-    "joint4": 150.0,
-    "joint5": 150.0,
-    "joint6": 150.0,
-}
-
-#: Why each joint's default bandwidth is what it is.
-DEFAULT_REASONS = {
-    "joint1": "the arm adds up to 4.1x the rotor's reflected inertia (3.18 vs "
-    "0.78 kg m^2) on the paper trajectory; four real poles must be faster than "
-    "about 150 rad/s for the nominal gains to stay stable with it, and at 200 the "
-    "loop still rings (0.26 mrad peak); 300 damps it (0.085 mrad) for 25 % more "
-    "integrator steps",
-    "joint2": "largest load (gravity about 37 N m at q = 0, 49 N m peak): fast "
-    "poles keep the error from its variation small; arm inertia up to 0.9x rotor",
-    "joint3": "load up to 10 N m and arm inertia up to 0.6x rotor; same motor and "
-    "bandwidth as joints 1-2",
-    "joint4": "wrist: load below 0.02 N m, error comes from the start transient "
-    "(theta_d'' jumps to a w^2): 150 rad/s keeps it below 1e-4 rad",
-    "joint5": "wrist, as joint 4",
-    "joint6": "wrist, as joint 4",
-}
 
 
 @dataclass
@@ -481,6 +509,8 @@ class Design:
 
     joints: list[JointDesign] = field(default_factory=list)
     source: str = "the configuration's design section"
+    # How the design was chosen (preset, poles' source, inertia rule), if known.
+    info: dict = field(default_factory=dict)
 
     @property
     def p(self) -> int:
@@ -500,6 +530,7 @@ class Design:
         return {
             "mu_order": "coefficients on y' and its derivatives (p of them), "
             "then the three on z",
+            **({"choice": dict(self.info)} if self.info else {}),
             "joints": [joint_to_json(d) for d in self.joints],
         }
 
@@ -508,19 +539,29 @@ def _pairs(poles) -> list:
     return [[float(np.real(z)), float(np.imag(z))] for z in np.asarray(poles, complex)]
 
 
+def motor_to_json(m: MotorParameters) -> dict:
+    """The model parameters of a motor, as in the design JSON (SI units)."""
+    return {
+        "R": m.resistance,
+        "L": m.inductance,
+        "Km": m.torque_constant,
+        "Kb": m.back_emf_constant,
+        "Jm": m.rotor_inertia,
+        "Bm": m.viscous_friction,
+        "G": m.gear_ratio,
+    }
+
+
 def joint_to_json(d: JointDesign) -> dict:
-    m = d.motor
+    """One joint as JSON: ``motor`` is the simulated motor, ``design_motor``
+    the model the gains were computed on (same keys; they differ in ``Jm``
+    when the design inertia includes the arm)."""
     return {
         "name": d.name,
-        "motor": {
-            "R": m.resistance,
-            "L": m.inductance,
-            "Km": m.torque_constant,
-            "Kb": m.back_emf_constant,
-            "Jm": m.rotor_inertia,
-            "Bm": m.viscous_friction,
-            "G": m.gear_ratio,
-        },
+        "motor": motor_to_json(d.motor),
+        "design_motor": motor_to_json(d.model_motor),
+        "design_inertia_kg_m2": d.design_inertia,
+        "rotor_reflected_inertia_kg_m2": d.motor.gear_ratio**2 * d.motor.rotor_inertia,
         "model": dataclasses.asdict(d.model),
         "K": d.K.tolist(),
         "k0": d.k0,
@@ -541,19 +582,31 @@ def design_all(
     outer_poles: Sequence | None = None,
     inner_poles: Sequence | None = None,
     b_coeffs=None,
+    design_inertia: Sequence | None = None,
+    preset: str | None = None,
 ) -> Design:
     """Designs every joint.
 
     Args:
-        motors: the nominal motor set the controller is designed for.
+        motors: the nominal (simulated) motor set.
         p: disturbance-model order (1 or 2), all joints.
-        outer_poles: per joint a list of p + 3 poles, or None for the defaults.
+        outer_poles: per joint a list of p + 3 poles, or None for the preset's.
         inner_poles: per joint a list of 3 poles, or None for
             :func:`inner_poles_for` of the outer poles.
         b_coeffs: per joint [b1..bp], or None (zeros).
+        design_inertia: per joint the joint-side inertia [kg m^2] the gains
+            are computed for (None, or None for a joint: the rotor's G^2 Jm).
+            The preset's rule ("rotor+arm-mean") needs the arm, so it is
+            applied by :func:`drake_ff.sim.closed_loop.design_for`, not here.
+        preset: the design preset whose poles are the default (None: the
+            robot's default preset).
     """
     n = len(motors)
-    for label, given in (("outer_poles", outer_poles), ("inner_poles", inner_poles)):
+    for label, given in (
+        ("outer_poles", outer_poles),
+        ("inner_poles", inner_poles),
+        ("design_inertia", design_inertia),
+    ):
         if given is not None and len(given) != n:
             raise DesignError(
                 f"{label}: {len(given)} joint entries; allowed: exactly {n}, one "
@@ -561,19 +614,27 @@ def design_all(
             )
     joints = []
     for j, m in enumerate(motors):
-        default = default_poles(m, p)
-        outer = default.outer if outer_poles is None else outer_poles[j]
+        outer = (
+            default_poles(m, p, joint=j, preset=preset).outer
+            if outer_poles is None
+            else outer_poles[j]
+        )
         if inner_poles is not None:
             inner = inner_poles[j]
-        elif outer_poles is None:
-            inner = default.inner
         else:
             inner = inner_poles_for(
                 check_poles(outer, p + 3, f"joint '{m.name}': outer_poles")
             )
         bj = None if b_coeffs is None else b_coeffs[j]
         joints.append(
-            design_joint(m, outer_poles=outer, inner_poles=inner, p=p, b_coeffs=bj)
+            design_joint(
+                m,
+                outer_poles=outer,
+                inner_poles=inner,
+                p=p,
+                b_coeffs=bj,
+                design_inertia=None if design_inertia is None else design_inertia[j],
+            )
         )
     return Design(joints=joints)
 

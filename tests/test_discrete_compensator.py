@@ -201,7 +201,12 @@ def _well_damped() -> Config:
 
 def test_converges_to_the_continuous_compensator():
     """h = 1e-4 s, no delay: the arm's trajectory within 1e-6 rad of continuous."""
-    cfg = _well_damped()
+    # The continuous reference at RK3 with 2 ms steps (q within 1e-7 rad of a
+    # tight run; the default radau3 at 4 ms steps is within 1.2e-6 here).
+    cfg = replace(
+        _well_damped(),
+        **{"simulation.integrator": "runge_kutta3", "simulation.max_step": 0.002},
+    )
     design = design_for(cfg)
     cont = simulate(cfg, design=design)
     disc = simulate(cfg, design=design, controller=DiscreteCompensator(design, 1e-4))
@@ -244,9 +249,10 @@ def test_p2_anti_windup_bounds_every_integrator(motors):
     ``C w + D y`` to the limit V, so the integrators' part ``C w`` cannot
     exceed ``V + max |D y|`` (the static feedback it cancels). Without it they
     wind up (by orders of magnitude) and the arm ends far off its trajectory.
-    The 0.1.0 variant (correction in the last state only) gave 0.58 rad.
+    The 0.1.0 variant (correction in the last state only) gave 0.58 rad, on
+    the 0.1.0 p = 2 design used here.
     """
-    design = design_all(motors, p=2)
+    design = design_all(motors, p=2, preset="paper-rotor-only")
     limit = np.full(N, 36.0)
     err_aw, cw_aw, dy_aw = _run_windup(design, limit, True)
     err_free, cw_free, _ = _run_windup(design, limit, False)

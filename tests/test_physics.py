@@ -24,6 +24,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import simpson
+from scipy.interpolate import CubicHermiteSpline
 
 from drake_ff import design as dm
 from drake_ff.config import load_config, replace
@@ -160,7 +161,16 @@ def test_tighter_accuracy_changes_results_below_their_reported_precision():
     e2 = np.array(r2.summary()["max_abs_tracking_error"])
     rel = np.abs(e1 - e2) / e2
     assert np.all(rel < 5e-3), f"max tracking error moves by {rel} relative"
-    q1 = np.column_stack([np.interp(r2.t, r1.t, r1.q[:, j]) for j in range(6)])
+    # r1's steps are up to 4 ms long: interpolating it linearly would err by
+    # about h^2 q'' / 8 = 1e-5 rad by itself, so it is interpolated with its
+    # own velocities (cubic Hermite, error about h^4 q'''' / 384).
+    _, i1 = np.unique(r1.t, return_index=True)
+    q1 = np.column_stack(
+        [
+            CubicHermiteSpline(r1.t[i1], r1.q[i1, j], r1.qd[i1, j])(r2.t)
+            for j in range(6)
+        ]
+    )
     dq = np.max(np.abs(q1 - r2.q), axis=0)
     assert np.all(dq < 2e-6), f"trajectory moves by {dq} rad (errors {e2} rad)"
     assert np.all(dq < 0.1 * e2), f"trajectory moves by {dq} rad vs errors {e2}"

@@ -28,6 +28,19 @@ def nominal(cfg):
     return run_case(cfg)
 
 
+@pytest.fixture(scope="module")
+def cfg_010():
+    """The 0.1.0 design (preset paper-rotor-only): slow outer poles, so that the
+    sampler's and the estimator's lag show up in the error. With the robust
+    default they do not raise it (500 Hz: 2.16e-5 rad vs 2.33e-5 continuous)."""
+    return replace(load_config(), **{"controller.preset": "paper-rotor-only"})
+
+
+@pytest.fixture(scope="module")
+def nominal_010(cfg_010):
+    return run_case(cfg_010)
+
+
 def err(cfg, **fields):
     return run_case(with_robustness(cfg, **fields))
 
@@ -66,13 +79,20 @@ def test_bad_values_are_refused(cfg, field, value):
         {"resistance_scale": 1.5},
         {"rotor_inertia_scale": 1.5},
         {"coulomb_friction": True},
-        {"sample_rate": 500.0},
+        {"sample_rate": 500.0, "_010": True},
         {"angle_noise_std": 1e-4},
-        {"acceleration_source": "filtered_derivative", "estimator_bandwidth": 1000.0},
+        {
+            "acceleration_source": "filtered_derivative",
+            "estimator_bandwidth": 1000.0,
+            "_010": True,
+        },
     ],
-    ids=lambda f: "-".join(f"{k}={v}" for k, v in f.items()),
+    ids=lambda f: "-".join(f"{k}={v}" for k, v in f.items() if k != "_010"),
 )
-def test_each_knob_increases_the_error(cfg, nominal, fields):
+def test_each_knob_increases_the_error(cfg, nominal, cfg_010, nominal_010, fields):
+    fields = dict(fields)
+    if fields.pop("_010", False):
+        cfg, nominal = cfg_010, nominal_010
     r = err(cfg, **fields)
     assert not r.diverged, f"{fields}: diverged"
     assert r.max_error > 1.2 * nominal.max_error, (
@@ -88,7 +108,8 @@ def test_more_payload_more_error(cfg):
     assert e[1] < PAPER_BOUND, e[1]
 
 
-def test_slower_sampling_more_error(cfg, nominal):
+def test_slower_sampling_more_error(cfg_010, nominal_010):
+    cfg, nominal = cfg_010, nominal_010
     e = [err(cfg, sample_rate=f).max_error for f in (20000.0, 1000.0, 500.0)]
     assert e[0] < e[1] < e[2], f"errors at 20 kHz, 1 kHz, 500 Hz: {e}"
     # At 20 kHz the sampled law is nearly the continuous one.

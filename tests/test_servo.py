@@ -20,6 +20,7 @@ def test_discrete_design_keeps_margin_where_emulation_loses_it(motors):
     keeps about 48 degrees and 10.6 dB. At 500 Hz the emulated loop is
     unstable and the discrete design is not.
     """
+
     rows = {
         (r["sample_rate_hz"], r["method"]): r
         for r in sampled_margins(

@@ -56,6 +56,12 @@ def register(sub) -> None:
         "servo of issue 12",
     )
     p.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse (exit 2) a design whose robustness certificate misses its "
+        "targets instead of warning",
+    )
+    p.add_argument(
         "--study",
         action="append",
         default=[],
@@ -106,6 +112,11 @@ def run(args) -> int:
                 f"--study {s!r}; allowed: all, {', '.join(STUDIES)}, "
                 f"{', '.join(SERVO_STUDIES)}"
             )
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.studies.certificate import pre_run_check
+
+    motors = motors_for(cfg)
+    pre_run_check(cfg, design_for(cfg, motors), motors, strict=args.strict)
     out = ensure_dir(args.out)
     if args.scenario == "realistic":
         data, runs = compare_realistic(cfg)

@@ -1,10 +1,16 @@
-"""drake-ff design: the verified gains of every joint.
+"""drake-ff design: the verified gains of every joint and their certificate.
 
-Per joint: the motor parameters the design uses, K, k0, mu (the p gains on
-y' and its derivatives first, then the three on z), p, and the inner and
-outer poles, each verified by its characteristic polynomial, and why the
-poles are where they are (the default's reason per joint, or the
-configuration's design.outer_poles).
+Per joint: the motor parameters, the inertia the gains are computed on (the
+rotor's G^2 Jm, plus the arm's mean M_jj for the default preset) beside the
+range of the arm's M_jj(q) (workspace grid and trajectory, with and without
+payload), K, k0, mu (the p gains on y' and its derivatives first, then the
+three on z), p, and the inner and outer poles, each verified by its
+characteristic polynomial. Then the robustness certificate
+(drake_ff.studies.certificate): per joint the worst margins over the arm's
+inertia range and the motor-parameter box, continuous and sampled, and
+Drake's linearization of the whole loop along the trajectory. --json
+carries all of it: ``motor`` is the simulated motor, ``design_motor`` the
+model the gains were computed on.
 """
 
 from __future__ import annotations
@@ -24,6 +30,11 @@ def register(sub) -> None:
     )
     add_config_option(p)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument(
+        "--no-certificate",
+        action="store_true",
+        help="skip the robustness certificate (a few seconds)",
+    )
     p.set_defaults(func=run)
 
 
@@ -40,13 +51,25 @@ def run(args) -> int:
     from drake_ff.design import default_poles
     from drake_ff.output.files import to_json_text
     from drake_ff.sim.closed_loop import design_for
+    from drake_ff.studies.certificate import certificate_for, summary_lines
 
     cfg = config_from_args(args)
     design = design_for(cfg)
+    cert = None if args.no_certificate else certificate_for(cfg, design)
     if args.json:
-        print(to_json_text(design.to_json()), end="")
+        data = design.to_json()
+        if cert is not None:
+            data["arm_inertia"] = cert.pop("arm_inertia")
+            data["certificate"] = cert
+        print(to_json_text(data), end="")
         return 0
-    print(f"design: p = {design.p}; mu order: {design.to_json()['mu_order']}")
+    choice = design.info
+    print(
+        f"design: p = {design.p}; preset {choice.get('preset')!r}, poles from "
+        f"{choice.get('poles')}, design inertia {choice.get('inertia')!r}; "
+        f"mu order: {design.to_json()['mu_order']}"
+    )
+    arm = {j["name"]: j for j in (cert or {}).get("arm_inertia") or []}
     for d in design:
         m = d.motor
         print(
@@ -54,6 +77,19 @@ def run(args) -> int:
             f"{m.torque_constant:g} Jm={m.rotor_inertia:g} Bm={m.viscous_friction:g} "
             f"|G|={m.gear_ratio:g}"
         )
+        line = (
+            f"  inertia [kg m^2]: rotor G^2 Jm {m.reflected_inertia:.4g}, "
+            f"design {d.design_inertia:.4g}"
+        )
+        if d.name in arm:
+            a = arm[d.name]
+            g, t = a["grid_min_mean_max"], a["trajectory_min_mean_max"]
+            line += (
+                f"; arm M_jj: workspace {g[0]:.4g}-{g[2]:.4g}, trajectory "
+                f"{t[0]:.4g}-{t[2]:.4g} (mean {t[1]:.4g}), with "
+                f"{a['payload_mass_kg']:g} kg up to {a['range_kg_m2'][1]:.4g}"
+            )
+        print(line)
         print(f"  K  = {np.array2string(d.K, precision=6)}   k0 = {d.k0:.6g}")
         print(f"  mu = {np.array2string(d.mu, precision=6)}")
         print(
@@ -63,7 +99,20 @@ def run(args) -> int:
             f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
         )
         if getattr(cfg.controller, "outer_poles", None) is None:
-            print(f"  why: {default_poles(m, design.p).reason}")
+            why = default_poles(m, design.p, preset=design.info.get("preset"))
+            print(f"  why: {why.reason}")
         else:
             print("  why: the configuration's controller.outer_poles")
+    if cert is not None:
+        print("\n".join(summary_lines(cert)))
+        lin = cert.get("linearization")
+        if lin:
+            z, r = lin["worst_damping_eigenvalue"], lin["rightmost_eigenvalue"]
+            print(
+                f"  Drake linearization along the trajectory: worst damping "
+                f"{lin['worst_damping']:.3f} ({z[0]:.4g}{z[1]:+.4g}j 1/s at t = "
+                f"{lin['worst_time']:.2f} s), rightmost eigenvalue "
+                f"{r[0]:.4g}{r[1]:+.4g}j 1/s"
+                + ("  <- RIGHT HALF-PLANE" if lin["right_half_plane"] else "")
+            )
     return 0

@@ -2,9 +2,12 @@
 
 Linearizes the whole Drake diagram (FirstOrderTaylorApproximation) in the
 rotors-only case and checks its eigenvalues against the designed outer poles
-of every joint; linearizes the full arm along the paper run; computes per-joint
-gain, phase and delay margins (continuous and sampled compensator) and the
-Bode magnitude from a load torque to the tracking error.
+of every joint; linearizes the full arm along the paper run and flags any
+eigenvalue in the right half-plane; computes per-joint gain, phase and delay
+margins (continuous and sampled compensator), the robustness certificate
+(drake_ff.studies.certificate: the margins over the arm's inertia range and
+the motor-parameter box) and the Bode magnitude from a load torque to the
+tracking error.
 """
 
 from __future__ import annotations
@@ -43,20 +46,29 @@ def analyse(cfg) -> tuple[dict, dict]:
     cfg_other = replace(
         cfg,
         **{
-            "design.p": other_p,
-            "design.outer_poles": None,
-            "design.inner_poles": None,
-            "design.b": None,
+            "controller.p": other_p,
+            "controller.outer_poles": None,
+            "controller.inner_poles": None,
+            "controller.b": None,
+            "controller.allow_unstable": True,
         },
     )
     design_other = design_for(cfg_other)
     data["other_p"] = analysis.linearize_rotors_only(cfg_other, design_other)
     data["along_trajectory"] = analysis.eigenvalues_along_trajectory(cfg, design)
+    from drake_ff.studies.certificate import certificate_for
+
+    data["certificate"] = certificate_for(
+        cfg, design, along_trajectory=data["along_trajectory"]
+    )
     rate = cfg.deviations.sampling.rate
     rates = tuple(
         sorted({1000.0, 500.0} | ({rate} if rate > 0 else set()), reverse=True)
     )
-    data["margins_rotors_only"] = analysis.margins(design, sample_rates=rates)
+    data["margins_rotors_only"] = analysis.margins(
+        design, sample_rates=rates, extra_inertia=[0.0] * len(design)
+    )
+    data["margins_nominal_model"] = analysis.margins(design, sample_rates=rates)
     data["margins_with_arm_inertia_at_rest"] = analysis.margins(
         design,
         sample_rates=rates,
@@ -190,11 +202,18 @@ def table(data) -> str:
                 for r in data["along_trajectory"]["rows"]
             ],
         ),
+        *[
+            f"  ! RIGHT HALF-PLANE EIGENVALUE at t = {sig(r['t'])} s: "
+            f"Re = {sig(r['max_real_part'])} 1/s"
+            for r in data["along_trajectory"]["rows"]
+            if r["max_real_part"] >= 0
+        ],
         "",
-        "margins (rotors only, the loop broken at the motor's voltage input):",
+        "margins on the design's nominal model (G^2 Jm + the design's arm inertia; "
+        "the loop broken at the motor's voltage input):",
     ]
     rows = []
-    for m in data["margins_rotors_only"]:
+    for m in data["margins_nominal_model"]:
         for c in m["cases"]:
             gm = c["upper_gain_margin_db"]
             dm = c["delay_margin_s"]
@@ -213,6 +232,19 @@ def table(data) -> str:
             rows,
         )
     )
+    cert = data.get("certificate")
+    if cert is not None:
+        from drake_ff.studies.certificate import summary_lines
+
+        lines.append("")
+        lines.extend(summary_lines(cert))
+        lin = cert.get("linearization")
+        if lin and lin["right_half_plane"]:
+            re_, im_ = lin["rightmost_eigenvalue"]
+            lines.append(
+                f"  ! UNSTABLE: the linearized loop has the eigenvalue "
+                f"{re_:.4g}{im_:+.4g}j 1/s at t = {lin['rightmost_time']:.2f} s"
+            )
     return "\n".join(lines)
 
 

@@ -79,21 +79,32 @@ def run(args) -> int:
     cfg = config_from_args(args)
     refuse_unused_sections(cfg, "paper")
     motors = motors_for(cfg)
-    design = design_for(cfg, motors)
     configs = {s: without_arm(cfg) if s == "no-load" else cfg for s in SCENARIOS}
+    # Each scenario runs its own design: the same poles on that plant's
+    # inertia (the rotors alone without the arm); the report shows the arm's.
+    designs = {s: design_for(c, motors) for s, c in configs.items()}
+    design = designs["paper"]
     # Both scenarios are checked before either runs, so that --strict refuses
     # before anything is written.
     checks = {
         s: check_before_run(c, motors, strict=args.strict) for s, c in configs.items()
     }
+    from drake_ff.studies.certificate import pre_run_check
+
+    for s, c in configs.items():
+        pre_run_check(c, designs[s], motors, strict=args.strict)
     results = {}
     out = None
     for scenario, c in configs.items():
         res, guard, violations = guarded_run(
-            c, design, motors, violations=checks[scenario]
+            c,
+            designs[scenario],
+            motors,
+            violations=checks[scenario],
+            check_certificate=False,
         )
         out = ensure_dir(args.out) if out is None else out
-        write_run(out / scenario, res, c, design, guard, violations, motors)
+        write_run(out / scenario, res, c, designs[scenario], guard, violations, motors)
         if res.partial:
             raise SimulationError(
                 f"{scenario} scenario: {guard.stop['message']}; partial results in "

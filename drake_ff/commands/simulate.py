@@ -60,7 +60,8 @@ def add_strict_option(p) -> None:
         "--strict",
         action="store_true",
         help="refuse (exit 2) a trajectory beyond the joint, speed, voltage or "
-        "current limits instead of warning",
+        "current limits, or a design whose robustness certificate misses its "
+        "targets, instead of warning",
     )
 
 

@@ -58,6 +58,12 @@ def register(sub) -> None:
         help="start over when DIR holds another configuration's or seed's samples",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the histograms")
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="refuse (exit 2) a design whose robustness certificate misses its "
+        "targets instead of warning",
+    )
     p.set_defaults(func=run)
 
 
@@ -65,6 +71,11 @@ def run(args) -> int:
     from drake_ff.studies.sweep import run_sweep
 
     cfg = config_from_args(args)
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.studies.certificate import pre_run_check
+
+    motors = motors_for(cfg)
+    pre_run_check(cfg, design_for(cfg, motors), motors, strict=args.strict)
     s = run_sweep(
         cfg,
         samples=args.samples,

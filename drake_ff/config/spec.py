@@ -259,10 +259,24 @@ class PoleDesign:
     inner_poles: list | None = None
     # Disturbance-model coefficients [b1..bp] per joint (eq. 14); null = zeros.
     b: list | None = None
+    # Named default design (models/puma560_design.yaml): "robust" (keeps its
+    # margins over the arm's inertia and a +-20-40 % motor box) or
+    # "paper-rotor-only" (the 0.1.0 design); null = the robot's default preset.
+    preset: str | None = None
+    # Inertia the gains are computed on, per joint at the joint side:
+    # "rotor" (G^2 Jm, the paper), "rotor+arm-mean" (plus the arm's mean M_jj
+    # along the trajectory), or a list of arm inertias [kg m^2] (one per
+    # joint) added to G^2 Jm; null = the preset's rule for the preset's poles,
+    # "rotor" for poles given in outer_poles.
+    inertia: str | list | None = None
+    # Simulate a design that is unstable on the arm (otherwise refused, naming
+    # the joint and the eigenvalue).
+    allow_unstable: bool = False
 
     def validate(self, n: int, where: str = "controller") -> None:
         if self.p not in (1, 2):
             raise ConfigError(f"{where}.p = {self.p!r}; allowed: 1 or 2")
+        self._check_design_choice(n, where)
         for name in ("outer_poles", "inner_poles", "b"):
             v = getattr(self, name)
             if v is not None and len(v) != n:
@@ -272,6 +286,33 @@ class PoleDesign:
                 )
         parse_poles(self.outer_poles, f"{where}.outer_poles")
         parse_poles(self.inner_poles, f"{where}.inner_poles")
+
+    def _check_design_choice(self, n: int, where: str) -> None:
+        """preset and inertia name something that exists."""
+        from drake_ff.robots.puma560.design_defaults import INERTIA_RULES, get_preset
+
+        if self.preset is not None:
+            get_preset(self.preset, where=f"{where}.preset")
+        v = self.inertia
+        if v is None or (isinstance(v, str) and v in INERTIA_RULES):
+            return
+        if (
+            isinstance(v, list)
+            and len(v) == n
+            and all(
+                isinstance(x, int | float)
+                and not isinstance(x, bool)
+                and math.isfinite(x)
+                and x >= 0
+                for x in v
+            )
+        ):
+            return
+        raise ConfigError(
+            f"{where}.inertia = {v!r}; allowed: "
+            f"{', '.join(map(repr, INERTIA_RULES))}, a list of {n} arm inertias "
+            ">= 0 [kg m^2], or null"
+        )
 
 
 @dataclass
@@ -642,19 +683,27 @@ class SimulationConfig:
 
     # Simulated time [s] (> 0).
     duration: float = 2.0
-    # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()).
-    integrator: str = "runge_kutta3"
-    # Integrator accuracy (relative, error-controlled schemes) (> 0). With RK3
-    # and max_step 2 ms, 5e-3 keeps q within 1e-7 rad of a 1e-10 RK5 reference
-    # on the paper scenario, the no-load error within 0.6 % of its exact linear
-    # response, and 10x tighter moves the max tracking error by under 0.3 %.
+    # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()),
+    # or "auto": radau3 for a continuous loop, runge_kutta3 (max step <= 2 ms)
+    # for one with discrete events (sampled compensator, noise samples), where
+    # every event restarts an implicit step (angle noise at 1 kHz: radau3 23 s,
+    # RK3 5.5 s for the paper run). radau3 (3rd-order implicit Radau): the
+    # default design keeps the wrist motors' electrical pole at -3000 1/s,
+    # which limits an explicit scheme's step to about 2.5/3000 s (RK3: 2395
+    # steps on the paper run whatever the accuracy); radau3 takes 510 steps
+    # there, with q within 5e-8 rad of a 1e-10 RK5 reference. The first-order
+    # implicit schemes (implicit_euler, radau1) got the wrist error wrong by
+    # 3-6x at the same accuracy.
+    integrator: str = "auto"
+    # Integrator accuracy (relative, error-controlled schemes) (> 0). With
+    # radau3 and max_step 4 ms, 10x tighter moves the max tracking error by
+    # 0.4 % and q by 4e-8 rad.
     accuracy: float = 5e-3
-    # Largest integrator step [s] (> 0). 2 ms: without it the error control
-    # lets RK3 stretch to 4 ms where the error is smallest (t = 0.5 s, 1.5 s),
-    # which costs the no-load error 6 % of its peak; with it, fewer steps are
-    # needed in all than at a tighter accuracy. Per-step logs are then at
-    # least every 2 ms.
-    max_step: float = 0.002
+    # Largest integrator step [s] (> 0). The tracking errors are about 1e-6 of
+    # the angles, below what the error control weighs, so the step cap sets
+    # their accuracy: the no-load error follows its exact linear response to
+    # 0.7 % of its peak at 4 ms (1.4 % at 5 ms, 0.1 % at 2 ms but 2x the steps).
+    max_step: float = 0.004
     # Logging period [s]; 0 logs every integrator step (the default: a fixed
     # period forces the integrator to stop at every sample and costs steps).
     log_period: float = 0.0
@@ -691,7 +740,7 @@ class SimulationConfig:
             )
         from pydrake.systems.analysis import GetIntegrationSchemes
 
-        schemes = GetIntegrationSchemes()
+        schemes = ["auto", *GetIntegrationSchemes()]
         if self.integrator not in schemes:
             from drake_ff.config.loader import nearest
 

@@ -324,15 +324,41 @@ class Results:
         }
 
 
+#: What ``simulation.integrator: auto`` uses: (continuous loop, loop with events).
+AUTO_SCHEMES = ("radau3", "runge_kutta3")
+#: The largest step of the explicit scheme ``auto`` picks for a loop with events [s].
+AUTO_EVENT_MAX_STEP = 0.002
+
+
+def integration_settings(diagram, cfg: Config) -> tuple[str, float]:
+    """``(scheme, max step [s])`` a configuration asks for on ``diagram``.
+
+    ``auto`` (the default) is ``radau3`` for a continuous diagram: the default
+    design's wrist pole at -3000 1/s makes explicit schemes stability-limited
+    (RK3: 2395 steps on the paper run, radau3: 510). A diagram with discrete
+    state (a sampled compensator, held noise samples) has events at least
+    every sample, each restarting an implicit step and its Jacobian, so there
+    ``auto`` is ``runge_kutta3`` with steps of at most 2 ms.
+    """
+    s = cfg.simulation
+    if s.integrator != "auto":
+        return s.integrator, s.max_step
+    ctx = diagram.CreateDefaultContext()
+    if ctx.num_discrete_state_groups() > 0 or ctx.num_abstract_states() > 0:
+        return AUTO_SCHEMES[1], min(s.max_step, AUTO_EVENT_MAX_STEP)
+    return AUTO_SCHEMES[0], s.max_step
+
+
 def simulator_for(diagram, cfg: Config) -> Simulator:
     """A Simulator of any diagram with the configuration's integrator settings."""
     s = cfg.simulation
+    scheme, max_step = integration_settings(diagram, cfg)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
-            integration_scheme=s.integrator,
+            integration_scheme=scheme,
             accuracy=s.accuracy,
-            max_step_size=s.max_step,
+            max_step_size=max_step,
             use_error_control=s.error_control,
             target_realtime_rate=0.0,
             publish_every_time_step=False,
@@ -445,6 +471,7 @@ def simulate(
     res.wall_time_s = wall
     res.info |= {
         "integrator": cfg.simulation.integrator,
+        "integration_scheme": integration_settings(loop.diagram, cfg)[0],
         "accuracy": cfg.simulation.accuracy,
         "initial_condition": cfg.simulation.initial_condition,
         "systems": cfg.simulation.systems,

@@ -42,7 +42,6 @@ from drake_ff.config import (
     RobustFeedforward,
     Waypoints,
     controller_name,
-    parse_poles,
 )
 from drake_ff.errors import ConfigError
 from drake_ff.robots.motors import MotorSet, load_motors
@@ -82,16 +81,13 @@ def pole_design_of(cfg: LoopSpec) -> PoleDesign:
 
 
 def design_for(cfg: LoopSpec, motors: MotorSet | None = None) -> design_mod.Design:
-    """The verified design of the configuration's pole design."""
+    """The verified design of the configuration's pole design: its preset,
+    design inertia and the refusal of a design unstable on the arm
+    (drake_ff.sim.design_choice)."""
+    from drake_ff.sim.design_choice import design_for_config
+
     motors = nominal_motors(cfg) if motors is None else motors
-    d = pole_design_of(cfg)
-    return design_mod.design_all(
-        motors,
-        p=d.p,
-        outer_poles=parse_poles(d.outer_poles, "controller.outer_poles"),
-        inner_poles=parse_poles(d.inner_poles, "controller.inner_poles"),
-        b_coeffs=d.b,
-    )
+    return design_for_config(cfg, motors)
 
 
 # --------------------------------------------------------------------------

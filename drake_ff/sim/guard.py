@@ -203,39 +203,10 @@ class DivergenceGuard:
     def _demand_evidence(self) -> str | None:
         """The worst pre-run demand beyond EVIDENCE_RATIO x a limit, or None."""
         if self._violations is None:
-            from drake_ff.errors import DrakeFFError
-            from drake_ff.sim.limits import check_trajectory
-
-            try:
-                self._violations = check_trajectory(
-                    self.loop.config, self.loop.plant_motors
-                )
-            except (DrakeFFError, ValueError, RuntimeError):
-                self._violations = []
-        # Angles are left out: the plant does not enforce joint limits, so a
-        # trajectory beyond them alone does not make the loop diverge.
-        strong = [
-            v
-            for v in self._violations
-            if v.quantity != "angle" and v.ratio > EVIDENCE_RATIO
-        ]
-        if not strong:
-            return None
-        v = max(strong, key=lambda v: v.ratio)
-        bound = v.upper if v.value >= 0 else v.lower
-        others = len(strong) - 1
-        return (
-            f"the desired trajectory demands far more than the motors allow: "
-            f"{v.joint} needs {v.quantity} {abs(v.value):.4g} {v.unit}, "
-            f"{v.ratio:.3g}x its limit {abs(bound):.4g} {v.unit}"
-            + (
-                f" (and {others} more demands beyond {EVIDENCE_RATIO:g}x)"
-                if others
-                else ""
+            self._violations = _trajectory_violations(
+                self.loop.config, self.loop.plant_motors
             )
-            + " (see the warnings before the run; check the units: trajectory "
-            "amplitudes in rad, periods in s, the motor file in SI units)"
-        )
+        return demand_evidence(self._violations)
 
     def _design_cause(self, j: int) -> str:
         """The design's and the plant's verdict on joint ``j``."""
@@ -266,8 +237,8 @@ class DivergenceGuard:
             return (
                 "the design is stable on the motor alone, but not with the arm's "
                 f"inertia and gravity as the load (slowest outer pole of {d.name} "
-                f"at -{slowest:.4g} 1/s; the default design uses 150-300 1/s); or the "
-                "integrator accuracy is too loose"
+                f"at -{slowest:.4g} 1/s; see its certificate: 'drake-ff design'); or "
+                "the integrator accuracy is too loose"
             )
         return "the integrator accuracy is too loose for this design (try 10x tighter)"
 
@@ -314,4 +285,43 @@ def _differs(a, b, rtol: float = 1e-12) -> bool:
     )
     return any(
         not math.isclose(getattr(a, k), getattr(b, k), rel_tol=rtol) for k in names
+    )
+
+
+def _trajectory_violations(config, motors) -> list:
+    from drake_ff.errors import DrakeFFError
+    from drake_ff.sim.limits import check_trajectory
+
+    try:
+        return check_trajectory(config, motors)
+    except (DrakeFFError, ValueError, RuntimeError):
+        return []
+
+
+def demand_evidence(violations=None, *, config=None, motors=None) -> str | None:
+    """The worst pre-run demand beyond EVIDENCE_RATIO x a limit, in words, or None.
+
+    Args:
+        violations: the pre-run :class:`drake_ff.sim.limits.LimitViolation`
+            list, or None to compute it from ``config`` and ``motors``.
+    """
+    if violations is None:
+        violations = _trajectory_violations(config, motors)
+    # Angles are left out: the plant does not enforce joint limits, so a
+    # trajectory beyond them alone does not make the loop diverge.
+    strong = [
+        v for v in violations if v.quantity != "angle" and v.ratio > EVIDENCE_RATIO
+    ]
+    if not strong:
+        return None
+    v = max(strong, key=lambda v: v.ratio)
+    bound = v.upper if v.value >= 0 else v.lower
+    others = len(strong) - 1
+    return (
+        f"the desired trajectory demands far more than the motors allow: "
+        f"{v.joint} needs {v.quantity} {abs(v.value):.4g} {v.unit}, "
+        f"{v.ratio:.3g}x its limit {abs(bound):.4g} {v.unit}"
+        + (f" (and {others} more demands beyond {EVIDENCE_RATIO:g}x)" if others else "")
+        + " (see the warnings before the run; check the units: trajectory "
+        "amplitudes in rad, periods in s, the motor file in SI units)"
     )

@@ -65,10 +65,12 @@ def refuse_unused_sections(cfg: Config, command: str) -> None:
 def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
     """Rebuilds a Design saved by ``drake-ff design --json``.
 
-    The motor model each joint was designed for is the file's ``motor`` block
-    (R, L, Km, Kb, Jm, Bm, G); the other motor fields (limits, Coulomb
-    friction) come from ``motors``. The gains are checked against the file's
-    poles: a file whose gains do not give its own poles is refused.
+    The motor model each joint was designed for is the file's
+    ``design_motor`` block (R, L, Km, Kb, Jm, Bm, G), or its ``motor`` block
+    in a file without one (0.1.0); ``motor`` is the motor the design was made
+    for as simulated. The other motor fields (limits, Coulomb friction) come
+    from ``motors``. The gains are checked against the file's poles: a file
+    whose gains do not give its own poles is refused.
     """
     if not isinstance(data, dict) or not isinstance(data.get("joints"), list):
         raise ConfigError(f"{source}: expected a mapping with a list 'joints'")
@@ -98,10 +100,20 @@ def design_from_json(data, motors: MotorSet, *, source: str = "design file"):
                 m, **{f: float(entry["motor"][k]) for k, f in names.items()}
             )
             motor.validate(where=f"{where}.motor")
+            block = "design_motor" if "design_motor" in entry else "motor"
+            model_motor = dataclasses.replace(
+                m, **{f: float(entry[block][k]) for k, f in names.items()}
+            )
+            model_motor.validate(where=f"{where}.{block}")
             p = int(entry["p"])
             d = design_mod.gains_from_table(
-                motor, entry["K"], entry["mu"], p=p, b_coeffs=entry.get("b")
+                model_motor, entry["K"], entry["mu"], p=p, b_coeffs=entry.get("b")
             )
+            d.motor = motor
+            if block == "design_motor" and design_mod.motor_to_json(
+                model_motor
+            ) != design_mod.motor_to_json(motor):
+                d.design_motor = model_motor
             d.k0 = float(entry["k0"])
             d.outer_poles = np.linalg.eigvals(design_mod.outer_closed_loop(d))
             stored = [complex(re, im) for re, im in entry["outer_poles"]]
@@ -205,7 +217,14 @@ def within_limits(results: Results, motors: MotorSet) -> dict:
 
 
 def guarded_run(
-    cfg, design, motors, *, strict: bool = False, violations=None, meshcat=False
+    cfg,
+    design,
+    motors,
+    *,
+    strict: bool = False,
+    violations=None,
+    meshcat=False,
+    check_certificate: bool = True,
 ):
     """Checks the limits, then simulates with the divergence guard.
 
@@ -217,6 +236,9 @@ def guarded_run(
         violations: the limit check's result when the caller has already
             made it (then it is not repeated).
         meshcat: serve a live Meshcat view (localhost) and run at real time.
+        check_certificate: check the design's robustness certificate first
+            (drake_ff.studies.certificate.pre_run_check: a warning, an error
+            with ``strict``); False when the caller has checked it.
 
     Returns:
         ``(results, guard, violations)``: the Results (``partial`` after a
@@ -232,6 +254,10 @@ def guarded_run(
 
     if violations is None:
         violations = check_before_run(cfg, motors, strict=strict)
+    if check_certificate:
+        from drake_ff.studies.certificate import pre_run_check
+
+        pre_run_check(cfg, design, motors, strict=strict)
 
     extend, viewer = None, None
     if meshcat:

@@ -246,7 +246,9 @@ def _motors(design: Design):
 # --- Per-joint linear models (python-control) -----------------------------------
 
 
-def joint_loop(d: JointDesign, *, feedback: bool = True, extra_inertia: float = 0.0):
+def joint_loop(
+    d: JointDesign, *, feedback: bool = True, extra_inertia: float | None = None
+):
     """Matrices of one joint's plant and compensator (rotors-only physics).
 
     Plant state ``[theta, omega, i]``; inputs voltage ``v`` and load torque
@@ -258,13 +260,17 @@ def joint_loop(d: JointDesign, *, feedback: bool = True, extra_inertia: float = 
         d: the joint's design.
         feedback: False for the feedforward-only controller.
         extra_inertia: arm inertia [kg m^2] added to ``G^2 Jm`` (e.g.
-            ``M_jj(q)`` of the arm), a mismatch the design does not know.
+            ``M_jj(q)`` of the arm); None = the design's own (its design
+            inertia minus ``G^2 Jm``: 0 for a design on the rotor alone), so
+            that the loop has exactly the designed poles.
 
     Returns:
         dict of numpy arrays ``Ap, Bv, Bt, Cm, Dmt, Ac, Bc, Cc, Dc``.
     """
     m = d.motor
     G = m.gear_ratio
+    if extra_inertia is None:
+        extra_inertia = d.design_inertia - G**2 * m.rotor_inertia
     J = G**2 * m.rotor_inertia + extra_inertia
     Bj = G**2 * m.viscous_friction
     Ap = np.array(
@@ -297,7 +303,7 @@ def joint_loop(d: JointDesign, *, feedback: bool = True, extra_inertia: float = 
 
 
 def loop_gain(
-    d: JointDesign, *, sample_period: float = 0.0, extra_inertia: float = 0.0
+    d: JointDesign, *, sample_period: float = 0.0, extra_inertia: float | None = None
 ):
     """The loop broken at the motor's voltage input: ``L = -u/v`` (control.ss).
 
@@ -332,7 +338,9 @@ def margins(
     Args:
         design: the design.
         sample_rates: sampled compensators to analyse [Hz].
-        extra_inertia: per joint arm inertia [kg m^2] to add (None: rotors only).
+        extra_inertia: per joint arm inertia [kg m^2] to add to ``G^2 Jm``
+            (None: each design's own, i.e. its nominal model; zeros: the rotors
+            alone).
 
     Returns:
         Per joint ``{"name", "cases": [{"sample_rate_hz",
@@ -345,7 +353,11 @@ def margins(
 
     out = []
     for j, d in enumerate(design):
-        extra = 0.0 if extra_inertia is None else float(extra_inertia[j])
+        extra = (
+            d.design_inertia - d.motor.reflected_inertia
+            if extra_inertia is None
+            else float(extra_inertia[j])
+        )
         cases = []
         for rate in (0.0, *sample_rates):
             L = loop_gain(

@@ -42,18 +42,23 @@ def without_arm(cfg: Config) -> Config:
 
 
 def run_scenarios(cfg: Config):
-    """Runs both plant kinds ("no-load", "paper") with one design (no guard).
+    """Runs both plant kinds ("no-load", "paper"), no guard.
+
+    Each scenario runs its own design (drake_ff.sim.factories.design_for):
+    the same poles, on the inertia of that scenario's plant (the rotors alone
+    for "no-load", the paper's Fig. 2; rotor plus the arm's mean for "paper"
+    with the default design inertia).
 
     Returns:
-        ``(design, motors, {scenario: Results})``.
+        ``(paper design, motors, {scenario: Results})``.
     """
     from drake_ff.sim.factories import design_for, nominal_motors
 
     motors = nominal_motors(cfg)
-    design = design_for(cfg, motors)
-    results = {}
+    results, design = {}, None
     for scenario in ("no-load", "paper"):
         c = without_arm(cfg) if scenario == "no-load" else cfg
+        design = design_for(c, motors)
         results[scenario] = simulate(c, design=design)
     return design, motors, results
 

@@ -20,7 +20,6 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.systems.framework import EventStatus
 
 from drake_ff.config import Config, controller_of_name, replace
 from drake_ff.design import Design
@@ -30,8 +29,6 @@ log = logging.getLogger(__name__)
 
 #: The paper's tracking-error claim [rad] (Figs. 4-6).
 PAPER_BOUND = 0.0014
-#: A run whose joint angles leave +-this [rad] is stopped as diverged.
-DIVERGENCE_ANGLE = 10.0
 
 
 def with_controller(cfg: Config, controller: str) -> Config:
@@ -66,16 +63,15 @@ class CaseResult:
 
 
 def divergence_monitor(loop):
-    """A monitor that stops a run whose joint angles leave +-DIVERGENCE_ANGLE."""
+    """The divergence guard of every run (drake_ff.sim.guard.DivergenceGuard).
 
-    def monitor(context):
-        ctx = loop.plant.GetMyContextFromRoot(context)
-        q = loop.plant.GetPositions(ctx)
-        if not np.all(np.abs(q) < DIVERGENCE_ANGLE):
-            return EventStatus.ReachedTermination(loop.diagram, "diverged")
-        return None
+    Checked after every integrator step: angle, speed, current and voltage
+    against 10x the motor file's limits (0.1.0 checked only |q| < 10 rad, and
+    reported a run at 20.7 kV as not diverged).
+    """
+    from drake_ff.sim.guard import DivergenceGuard
 
-    return monitor
+    return DivergenceGuard(loop)
 
 
 def run_case(
@@ -94,17 +90,15 @@ def run_case(
             controller's pole design).
         keep_results: keep the run's Results in the CaseResult.
     """
-    from drake_ff.sim.guard import DivergenceGuard
-
     cfg = with_controller(cfg, controller)
     notes: list = []
     loop = build_closed_loop(cfg, design=design)
     # The guard stops a run whose voltage, current or speed leaves its
     # envelope (10x the motor file's limits), not only its angle: 0.1.0
     # reported an unstable sampled run at 20.7 kV as not diverged.
-    guard = DivergenceGuard(loop)
+    guard = divergence_monitor(loop)
     try:
-        res = simulate(cfg, loop=loop, monitors=(guard, divergence_monitor(loop)))
+        res = simulate(cfg, loop=loop, monitors=(guard,))
     except RuntimeError as e:
         # The integrator gives up on a run that blows up between monitor calls.
         log.debug("run failed: %s", e)
@@ -116,6 +110,7 @@ def run_case(
     diverged = bool(res.partial) or not np.isfinite(err)
     if guard.stop is not None:
         notes = [*notes, guard.stop["message"]]
+        s["stopped"] = {k: v for k, v in guard.stop.items() if k != "joint_index"}
     return CaseResult(
         summary=s,
         max_error=float("inf") if diverged else err,

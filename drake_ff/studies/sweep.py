@@ -78,14 +78,11 @@ from drake_ff.robots import defaults as robot_defaults
 log = logging.getLogger("drake_ff")
 
 #: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
-#: the metadata in a comment line above the column names.
-FORMAT = 2
+#: the metadata in a comment line above the column names; 2 had no limit columns.
+FORMAT = 3
 #: Number of joints (and links): the default robot's. A samples file's
 #: columns are per joint, so a sweep needs a motor file with this many.
 N = robot_defaults.JOINT_COUNT
-#: Pieces each sample's run is advanced in; the divergence envelope is checked
-#: between pieces (a check per integrator step would cost a Python call each).
-CHECKS_PER_RUN = 20
 #: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 SAMPLES_FILE, META_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
@@ -111,8 +108,14 @@ PARAMETER_COLUMNS = (
 METRIC_COLUMNS = (
     ["max_error_rad", "max_error_after_start_rad", "rms_error_rad"]
     + _joint_cols("max_error_after_start", "_rad")
-    + ["max_voltage_V", "max_current_A", "steps", "status", "message"]
+    + ["max_voltage_V", "max_current_A"]
+    # The largest |signal| / motor-file limit over joints and quantities
+    # (voltage, current, joint speed; > 1: a limit was exceeded, by that factor).
+    + ["limit_ratio", "limit_joint", "limit_quantity"]
+    + ["steps", "status", "message"]
 )
+#: Columns holding text (the others are numbers).
+TEXT_COLUMNS = ("status", "message", "limit_joint", "limit_quantity")
 #: Timing columns: the only ones that differ between identical runs.
 WALL_COLUMNS = ["wall_sim_s", "wall_sample_s"]
 COLUMNS = ["index", *PARAMETER_COLUMNS, *METRIC_COLUMNS, *WALL_COLUMNS]
@@ -232,9 +235,11 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
 
     A top-level function of plain arguments, so that worker processes and
     Dask workers can import and call it. A sample that diverges (leaves the
-    envelope of :class:`drake_ff.sim.guard.DivergenceGuard`, checked
-    ``CHECKS_PER_RUN`` times per run) or whose simulation fails is recorded
-    with its status and message, not raised.
+    envelope of :class:`drake_ff.sim.guard.DivergenceGuard`, checked after
+    every integrator step, so a run stops within one step of leaving it) or
+    whose simulation fails is recorded with its status and message, not
+    raised. ``limit_*`` say which joint came closest to (or beyond) which of
+    its motor's limits, and by what factor.
     """
     from drake_ff.sim.closed_loop import build_closed_loop, collect, make_simulator
     from drake_ff.sim.guard import DivergenceGuard
@@ -246,30 +251,52 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
     params = sample_parameters(cfg, seed, index)
     row = {"index": int(index), **params}
     status, message, sim_s, res = "ok", "", math.nan, None
+    simulated = motors
     try:
         sample = sample_spec(cfg, params)
         loop = build_closed_loop(sample, design=design, with_load_torque=False)
+        simulated = loop.plant_motors
         simulator = make_simulator(loop, sample)
         guard = DivergenceGuard(loop)
+        simulator.set_monitor(guard)
         t0 = time.perf_counter()
         simulator.Initialize()
-        duration = cfg.simulation.duration
-        for k in range(1, CHECKS_PER_RUN + 1):
-            simulator.AdvanceTo(duration * k / CHECKS_PER_RUN)
-            breach = guard.check(simulator.get_context())
-            if breach is not None:
-                status, message = "diverged", breach["message"]
-                break
+        simulator.AdvanceTo(cfg.simulation.duration)
+        if guard.stop is not None:
+            status, message = "diverged", guard.stop["message"]
         sim_s = time.perf_counter() - t0
         res = collect(loop, simulator.get_context())
         res.steps = simulator.get_num_steps_taken()
     except (RuntimeError, ValueError, DrakeFFError) as e:
         status, message = "failed", f"{type(e).__name__}: {e}".splitlines()[0]
     row.update(_metrics(res))
+    row.update(_limit_excess(res, simulated))
     row.update({"status": status, "message": message})
     row["wall_sim_s"] = sim_s
     row["wall_sample_s"] = time.perf_counter() - start
     return row
+
+
+def _limit_excess(res, motors) -> dict:
+    """The largest ratio of a logged signal to its motor-file limit."""
+    none = {"limit_ratio": math.nan, "limit_joint": "", "limit_quantity": ""}
+    if res is None or res.t.size == 0:
+        return none
+    G = np.array(motors.column("gear_ratio"))
+    pairs = {
+        "voltage": (res.voltage, np.array(motors.column("voltage_limit"))),
+        "current": (res.current, np.array(motors.column("current_limit"))),
+        "speed": (res.qd, np.array(motors.column("speed_limit")) / G),
+    }
+    best = (-1.0, "", "")
+    for name, (x, lim) in pairs.items():
+        ratio = np.max(np.abs(x), axis=0) / lim
+        j = int(np.argmax(ratio))
+        if np.isfinite(ratio[j]) and ratio[j] > best[0]:
+            best = (float(ratio[j]), motors[j].name, name)
+    if best[0] < 0:
+        return none
+    return {"limit_ratio": best[0], "limit_joint": best[1], "limit_quantity": best[2]}
 
 
 def _metrics(res) -> dict:
@@ -361,7 +388,7 @@ def _parse(fields: list[str]) -> dict:
     for c, v in zip(COLUMNS, fields, strict=True):
         if c in ("index", "steps"):
             row[c] = int(v)
-        elif c in ("status", "message"):
+        elif c in TEXT_COLUMNS:
             row[c] = v
         else:
             row[c] = float(v)

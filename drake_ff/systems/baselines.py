@@ -232,6 +232,21 @@ def pd_gains(design: Design, damping: float = PD_DAMPING) -> tuple:
         s_coeff = w**2 + 2.0 * damping * w * alpha
         kd_j = (s_coeff - m.a1) / m.b
         if kd_j < 0:
+            # The pair is slower than the motor's own back-emf damping allows:
+            # raise w to the smallest bandwidth with kd >= 0 (a pure P law).
+            # (1 - 4 z^2) w^2 + 2 z a2 w - a1 = 0, the smaller positive root.
+            z = PD_DAMPING
+            qa, qb, qc = 1.0 - 4.0 * z**2, 2.0 * z * m.a2, -m.a1
+            disc = qb**2 - 4.0 * qa * qc
+            if disc >= 0 and qa != 0:
+                roots = sorted(
+                    r for r in np.roots([qa, qb, qc]).real if r > w and r > 0
+                )
+                if roots and roots[0] < 0.5 * m.a2 / z:
+                    w = float(roots[0]) * (1.0 + 1e-12)
+                    alpha = m.a2 - 2.0 * z * w
+                    kd_j = max(0.0, (w**2 + 2.0 * z * w * alpha - m.a1) / m.b)
+        if kd_j < 0:
             raise DesignError(
                 f"PD, joint '{d.name}': kd = {kd_j:g} < 0; allowed: kd >= 0 (choose "
                 "a faster pole pair)"

@@ -12,7 +12,15 @@ from pathlib import Path
 
 
 def models_dir() -> Path:
-    """The folder holding the PUMA560 model and the motor file."""
+    """The folder holding the PUMA560 model and the motor file.
+
+    A source tree's own ``models/`` wins (so a checkout on ``PYTHONPATH`` reads
+    its data files, not those of another, editable install); an installed
+    wheel's ``drake_ff.models`` otherwise.
+    """
+    tree = Path(__file__).resolve().parents[3] / "models"
+    if (tree / "puma560.urdf").exists():
+        return tree
     try:
         path = Path(str(resources.files("drake_ff.models")))
         if (path / "puma560.urdf").exists():
