@@ -458,21 +458,21 @@ def default_poles(
         motor: the joint's motor (its name finds the joint when ``joint`` is None).
         p: the disturbance-model order.
         joint: the joint's index in the preset's lists (default: from the name).
-        preset: the preset's name (None: the default preset); see
-            models/puma560_design.yaml for how its poles were chosen.
+        preset: the preset's name (None: the default preset); the robot's
+            design file says how its poles were chosen.
     """
-    from drake_ff.robots.motors import PUMA560_JOINTS
-    from drake_ff.robots.puma560.design_defaults import get_preset
+    from drake_ff import robots
 
-    chosen = get_preset(preset)
+    chosen = robots.get_preset(preset)
     rows = chosen.poles(p)
+    names = robots.defaults.JOINT_NAMES
     if joint is None:
-        if motor.name not in PUMA560_JOINTS:
+        if motor.name not in names:
             raise DesignError(
                 f"joint '{motor.name}': no default poles (preset {chosen.name!r} "
-                f"has {', '.join(PUMA560_JOINTS)}); give outer_poles"
+                f"has {', '.join(names)}); give outer_poles"
             )
-        joint = PUMA560_JOINTS.index(motor.name)
+        joint = names.index(motor.name)
     if not 0 <= joint < len(rows):
         raise DesignError(
             f"joint '{motor.name}': preset {chosen.name!r} has poles for "
@@ -480,10 +480,18 @@ def default_poles(
         )
     outer = list(rows[joint])
     return PoleChoice(
-        outer=outer,
-        inner=inner_poles_for(outer),
-        reason=f"preset {chosen.name!r} (models/puma560_design.yaml)",
+        outer=outer, inner=inner_poles_for(outer), reason=chosen.reason(joint)
     )
+
+
+def __getattr__(name):
+    # DEFAULT_REASONS: why each joint's default poles are where they are (the
+    # default preset's, read from the robot's design file on first use).
+    if name == "DEFAULT_REASONS":
+        from drake_ff import robots
+
+        return robots.default_reasons()
+    raise AttributeError(f"module 'drake_ff.design' has no attribute {name!r}")
 
 
 def inner_poles_for(outer) -> list:

@@ -1,6 +1,6 @@
 # Default designs of the PUMA 560's robust feedforward compensator, by preset.
 # Read by drake_ff.robots.puma560.design_defaults; the configuration picks one with
-# `design.preset` (default `robust`) and may override its poles and inertia.
+# `controller.preset` (default `robust`) and may override its poles and inertia.
 #
 # Fields of a preset:
 #   inertia: the inertia the gains are computed on (the "design inertia"), per joint
@@ -44,6 +44,13 @@ default_preset: robust
 presets:
   robust:
     inertia: rotor+arm-mean
+    reasons:
+      - "arm inertia 1.6-6.2 kg m^2 (0-2.5 kg) against the rotor's 0.78: designed on the rotor plus the arm's mean; slowest poles -60 keep PM >= 47 deg and 1.07 ms of delay margin over that range and the Km/R/Jm/L box"
+      - "largest load (gravity up to 49 N m) and arm inertia 1.5-4.7 kg m^2: as joint 1, PM >= 52 deg"
+      - "load up to 10 N m, arm inertia 0.36-0.83 kg m^2: slowest poles -80 (-60 gave 2.8e-5 rad on the paper run, -80 2.3e-5)"
+      - "wrist: fast pole at the motor's electrical pole R/L = 3000 1/s (not slowed down: 0.1.0 kept 11.8 deg), second at -300 for a 1 ms delay margin"
+      - "wrist, as joint 4"
+      - "wrist, as joint 4"
     outer_poles:
       1:
         - [-400, -400, -60, -60]      # joint1
@@ -61,6 +68,13 @@ presets:
         - [-3000, -300, -40, -40, -40]  # joint6
   paper-rotor-only:
     inertia: rotor
+    reasons:
+      - "0.1.0: four poles at -300 on the rotor alone (unstable on the arm's inertia at several corners of the motor box)"
+      - "0.1.0: four poles at -200 on the rotor alone"
+      - "0.1.0: four poles at -200 on the rotor alone"
+      - "0.1.0: four poles at -150 on the rotor alone (11.8 deg of phase margin: the electrical pole slowed 20x)"
+      - "0.1.0: as joint 4"
+      - "0.1.0: as joint 4"
     outer_poles:
       1:
         - [-300, -300, -300, -300]

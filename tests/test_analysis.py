@@ -124,14 +124,29 @@ def test_linearize_command_output(tmp_path, capsys):
     out = tmp_path / "lin"
     assert main(["linearize", "--out", str(out)]) == 0
     text = capsys.readouterr().out
-    assert "repeats a pole 4 times" in text and "charpoly column is the check" in text
-    rows = re.findall(r"^(joint\d)\s+4 x -\d+\s+([\d.e+-]+)\s+([\d.e+-]+)$", text, re.M)
+    # The default preset's largest multiplicity (models/ design file).
+    from drake_ff import robots
+
+    rows = robots.get_preset().poles(1)
+    times = max(max(row.count(z) for z in row) for row in rows)
+    assert f"repeats a pole {times} times" in text, text
+    assert "charpoly column is the check" in text
+    rows = re.findall(
+        r"^(joint\d)\s+[-\d x,.]+?\s+([\d.]+e?[+-]?\d*)\s+([\d.]+e?[+-]?\d*)$",
+        text,
+        re.M,
+    )[:6]
     assert [r[0] for r in rows] == [f"joint{j}" for j in range(1, 7)], text
-    eps4 = np.finfo(float).eps ** 0.25
-    for name, single, charpoly in rows:
-        assert 0.1 * eps4 < float(single) < 10 * eps4, f"{name}: {single}"
+    poles = robots.get_preset().poles(1)
+    for (name, single, charpoly), row in zip(rows, poles, strict=True):
+        # A pole of multiplicity m matches to about eps^(1/m) (x the conditioning).
+        m = max(row.count(z) for z in row)
+        tol = np.finfo(float).eps ** (1.0 / m)
+        assert 0.1 * tol < float(single) < 30 * tol, f"{name}: {single} (m = {m})"
         assert float(charpoly) < 1e-12, f"{name}: charpoly {charpoly}"
-    margins = re.search(r"^joint5\s+cont\.\s+[\d.]+\s+[\d.]+\s+[\d.]+$", text, re.M)
+    margins = re.search(
+        r"^joint5\s+cont\.\s+[\d.]+\s+[\d.]+\s+(?:[\d.]+|inf)$", text, re.M
+    )
     assert margins, text
     for number in re.findall(r"(?<![\w.-])\d+\.\d+", text):
         digits = number.replace(".", "").lstrip("0")

@@ -195,7 +195,7 @@ def test_simulate_leaf_systems_from_the_command_line(tmp_path):
     cfg = tmp_path / "tight.yaml"
     cfg.write_text(
         "simulation:\n  duration: 0.2\n  integrator: runge_kutta5\n"
-        "  accuracy: 1.0e-10\n  log_period: 1.0e-3\n"
+        "  accuracy: 1.0e-10\n  log_period: 1.0e-3\n  max_step: 0.002\n"
     )
     runs = {}
     for kind in ("compiled", "leaf"):

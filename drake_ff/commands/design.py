@@ -106,7 +106,12 @@ def run(args) -> int:
     if cert is not None:
         print("\n".join(summary_lines(cert)))
         lin = cert.get("linearization")
-        if lin:
+        if lin and "skipped" in lin:
+            print(
+                "  Drake linearization along the trajectory: skipped "
+                f"({lin['skipped']})"
+            )
+        elif lin:
             z, r = lin["worst_damping_eigenvalue"], lin["rightmost_eigenvalue"]
             print(
                 f"  Drake linearization along the trajectory: worst damping "

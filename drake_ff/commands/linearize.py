@@ -41,7 +41,9 @@ def analyse(cfg) -> tuple[dict, dict]:
     from drake_ff.studies import analysis
 
     design = design_for(cfg)
-    data = analysis.linearize_rotors_only(cfg, design)
+    # The rotors-only check uses that plant's own design (the same poles on
+    # G^2 Jm): the default design of the arm assumes the arm's inertia.
+    data = analysis.linearize_rotors_only(cfg)
     other_p = 2 if design.p == 1 else 1
     cfg_other = replace(
         cfg,
@@ -54,7 +56,7 @@ def analyse(cfg) -> tuple[dict, dict]:
         },
     )
     design_other = design_for(cfg_other)
-    data["other_p"] = analysis.linearize_rotors_only(cfg_other, design_other)
+    data["other_p"] = analysis.linearize_rotors_only(cfg_other)
     data["along_trajectory"] = analysis.eigenvalues_along_trajectory(cfg, design)
     from drake_ff.studies.certificate import certificate_for
 
@@ -239,7 +241,7 @@ def table(data) -> str:
         lines.append("")
         lines.extend(summary_lines(cert))
         lin = cert.get("linearization")
-        if lin and lin["right_half_plane"]:
+        if lin and lin.get("right_half_plane"):
             re_, im_ = lin["rightmost_eigenvalue"]
             lines.append(
                 f"  ! UNSTABLE: the linearized loop has the eigenvalue "

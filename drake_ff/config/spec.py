@@ -259,7 +259,7 @@ class PoleDesign:
     inner_poles: list | None = None
     # Disturbance-model coefficients [b1..bp] per joint (eq. 14); null = zeros.
     b: list | None = None
-    # Named default design (models/puma560_design.yaml): "robust" (keeps its
+    # Named default design (the robot's design file): "robust" (keeps its
     # margins over the arm's inertia and a +-20-40 % motor box) or
     # "paper-rotor-only" (the 0.1.0 design); null = the robot's default preset.
     preset: str | None = None
@@ -289,7 +289,7 @@ class PoleDesign:
 
     def _check_design_choice(self, n: int, where: str) -> None:
         """preset and inertia name something that exists."""
-        from drake_ff.robots.puma560.design_defaults import INERTIA_RULES, get_preset
+        from drake_ff.robots import INERTIA_RULES, get_preset
 
         if self.preset is not None:
             get_preset(self.preset, where=f"{where}.preset")

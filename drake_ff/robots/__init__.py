@@ -20,7 +20,15 @@ _PLANT_API = {
     "link_names": "ARM_LINKS",
 }
 
-__all__ = ["defaults", "model_file", *_PLANT_API]
+#: The default robot's design presets and arm-inertia tools (plain data or Drake).
+_DESIGN_API = {
+    "get_preset": ("design_defaults", "get_preset"),
+    "INERTIA_RULES": ("design_defaults", "INERTIA_RULES"),
+    "default_reasons": ("design_defaults", "default_reasons"),
+    "arm_inertia": ("inertia", "arm_inertia"),
+}
+
+__all__ = ["defaults", "model_file", *_PLANT_API, *_DESIGN_API]
 
 
 def model_file(name: str):
@@ -38,6 +46,13 @@ def default_motor_file():
 
 
 def __getattr__(name):
+    if name in _DESIGN_API:
+        import importlib
+
+        module, attr = _DESIGN_API[name]
+        return getattr(
+            importlib.import_module(f"drake_ff.robots.puma560.{module}"), attr
+        )
     if name in _PLANT_API:
         from drake_ff.robots.puma560 import plant
 

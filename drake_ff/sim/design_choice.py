@@ -4,7 +4,7 @@
 returns. It
 
 1. takes the poles of ``controller.outer_poles`` or of the preset
-   (models/puma560_design.yaml, :mod:`drake_ff.robots.puma560.design_defaults`);
+   (the robot's design file, ``drake_ff.robots.get_preset``);
 2. computes the design inertia per joint from ``controller.inertia`` (or the
    preset's rule): the rotor's ``G^2 Jm``, plus the arm's mean ``M_jj`` along
    the configured trajectory for ``rotor+arm-mean`` (nothing on the
@@ -53,7 +53,7 @@ def _mass_scale(cfg, n: int) -> tuple:
 
 @lru_cache(maxsize=32)
 def _arm_cached(motor_key, traj_key, payload: float, mass_scale: float):
-    from drake_ff.robots.puma560.inertia import arm_inertia
+    from drake_ff.robots import arm_inertia
 
     motors, traj = motor_key[1], np.array(traj_key)
     scale = mass_scale[0] if len(set(mass_scale)) == 1 else list(mass_scale)
@@ -63,7 +63,7 @@ def _arm_cached(motor_key, traj_key, payload: float, mass_scale: float):
 
 
 def arm_report(cfg, motors, payload: float | None = None):
-    """Per joint :class:`~drake_ff.robots.puma560.inertia.JointInertia` (cached).
+    """Per joint the arm-inertia figures (``drake_ff.robots.arm_inertia``), cached.
 
     Args:
         cfg: the configuration (its trajectory, duration, link mass scale).
@@ -120,12 +120,12 @@ def arm_ranges(cfg, motors, payload_max: float | None = None) -> list[tuple]:
 def inertia_rule(cfg) -> tuple[str, object]:
     """``(preset name, rule)``: the rule is a name or a list of arm inertias.
 
-    ``design.inertia: null`` means the preset's rule for the preset's poles,
+    ``controller.inertia: null`` means the preset's rule for the preset's poles,
     and ``rotor`` (the paper's procedure, as in 0.1.0) for poles given in
     ``controller.outer_poles``: poles chosen for one nominal model are not silently
     moved to another.
     """
-    from drake_ff.robots.puma560.design_defaults import get_preset
+    from drake_ff.robots import get_preset
     from drake_ff.sim.factories import pole_design_of
 
     d = pole_design_of(cfg)

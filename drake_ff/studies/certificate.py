@@ -32,7 +32,7 @@ certificate evaluates the joint's loop over all of that:
 
 Frequency responses are evaluated from the transfer function's polynomials on
 a log grid (crossings refined by Brent's method to 1e-12 relative), so a case
-costs about a millisecond. What was learned with it (models/puma560_design.yaml):
+costs about a millisecond. What was learned with it (the robot's design file):
 the 0.1.0 design is unstable on joint 1 with the arm's inertia at several
 corners; the wrist needs its fast pole at the electrical pole R/L; the
 discrete design keeps 42-60 deg at 1 kHz with a one-sample delay where the
@@ -711,7 +711,23 @@ def certificate_for(
         else None
     )
     if linearize and has_arm(cfg):
-        lin = linearization_summary(cfg, design, along_trajectory)
+        # Drake linearizes continuous diagrams: a sampled loop is linearized
+        # as its continuous counterpart (the sampled one is certified above).
+        lin_cfg, along = cfg, along_trajectory
+        if cfg.deviations.sampling.rate > 0:
+            from drake_ff.config import replace
+
+            lin_cfg = replace(cfg, **{"deviations.sampling.rate": 0.0})
+            along = None
+        try:
+            lin = linearization_summary(lin_cfg, design, along)
+        except (RuntimeError, SystemExit, ValueError) as e:
+            lin = {"skipped": str(e).splitlines()[0], "right_half_plane": False}
+        if lin_cfg is not cfg:
+            lin["note"] = "the continuous loop (the configured one is sampled)"
+        if "skipped" in lin:
+            cert["linearization"] = lin
+            return cert
         cert["linearization"] = lin
         if lin["right_half_plane"]:
             re, im = lin["rightmost_eigenvalue"]

@@ -17,7 +17,7 @@ from drake_ff.robots.puma560.paths import model_file
 
 #: The design file's name in models/.
 DESIGN_FILE = "puma560_design.yaml"
-#: The design-inertia rules a preset (or ``design.inertia``) may name.
+#: The design-inertia rules a preset (or ``controller.inertia``) may name.
 INERTIA_RULES = ("rotor", "rotor+arm-mean")
 
 
@@ -26,7 +26,7 @@ class Preset:
     """One named default design.
 
     Attributes:
-        name: the preset's name (``design.preset``).
+        name: the preset's name (``controller.preset``).
         inertia: the design-inertia rule, one of :data:`INERTIA_RULES`.
         outer_poles: ``{p: [[pole, ...] per joint]}`` [1/s], complex.
     """
@@ -34,6 +34,13 @@ class Preset:
     name: str
     inertia: str
     outer_poles: dict
+    reasons: tuple = ()
+
+    def reason(self, joint: int) -> str:
+        """Why joint ``joint``'s poles are where they are (from the design file)."""
+        if joint < len(self.reasons):
+            return self.reasons[joint]
+        return f"preset {self.name!r} of the robot's design file"
 
     def poles(self, p: int) -> list:
         """Per joint the p + 3 outer poles [1/s] of this preset."""
@@ -89,7 +96,10 @@ def load_presets(path=None) -> tuple[str, dict]:
                 )
                 for j, row in enumerate(rows)
             )
-        presets[str(name)] = Preset(name=str(name), inertia=rule, outer_poles=poles)
+        reasons = tuple(str(r) for r in (entry.get("reasons") or []))
+        presets[str(name)] = Preset(
+            name=str(name), inertia=rule, outer_poles=poles, reasons=reasons
+        )
     default = data.get("default_preset")
     if default not in presets:
         raise ConfigError(
@@ -120,3 +130,11 @@ def get_preset(name: str | None = None, where: str = "controller.preset") -> Pre
     if name not in presets:
         raise ConfigError(f"{where} = {name!r}; allowed: {', '.join(presets)}")
     return presets[name]
+
+
+def default_reasons(preset: str | None = None) -> dict:
+    """``{joint name: reason}`` of a preset's poles (default: the default preset)."""
+    from drake_ff.robots.puma560.defaults import JOINT_NAMES
+
+    chosen = get_preset(preset)
+    return {name: chosen.reason(j) for j, name in enumerate(JOINT_NAMES)}
