@@ -200,11 +200,15 @@ def _well_damped() -> Config:
 
 
 def test_converges_to_the_continuous_compensator():
-    """h = 1e-4 s, no delay: the arm's trajectory within 1e-6 rad of continuous."""
+    """h = 1e-4 s, no delay, default design: within 1e-6 rad of continuous.
+
+    (3.2e-7 rad measured; the 0.1.0 design's wrist, 11.8 degrees of phase
+    margin, magnified the sampling lag to 4.3e-6.)
+    """
     # The continuous reference at RK3 with 2 ms steps (q within 1e-7 rad of a
     # tight run; the default radau3 at 4 ms steps is within 1.2e-6 here).
     cfg = replace(
-        _well_damped(),
+        Config(),
         **{"simulation.integrator": "runge_kutta3", "simulation.max_step": 0.002},
     )
     design = design_for(cfg)

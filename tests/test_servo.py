@@ -226,3 +226,27 @@ def test_continuous_variant_p2_anti_windup_on_every_state():
     assert not r.diverged
     assert r.max_error <= 0.1
     assert max(r.summary["max_abs_voltage"]) <= 36.0 + 1e-9
+
+
+def test_realistic_scenario_meets_the_paper_bound_with_the_default_design():
+    """Issue 12's realistic servo, default design, seed 0 (5 seeds: README).
+
+    1 kHz, one sample of delay, 1000-line encoder + observer, 1 count of
+    noise, 60 V clip, sourced friction + feedforward, R +30 %, Km -5 %: max
+    |theta - theta_d| <= 0.0014 rad on every joint over the whole run, the
+    voltages within the motor file's limits, and the ideal run of the same
+    design within 1e-4 rad.
+    """
+    from drake_ff.config import LoopSpec
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.sim.closed_loop import simulate
+    from drake_ff.studies.servo import REALISTIC, run_servo_case
+
+    cfg = LoopSpec()
+    r = run_servo_case(cfg, REALISTIC)
+    assert not r.diverged, r.notes
+    assert max(r.summary["max_abs_tracking_error"]) <= 0.0014
+    vlim = np.array(load_motors().column("voltage_limit"))
+    assert np.all(np.array(r.summary["max_abs_voltage"]) <= vlim + 1e-9)
+    ideal = simulate(cfg).summary()
+    assert max(ideal["max_abs_tracking_error"]) <= 1e-4
