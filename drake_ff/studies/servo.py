@@ -16,25 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_ff.design import Design
+from drake_ff.studies.certificate import joint_plant
 from drake_ff.systems.discrete_compensator import discrete_law, zoh
-
-
-def joint_plant(motor, extra_inertia: float = 0.0):
-    """(A, B, Cm) of one joint: state [theta, omega, i], measured [th, om, om']."""
-    G = motor.gear_ratio
-    J = G**2 * motor.rotor_inertia + extra_inertia
-    Bj = G**2 * motor.viscous_friction
-    L = motor.inductance
-    A = np.array(
-        [
-            [0.0, 1.0, 0.0],
-            [0.0, -Bj / J, G * motor.torque_constant / J],
-            [0.0, -motor.back_emf_constant * G / L, -motor.resistance / L],
-        ]
-    )
-    B = np.array([[0.0], [0.0], [1.0 / L]])
-    Cm = np.vstack([np.eye(3)[:2], A[1]])
-    return A, B, Cm
 
 
 def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
