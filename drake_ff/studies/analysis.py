@@ -349,7 +349,6 @@ def margins(
         such crossing (e.g. no upper gain margin: stable for any gain increase).
         The delay margin is the phase margin over its crossover frequency.
     """
-    import control
 
     out = []
     for j, d in enumerate(design):
@@ -363,28 +362,36 @@ def margins(
             L = loop_gain(
                 d, sample_period=1.0 / rate if rate else 0.0, extra_inertia=extra
             )
-            gms, pms, _, _, wgcs, _ = control.stability_margins(L, returnall=True)
-            gms, pms, wgcs = (np.atleast_1d(v).astype(float) for v in (gms, pms, wgcs))
-            # A loop with integral action is conditionally stable: report the
-            # upper margin (gain increase) and the lower one (gain decrease).
-            upper = [g for g in gms if g > 1]
-            lower = [g for g in gms if 0 < g < 1]
-            k = int(np.argmin(pms)) if pms.size else None
-            pm = float(pms[k]) if k is not None else float("nan")
-            wgc = float(wgcs[k]) if k is not None else float("nan")
-            dm = np.deg2rad(pm) / wgc if np.isfinite(wgc) and wgc > 0 else float("nan")
-            cases.append(
-                {
-                    "sample_rate_hz": rate or None,
-                    "upper_gain_margin_db": _db(min(upper)) if upper else None,
-                    "lower_gain_margin_db": _db(max(lower)) if lower else None,
-                    "phase_margin_deg": pm if np.isfinite(pm) else None,
-                    "delay_margin_s": float(dm) if np.isfinite(dm) else None,
-                    "crossover_rad_s": wgc if np.isfinite(wgc) else None,
-                }
-            )
+            cases.append({"sample_rate_hz": rate or None, **classical_margins(L)})
         out.append({"name": d.name, "extra_inertia": extra, "cases": cases})
     return out
+
+
+def classical_margins(L) -> dict:
+    """Gain, phase and delay margins of a loop gain ``L`` (control.ss or tf).
+
+    A loop with integral action is conditionally stable, so both gain margins
+    are reported: the upper one (gain increase) and the lower one (gain
+    decrease) [dB]; the phase margin [deg] is the smallest over the gain
+    crossovers, and the delay margin [s] is taken at that crossover.
+    """
+    import control
+
+    gms, pms, _, _, wgcs, _ = control.stability_margins(L, returnall=True)
+    gms, pms, wgcs = (np.atleast_1d(v).astype(float) for v in (gms, pms, wgcs))
+    upper = [g for g in gms if g > 1]
+    lower = [g for g in gms if 0 < g < 1]
+    k = int(np.argmin(pms)) if pms.size else None
+    pm = float(pms[k]) if k is not None else float("nan")
+    wgc = float(wgcs[k]) if k is not None else float("nan")
+    dm = np.deg2rad(pm) / wgc if np.isfinite(wgc) and wgc > 0 else float("nan")
+    return {
+        "upper_gain_margin_db": _db(min(upper)) if upper else None,
+        "lower_gain_margin_db": _db(max(lower)) if lower else None,
+        "phase_margin_deg": pm if np.isfinite(pm) else None,
+        "delay_margin_s": float(dm) if np.isfinite(dm) else None,
+        "crossover_rad_s": wgc if np.isfinite(wgc) else None,
+    }
 
 
 def _db(g: float) -> float:

@@ -48,29 +48,10 @@ def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
 
 
 def _margins_of(L) -> dict:
-    import control
+    from drake_ff.studies.analysis import classical_margins
 
-    gms, pms, _, _, wgcs, _ = control.stability_margins(L, returnall=True)
-    gms, pms, wgcs = (np.atleast_1d(v).astype(float) for v in (gms, pms, wgcs))
-    upper = [g for g in gms if g > 1]
-    lower = [g for g in gms if 0 < g < 1]
-    k = int(np.argmin(pms)) if pms.size else None
-    pm = float(pms[k]) if k is not None else float("nan")
-    wgc = float(wgcs[k]) if k is not None else float("nan")
-    dm = np.deg2rad(pm) / wgc if np.isfinite(wgc) and wgc > 0 else float("nan")
     stable = bool(np.all(np.abs(np.linalg.eigvals(_closed(L))) < 1.0))
-
-    def db(g):
-        return float(20 * np.log10(g))
-
-    return {
-        "stable": stable,
-        "upper_gain_margin_db": db(min(upper)) if upper else None,
-        "lower_gain_margin_db": db(max(lower)) if lower else None,
-        "phase_margin_deg": pm if np.isfinite(pm) else None,
-        "delay_margin_s": float(dm) if np.isfinite(dm) else None,
-        "crossover_rad_s": wgc if np.isfinite(wgc) else None,
-    }
+    return {"stable": stable, **classical_margins(L)}
 
 
 def _closed(L):
