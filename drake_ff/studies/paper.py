@@ -6,6 +6,7 @@ shipped motor parameters: which poles they imply and whether they are stable.
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,11 @@ from drake_ff.errors import ConfigError, DesignError
 from drake_ff.robots import model_file
 from drake_ff.sim.closed_loop import simulate
 from drake_ff.sim.runs import limits_of, within_limits
+
+log = logging.getLogger("drake_ff")
+
+#: The scenarios the paper shows, in the order :func:`reproduce` runs them.
+SCENARIOS = ("no-load", "paper")
 
 #: The paper's reported bound on the tracking error with load torques [rad].
 PAPER_ERROR_BOUND = 0.0014
@@ -687,3 +693,126 @@ def simulate_paper_gains(cfg: Config, analysis: dict):
         source="the paper's Tables 1-2 (models/paper_gains.yaml)",
     )
     return simulate(cfg, design=design)
+
+
+def reproduce(
+    cfg: Config,
+    out_dir,
+    *,
+    strict: bool = False,
+    realistic: bool = True,
+    animation: bool = True,
+) -> dict:
+    """``drake-ff paper``: both scenarios, the realistic servo, every file.
+
+    Each scenario runs its own design (the same poles on that plant's
+    inertia: the rotors alone without the arm); the report shows the arm's.
+    Both scenarios' limits and certificates are checked before either runs,
+    so that ``strict`` refuses before anything is written. Each scenario runs
+    under the divergence guard and is written to ``out_dir/<scenario>``; then
+    the realistic servo run (``realistic``; with ``simulation.systems: leaf``
+    it keeps the compiled systems, its sampled controller having no leaf
+    kind), the figures, claims.json, report.md, animation.html
+    (``animation``) and report.html.
+
+    Returns:
+        ``{"out": the folder, "results": {scenario: Results}, "worst": the
+        paper run's max |theta - theta_d| over the joints [rad]}``.
+
+    Raises:
+        SimulationError: a scenario the guard stopped (its partial results
+            are written; no figures or report).
+        ConfigError, DesignError: with ``strict``, a limit or the certificate.
+    """
+    from drake_ff.config import replace
+    from drake_ff.errors import SimulationError
+    from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.limits import check_before_run
+    from drake_ff.sim.runs import guarded_run, refuse_unused_sections, write_run
+    from drake_ff.studies.certificate import pre_run_check
+
+    refuse_unused_sections(cfg, "paper")
+    motors = motors_for(cfg)
+    configs = {s: without_arm(cfg) if s == "no-load" else cfg for s in SCENARIOS}
+    designs = {s: design_for(c, motors) for s, c in configs.items()}
+    design = designs["paper"]
+    checks = {s: check_before_run(c, motors, strict=strict) for s, c in configs.items()}
+    for s, c in configs.items():
+        pre_run_check(c, designs[s], motors, strict=strict)
+    results = {}
+    out = None
+    for scenario, c in configs.items():
+        res, guard, violations = guarded_run(
+            c,
+            designs[scenario],
+            motors,
+            violations=checks[scenario],
+            check_certificate=False,
+        )
+        out = ensure_dir(out_dir) if out is None else out
+        write_run(out / scenario, res, c, designs[scenario], guard, violations, motors)
+        if res.partial:
+            raise SimulationError(
+                f"{scenario} scenario: {guard.stop['message']}; partial results in "
+                f"{out / scenario}; no figures or report written"
+            )
+        results[scenario] = res
+    if realistic:
+        from drake_ff.studies.servo import guarded_servo_run
+
+        servo_cfg = cfg
+        if cfg.simulation.systems == "leaf":
+            log.info(
+                "realistic servo scenario: its sampled controller has no leaf "
+                "kind; it runs with simulation.systems: compiled"
+            )
+            servo_cfg = replace(cfg, **{"simulation.systems": "compiled"})
+        real, guard, real_cfg = guarded_servo_run(servo_cfg, design=design)
+        write_run(out / REALISTIC, real, real_cfg, design, guard, [], motors)
+        if real.partial:
+            log.warning(
+                "warning: realistic servo scenario stopped: %s", guard.stop["message"]
+            )
+        else:
+            results[REALISTIC] = real
+    figures = write_figures(out, results, motors)
+    atomic_write_json(out / "claims.json", claims(design, motors, results))
+    atomic_write_text(
+        out / "report.md",
+        report_markdown(design, motors, results, figures, cfg=cfg),
+    )
+    page = (
+        _record_animation(configs["paper"], out)
+        if animation
+        else "not recorded: --no-animation"
+    )
+    atomic_write_text(
+        out / "report.html",
+        report_html(
+            design, motors, results, figures, animation=page, cfg=configs["paper"]
+        ),
+    )
+    worst = max(results["paper"].summary()["max_abs_tracking_error"])
+    return {"out": out, "results": results, "worst": worst}
+
+
+def _record_animation(cfg, out) -> str:
+    """Writes out/animation.html; returns its name, or why there is none."""
+    from drake_ff.output.animation import HTML_NAME, record_animation
+
+    # The Meshcat server only records here: its "listening for connections"
+    # line would invite the user to a page that closes with the command.
+    drake_log = logging.getLogger("drake")
+    level = drake_log.level
+    drake_log.setLevel(max(level, logging.WARNING))
+    try:
+        record_animation(cfg, out)
+    except (RuntimeError, OSError) as e:
+        # A machine without a free local port still gets its report.
+        reason = f"recording failed: {type(e).__name__}: {e}".splitlines()[0]
+        log.warning("warning: animation %s", reason)
+        return reason
+    finally:
+        drake_log.setLevel(level)
+    return HTML_NAME
