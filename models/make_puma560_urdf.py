@@ -27,7 +27,7 @@ frame ``ee`` (Drake's URDF ``<frame>`` extension) is DH frame 6, the wrist
 flange.
 
 Two deliberate changes to [C94] (see LINK1_FIX and LINK3_FIX below and the XML
-comments in the output); tests/test_robot.py checks their effect against the
+comments in the output); tests/test_robots_puma560.py checks their effect against the
 unmodified toolbox model.
 """
 
@@ -95,11 +95,11 @@ LINK1_FIX = {"mass": 1.0, "inertia": (0.18, 0.35, 0.18)}
 # change through the velocity-product (gyroscopic) terms with the joint-1 speed;
 # joints 4-6 not at all (link 3 is proximal to them).
 LINK3_IZZ = 0.020
-# Measured with tests/test_robot.py's reference (toolbox, Jm = 0, no friction):
+# Measured with tests/test_robots_puma560.py's reference (toolbox, Jm = 0, no friction):
 LINK3_EFFECT = (
     "largest |torque change| [N m], joints 1..6: 0.106, 0.032, 0.032, 0, 0, 0",
     "on 200 random states (q within limits, |v| <= 3 rad/s, |vdot| <= 10",
-    "rad/s^2; tests/test_robot.py, seed 560) and 0.037, 0.009, 0.009, 0, 0, 0",
+    "rad/s^2; tests/test_robots_puma560.py, seed 560) and 0.037, 0.009, 0.009, 0, 0, 0",
     "on the paper trajectory q_i(t) = 0.5 (1 - cos(pi t)), t in [0, 2] s, all",
     "six joints (peak torques there 14.2, 49.0, 10.3 N m on joints 1-3); of M(q)",
     "only M[0, 0] changes, by at most 0.0075 kg m^2.",

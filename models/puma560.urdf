@@ -29,7 +29,7 @@
      unmodified toolbox:
      largest |torque change| [N m], joints 1..6: 0.106, 0.032, 0.032, 0, 0, 0
      on 200 random states (q within limits, |v| <= 3 rad/s, |vdot| <= 10
-     rad/s^2; tests/test_robot.py, seed 560) and 0.037, 0.009, 0.009, 0, 0, 0
+     rad/s^2; tests/test_robots_puma560.py, seed 560) and 0.037, 0.009, 0.009, 0, 0, 0
      on the paper trajectory q_i(t) = 0.5 (1 - cos(pi t)), t in [0, 2] s, all
      six joints (peak torques there 14.2, 49.0, 10.3 N m on joints 1-3); of M(q)
      only M[0, 0] changes, by at most 0.0075 kg m^2.

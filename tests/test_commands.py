@@ -1,13 +1,41 @@
-"""The design, simulate, paper and paper-gains commands, run in-process."""
+"""Tests of drake_ff.commands: the commands run in-process (``main(argv)``).
 
+- ``design``, ``simulate``, ``paper``, ``paper-gains`` and ``summary``:
+  output fields, a saved design reproduces the default run, a tampered one is
+  refused, leaf systems from the command line give the compiled runs;
+- ``config``: ``--print-defaults > f.yaml`` then ``simulate --config f.yaml``
+  reproduces the default run bit for bit, every printed field has a comment
+  from the dataclass source, a misspelled key names the nearest valid one,
+  ``--check`` lists the changes;
+- each trajectory kind (waypoints, CSV, minimum jerk) runs with ``--config``:
+  summary, plots, limit warnings, the held start at theta_d(0);
+- ``diagram`` draws the loop (or writes the .dot without Graphviz).
+
+Commands whose output is a study's (compare, linearize, bench, sweep,
+animate, export) are tested beside that study, where they share its fixtures.
+"""
+
+import dataclasses
 import json
+import shutil
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from drake_ff.cli import main
+from drake_ff.commands.config import defaults_yaml, field_comments
+from drake_ff.config import Config, load_config
+from drake_ff.config.loader import parse_yaml
+from drake_ff.errors import ConfigError
 from drake_ff.robots.motors import load_motors
 from drake_ff.studies import paper
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+#: Simulated time of the command runs [s].
+SHORT = 0.5
+#: The examples' start angles (first CSV row, first waypoint, move start).
+CSV_START = [0.1, -0.2, 0.1, 0.0, 0.2, 0.0]
 
 
 def run_cli(args, capsys):
@@ -261,3 +289,240 @@ def test_paper_command_leaf_systems_give_the_compiled_runs(tmp_path, capsys):
             (tmp_path / "leaf" / scenario / "summary.json").read_text()
         )
         assert summary["systems"] == "leaf", f"{scenario}: {summary['systems']}"
+
+
+def _run(tmp_path, name, text) -> tuple[dict, dict]:
+    f = tmp_path / f"{name}.yaml"
+    if "simulation:" not in text:
+        text += f"simulation: {{duration: {SHORT}}}\n"
+    f.write_text(text)
+    out = tmp_path / name
+    assert main(["simulate", "--config", str(f), "--out", str(out), "--plots"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    with np.load(out / "results.npz") as r:
+        arrays = {k: r[k] for k in r.files}
+    for png in ("tracking_error.png", "voltage.png", "trajectory.png"):
+        assert (out / png).stat().st_size > 10_000, f"{name}: {png} missing"
+    return summary, arrays
+
+
+@pytest.mark.parametrize(
+    "name, text, q0",
+    [
+        (
+            "csv",
+            # The README's example, its relative path made absolute.
+            (EXAMPLES / "csv_trajectory.yaml")
+            .read_text()
+            .replace("path: trajectory.csv", f"path: {EXAMPLES / 'trajectory.csv'}")
+            .replace("duration: 2.0", f"duration: {SHORT}"),
+            CSV_START,
+        ),
+        (
+            "waypoints",
+            "trajectory: !Waypoints\n  times: [0.0, 0.3, 0.6]\n  positions:\n"
+            "    - [0.2, -0.3, 0.2, 0.1, 0.0, 0.3]\n"
+            "    - [0.4, 0.0, 1.1, 0.3, -0.4, 0.5]\n"
+            "    - [0.5, 0.1, 0.0, 0.3, 0.0, 0.5]\n",
+            [0.2, -0.3, 0.2, 0.1, 0.0, 0.3],
+        ),
+        (
+            "minimum_jerk",
+            "trajectory: !MinimumJerk\n  start: [0.0, 0.2, -0.2, 0.0, 0.0, 0.0]\n"
+            "  goal: [0.8, -0.3, 0.6, 1.0, -0.5, 1.2]\n  move_time: 0.4\n"
+            "  start_time: 0.05\n",
+            [0.0, 0.2, -0.2, 0.0, 0.0, 0.0],
+        ),
+    ],
+)
+def test_each_kind_runs_from_the_command_line_held_at_its_start(
+    tmp_path, motors, name, text, q0
+):
+    summary, r = _run(tmp_path, name, text)
+    np.testing.assert_allclose(r["q_desired"][0], q0, atol=1e-12)
+    np.testing.assert_allclose(
+        r["q"][0], q0, atol=1e-12, err_msg="not held at theta_d(0)"
+    )
+    assert np.max(np.abs(r["qdd"][0])) < 1e-8, f"{name}: qdd(0) = {r['qdd'][0]}"
+    # The currents hold the arm against gravity at q(0) (not at q = 0).
+    from drake_ff.robots import make_plant
+
+    plant = make_plant(motors, kind="bare")
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q0)
+    gravity = -plant.CalcGravityGeneralizedForces(ctx)
+    G, Km = (np.array(motors.column(c)) for c in ("gear_ratio", "torque_constant"))
+    np.testing.assert_allclose(r["current"][0], gravity / (G * Km), atol=1e-12)
+    assert max(summary["max_abs_tracking_error"]) < 1.4e-3, summary
+    assert summary["config"]["trajectory"]["kind"] != "PaperCosine"
+    if name == "waypoints":
+        # Joint 3 to 1.1 rad: past its limit, found on the spline.
+        assert any("joint3" in w for w in summary["limit_warnings"]), summary[
+            "limit_warnings"
+        ]
+    else:
+        assert not any("angle" in w for w in summary["limit_warnings"])
+
+
+def _have_simulate() -> bool:
+    try:
+        import drake_ff.commands.simulate  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _leaf_fields(obj, prefix=""):
+    out = []
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            out += _leaf_fields(value, f"{prefix}{f.name}.")
+        else:
+            out.append(f"{prefix}{f.name}")
+    return out
+
+
+def _flatten(data, prefix=""):
+    out = {}
+    for k, v in data.items():
+        if isinstance(v, dict) and v:
+            out |= _flatten(v, f"{prefix}{k}.")
+        elif not isinstance(v, dict):
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def test_print_defaults_round_trips_to_the_defaults(tmp_path, capsys):
+    assert main(["config", "--print-defaults"]) == 0
+    text = capsys.readouterr().out
+    f = tmp_path / "f.yaml"
+    f.write_text(text)
+    assert load_config(f) == Config(), "the printed defaults load as other values"
+    keys = sorted(_flatten(parse_yaml(text)))
+    assert keys == sorted(_leaf_fields(Config())), f"printed keys: {keys}"
+
+
+def test_every_printed_field_has_a_comment():
+    lines = defaults_yaml().splitlines()
+    keyed = [i for i, ln in enumerate(lines) if ln.strip() and ln.lstrip()[0] != "#"]
+    uncommented = [lines[i] for i in keyed if not lines[i - 1].lstrip().startswith("#")]
+    assert uncommented == [], f"keys without a comment above: {uncommented}"
+    assert len(keyed) >= len(_leaf_fields(Config())), f"{len(keyed)} key lines"
+
+
+def test_comments_come_from_the_dataclass_source():
+    from drake_ff.config import SimulationConfig
+
+    comments = field_comments(SimulationConfig)
+    assert comments["duration"] == "Simulated time [s] (> 0).", comments["duration"]
+    names = {f.name for f in dataclasses.fields(SimulationConfig)}
+    assert set(comments) == names, f"fields without comment: {names - set(comments)}"
+    assert f"# {comments['duration']}\n  duration: 2.0\n" in defaults_yaml()
+
+
+def test_print_defaults_then_simulate_reproduces_the_default_run(tmp_path, capsys):
+    f = tmp_path / "f.yaml"
+    assert main(["config", "--print-defaults"]) == 0
+    f.write_text(capsys.readouterr().out)
+    from drake_ff.sim.closed_loop import simulate
+
+    a = simulate(load_config(f)).arrays()
+    b = simulate(load_config()).arrays()
+    for name in b:
+        assert np.array_equal(a[name], b[name]), f"{name} differs (library)"
+    if not _have_simulate():
+        pytest.skip("drake_ff/commands/simulate.py is missing: command not checked")
+    assert main(["simulate", "--config", str(f), "--out", str(tmp_path / "d")]) == 0
+    assert main(["simulate", "--out", str(tmp_path / "ref")]) == 0
+    with (
+        np.load(tmp_path / "d" / "results.npz") as got,
+        np.load(tmp_path / "ref" / "results.npz") as ref,
+    ):
+        assert sorted(got.files) == sorted(ref.files), got.files
+        for name in ref.files:
+            assert np.array_equal(got[name], ref[name]), f"{name} differs (command)"
+        np.testing.assert_array_equal(
+            got["q"], a["q"], err_msg="command vs library run"
+        )
+
+
+@pytest.mark.parametrize(
+    "text, bad, near",
+    [
+        ("senario: paper\n", "senario", "scenario"),
+        ("simulation:\n  durration: 1.0\n", "durration", "duration"),
+        (
+            "trajectory:\n  amplitudes: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]\n",
+            "amplitudes",
+            "amplitude",
+        ),
+        ("desing:\n  p: 2\n", "desing", "design"),
+    ],
+)
+def test_misspelled_key_names_it_and_the_nearest(tmp_path, capsys, text, bad, near):
+    f = tmp_path / "bad.yaml"
+    f.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        load_config(f)
+    msg = str(err.value)
+    assert f"'{bad}'" in msg and f"did you mean '{near}'" in msg, msg
+    assert main(["config", "--check", str(f)]) == 2, "a bad file must exit 2"
+    stderr = capsys.readouterr().err
+    assert stderr.count("\n") == 1 and bad in stderr and near in stderr, stderr
+
+
+def test_misspelled_key_stops_simulate(tmp_path, capsys):
+    if not _have_simulate():
+        pytest.skip("drake_ff/commands/simulate.py is missing")
+    f = tmp_path / "bad.yaml"
+    f.write_text("simulation:\n  duraton: 0.1\n")
+    assert main(["simulate", "--config", str(f), "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err
+    assert "duraton" in err and "'duration'" in err, err
+    assert not (tmp_path / "d" / "results.npz").exists(), "a run started anyway"
+
+
+def test_check_lists_the_changes(tmp_path, capsys):
+    default = Config().simulation
+    f = tmp_path / "mine.yaml"
+    f.write_text(
+        f"simulation:\n  duration: 0.75\n  accuracy: {default.accuracy / 10}\n"
+    )
+    assert main(["config", "--check", str(f)]) == 0
+    out = capsys.readouterr().out
+    expected = [
+        f"simulation.duration: 0.75  (default {default.duration})",
+        f"simulation.accuracy: {default.accuracy / 10}  (default {default.accuracy})",
+    ]
+    for line in expected:
+        assert line in out, out
+    assert out.count("(default") == 2, f"unchanged keys listed: {out}"
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' not installed")
+def test_diagram_svg_shows_the_loop(tmp_path):
+    out = tmp_path / "sub" / "loop.svg"
+    assert main(["diagram", "--out", str(out)]) == 0
+    svg = out.read_text()
+    assert svg.lstrip().startswith("<?xml") and "<svg" in svg, svg[:200]
+    for block in ("RobustFeedforwardCompensator", "DCMotors", "TrajectoryGenerator"):
+        assert svg.count(block) == 1, f"{block} appears {svg.count(block)} times"
+
+
+def test_diagram_without_dot_writes_the_source(tmp_path, monkeypatch, caplog):
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    out = tmp_path / "loop.png"
+    with caplog.at_level("WARNING"):
+        assert main(["diagram", "--scenario", "no-load", "--out", str(out)]) == 0
+    source = (tmp_path / "loop.dot").read_text()
+    assert not out.exists(), "a PNG appeared without dot"
+    assert source.startswith("digraph") and "dc_motors" in source, source[:200]
+    assert "load_torque" not in source, "the no-load loop has no LoadTorque"
+    assert "dot -Tpng" in caplog.text, caplog.text
+
+
+def test_diagram_rejects_unknown_format(tmp_path, capsys):
+    assert main(["diagram", "--out", str(tmp_path / "loop.jpeg")]) == 2
+    err = capsys.readouterr().err
+    assert "'.jpeg'" in err and ".svg" in err, err

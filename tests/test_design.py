@@ -4,6 +4,11 @@ Every design is checked against the requested poles through the
 characteristic polynomials of matrices built here (not by the module), by
 eigenvalues where the poles are distinct, and against python-control's
 ``acker`` / ``place``.
+
+The randomized property test: for random stable pole sets (real, complex
+pairs, repeated) and p in {1, 2}, either the design's closed loops have
+exactly the requested characteristic polynomials (by determinants at test
+points) or a DesignError naming the joint is raised.
 """
 
 from __future__ import annotations
@@ -11,9 +16,12 @@ from __future__ import annotations
 import control
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as D
+from drake_ff import design as dm
 from drake_ff.errors import DesignError
 
 N_SEEDS = 3
@@ -330,3 +338,59 @@ def test_design_all_checks_joint_count(motors):
         D.design_all(motors, outer_poles=[GOOD_OUTER, GOOD_OUTER])
     with pytest.raises(DesignError, match=r"joint 'joint1': outer_poles: 5 poles"):
         D.design_all(motors, p=1, outer_poles=[GOOD_OUTER + [-200.0]] * 6)
+
+
+def _pole_set(draw, count: int) -> list[complex]:
+    """``count`` stable poles: real, complex pairs and repeats, mixed."""
+    poles: list[complex] = []
+    mags = st.floats(min_value=5.0, max_value=2000.0)
+    while len(poles) < count:
+        kind = draw(st.sampled_from(["real", "pair", "repeat"]))
+        if kind == "pair" and count - len(poles) >= 2:
+            r = draw(mags)
+            angle = draw(st.floats(min_value=0.05, max_value=1.4))
+            z = complex(-r * np.cos(angle), r * np.sin(angle))
+            poles += [z, z.conjugate()]
+        elif kind == "repeat" and poles:
+            poles.append(poles[-1] if poles[-1].imag == 0 else complex(-draw(mags)))
+        else:
+            poles.append(complex(-draw(mags)))
+    return poles
+
+
+@st.composite
+def requests(draw):
+    p = draw(st.sampled_from([1, 2]))
+    return p, _pole_set(draw, p + 3), _pole_set(draw, 3), draw(st.integers(0, 5))
+
+
+def _det_matches(M, poles, rtol: float) -> float:
+    """Largest relative gap between det(sI - M) and prod(s - poles) on a circle."""
+    w = float(np.exp(np.mean(np.log(np.abs(poles)))))
+    n = M.shape[0]
+    worst = 0.0
+    for theta in np.linspace(0.3, 2.8, 5):
+        s = 1.7 * w * np.exp(1j * theta)
+        det = np.linalg.det(s * np.eye(n) - M)
+        ref = np.prod(s - np.asarray(poles))
+        worst = max(worst, abs(det - ref) / abs(ref))
+    return worst
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(requests())
+def test_random_stable_designs_have_the_requested_polynomials(motors, request):
+    p, outer, inner, joint = request
+    motor = motors[joint]
+    try:
+        d = dm.design_joint(motor, outer_poles=outer, inner_poles=inner, p=p)
+    except DesignError as e:
+        # Refusing is allowed (badly conditioned sets); a wrong design is not.
+        assert "joint" in str(e), f"refusal does not name the joint: {e}"
+        return
+    inner_cl = d.model.A - d.model.B @ d.K.reshape(1, 3)
+    gap_inner = _det_matches(inner_cl, inner, 1e-6)
+    gap_outer = _det_matches(dm.outer_closed_loop(d), outer, 1e-6)
+    assert gap_inner < 1e-6, f"inner polynomial off by {gap_inner:.2e}: {inner}"
+    assert gap_outer < 1e-6, f"outer polynomial off by {gap_outer:.2e}: {outer}, p={p}"
+    assert d.k0 == pytest.approx(d.K[0]), "k0 must equal K1 (unit DC gain)"

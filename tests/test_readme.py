@@ -151,21 +151,21 @@ def check_config(tmp_path, capsys):
 CLAIMS = {
     "make paper": [
         "tests/test_setup.py::test_make_paper_installs_only_the_runtime_dependencies",
-        "tests/test_report.py::test_paper_writes_what_the_readme_says",
+        "tests/test_output_report.py::test_paper_writes_what_the_readme_says",
     ],
     "make test": [
         "tests/test_setup.py::test_make_test_adds_the_test_extra_and_runs_pytest"
     ],
     "drake-ff paper --out": [
-        "tests/test_report.py::test_paper_writes_what_the_readme_says",
-        "tests/test_report.py::test_report_opens_in_chromium",
+        "tests/test_output_report.py::test_paper_writes_what_the_readme_says",
+        "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
     "drake-ff design [--json]": [check_design],
     "drake-ff simulate --out DIR [--plots]": [check_simulate],
     "drake-ff simulate --design design.json": [check_simulate_saved_design],
     "drake-ff simulate --systems leaf": [
         "tests/test_commands.py::test_simulate_leaf_systems_from_the_command_line",
-        "tests/test_closed_loop.py::test_leaf_systems_give_the_compiled_paper_run",
+        "tests/test_sim_closed_loop.py::test_leaf_systems_give_the_compiled_paper_run",
     ],
     "drake-ff paper --systems leaf": [
         "tests/test_commands.py::test_paper_command_leaf_systems_give_the_compiled_runs"
@@ -174,26 +174,30 @@ CLAIMS = {
     "drake-ff summary": [check_summary],
     "drake-ff --help": [check_help],
     "drake-ff animate --out": [
-        "tests/test_animation.py::test_animate_command_writes_page_and_metadata",
-        "tests/test_animation.py::test_page_renders_the_robot_in_chromium",
+        "tests/test_output_animation.py::test_animate_command_writes_page_and_metadata",
+        "tests/test_output_animation.py::test_page_renders_the_robot_in_chromium",
     ],
     "drake-ff simulate --out DIR --plots": [check_simulate],
     "drake-ff diagram --out": [
-        "tests/test_cli_config.py::test_diagram_svg_shows_the_loop"
+        "tests/test_commands.py::test_diagram_svg_shows_the_loop"
     ],
     "drake-ff config --print-defaults": [check_config],
     "drake-ff simulate --config examples/csv_trajectory.yaml": [
-        "tests/test_trajectories.py::test_each_kind_runs_from_the_command_line_held_at_its_start"
+        "tests/test_commands.py::test_each_kind_runs_from_the_command_line_held_at_its_start"
     ],
     "drake-ff simulate --config my.yaml": [
-        "tests/test_cli_config.py::test_print_defaults_then_simulate_reproduces_the_default_run"
+        "tests/test_commands.py::test_print_defaults_then_simulate_reproduces_the_default_run"
     ],
-    "drake-ff linearize": ["tests/test_analysis.py::test_linearize_command_output"],
-    "drake-ff compare --out": ["tests/test_baselines.py::test_compare_command_output"],
-    "drake-ff bench": ["tests/test_bench.py::test_bench_json_command"],
+    "drake-ff linearize": [
+        "tests/test_studies_analysis.py::test_linearize_command_output"
+    ],
+    "drake-ff compare --out": [
+        "tests/test_studies_compare.py::test_compare_command_output"
+    ],
+    "drake-ff bench": ["tests/test_studies_bench.py::test_bench_json_command"],
     "drake-ff sweep --samples": [
-        "tests/test_sweep.py::test_other_seed_or_config_is_refused_unless_forced",
-        "tests/test_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader",
+        "tests/test_studies_sweep.py::test_other_seed_or_config_is_refused_unless_forced",
+        "tests/test_studies_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader",
     ],
     "drake-ff export --config": [
         "tests/test_export.py::test_exported_folder_files_and_header",
@@ -204,7 +208,7 @@ CLAIMS = {
         "tests/test_export.py::test_export_refuses_the_realistic_servo_of_the_010_design",
     ],
     "drake-ff sweep ... --scheduler": [
-        "tests/test_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
+        "tests/test_studies_sweep.py::test_serial_two_workers_and_dask_give_identical_rows"
     ],
 }
 
@@ -218,11 +222,11 @@ PROSE = {
     ],
     "`drake-ff design` prints them with the reason for each": [check_design],
     "Then open `results/paper/report.html` in a browser": [
-        "tests/test_report.py::test_report_is_self_contained",
-        "tests/test_report.py::test_report_opens_in_chromium",
+        "tests/test_output_report.py::test_report_is_self_contained",
+        "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
     "The test suite opens the exported animation in headless Chromium": [
-        "tests/test_animation.py::test_page_renders_the_robot_in_chromium",
+        "tests/test_output_animation.py::test_page_renders_the_robot_in_chromium",
     ],
     "the message names the joint, the time and the likely causes, the best "
     "evidenced first": [
@@ -233,10 +237,10 @@ PROSE = {
         "tests/test_messages.py::test_limit_warning_says_outside_and_quiet_hides_it"
     ],
     "a plain CSV file, column names first": [
-        "tests/test_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader"
+        "tests/test_studies_sweep.py::test_samples_csv_is_plain_csv_for_pandas_and_dictreader"
     ],
     "summarise every row of `samples.csv`": [
-        "tests/test_sweep.py::test_fewer_samples_keep_the_summary_of_every_row"
+        "tests/test_studies_sweep.py::test_fewer_samples_keep_the_summary_of_every_row"
     ],
 }
 

@@ -9,6 +9,8 @@ compared with each other on random states.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import yaml
@@ -20,10 +22,18 @@ from pydrake.autodiffutils import (
 )
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_ff.config import (
+    CsvFile,
+    MinimumJerk,
+    Waypoints,
+    load_config,
+    replace,
+)
 from drake_ff.design import design_all
 from drake_ff.errors import ConfigError
 from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 from drake_ff.robots.puma560.plant import make_plant
+from drake_ff.sim.factories import make_trajectory
 from drake_ff.systems import (
     DCMotors,
     DCMotorsLeaf,
@@ -34,6 +44,10 @@ from drake_ff.systems import (
     TrajectoryGeneratorLeaf,
 )
 from drake_ff.systems.compensator import holding_state
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+#: The examples' start angles (first CSV row, first waypoint, move start).
+CSV_START = [0.1, -0.2, 0.1, 0.0, 0.2, 0.0]
 
 N = 6
 SEED = 2026
@@ -117,17 +131,21 @@ def card_systems(kind, motors, designs):
     return cases
 
 
+#: One port test per card system: the motors, the generator and the
+#: compensator of every design case.
+CARD_SYSTEMS = ("motors", "trajectory", *(f"compensator[{c}]" for c in DESIGN_CASES))
+
+
+@pytest.mark.parametrize("name", CARD_SYSTEMS)
 @pytest.mark.parametrize("kind", KINDS)
-def test_card_system_ports(motors, designs, kind):
-    for name, (system, expected, n_states) in card_systems(
-        kind, motors, designs
-    ).items():
-        assert ports(system) == expected, f"{kind} {name}: ports {ports(system)}"
-        ctx = system.CreateDefaultContext()
-        assert ctx.num_continuous_states() == n_states, (
-            f"{kind} {name}: {ctx.num_continuous_states()} states, expected {n_states}"
-        )
-        assert ctx.num_discrete_state_groups() == 0, f"{kind} {name}: discrete"
+def test_card_system_ports(motors, designs, kind, name):
+    system, expected, n_states = card_systems(kind, motors, designs)[name]
+    assert ports(system) == expected, f"{kind} {name}: ports {ports(system)}"
+    ctx = system.CreateDefaultContext()
+    assert ctx.num_continuous_states() == n_states, (
+        f"{kind} {name}: {ctx.num_continuous_states()} states, expected {n_states}"
+    )
+    assert ctx.num_discrete_state_groups() == 0, f"{kind} {name}: discrete"
 
 
 def test_both_kinds_have_the_same_ports_and_names(motors, designs):
@@ -624,3 +642,65 @@ def test_autodiff_gradient_of_compensator(designs, kind, case):
     np.testing.assert_allclose(
         grad, expected, rtol=1e-12, atol=1e-14 * scale, err_msg=f"{kind} {case}: du/dx"
     )
+
+
+def _traj(cfg):
+    return make_trajectory(cfg, 6)
+
+
+def test_waypoint_spline_interpolates_and_its_jerk_is_continuous():
+    times = [0.0, 0.7, 1.4, 2.0]
+    q = np.array(
+        [
+            [0.0, -0.3, 0.2, 0.0, 0.0, 0.0],
+            [0.4, 0.0, 0.5, 0.3, -0.4, 0.5],
+            [0.8, 0.2, 0.3, 0.6, 0.2, 1.0],
+            [0.5, 0.1, 0.0, 0.3, 0.0, 0.5],
+        ]
+    )
+    cfg = replace(load_config(), trajectory=Waypoints(times, q.tolist()))
+    traj = _traj(cfg)
+    th, thd, thdd, _ = traj.values(times)
+    np.testing.assert_allclose(th, q, atol=1e-12, err_msg="misses a waypoint")
+    for k in (0, -1):
+        assert np.max(np.abs(thd[k])) < 1e-12 and np.max(np.abs(thdd[k])) < 1e-9
+    eps = 1e-7
+    for tk in times[1:-1]:
+        before = traj.values([tk - eps])[3]
+        after = traj.values([tk + eps])[3]
+        scale = np.max(np.abs(traj.values(np.linspace(0, 2, 201))[3]))
+        jump = np.max(np.abs(after - before))
+        # Continuous: the jump over 2e-7 s is the jerk's slope times 2e-7.
+        assert jump < 1e-4 * scale, f"jerk jumps by {jump:.3g} at t = {tk}"
+    # Held after the end: the last waypoint, at rest.
+    late = traj.values([2.5])
+    np.testing.assert_allclose(late[0][0], q[-1], atol=1e-12)
+    assert np.max(np.abs(late[3])) == 0.0
+
+
+def test_minimum_jerk_equals_its_closed_form():
+    start = np.array([0.0, 0.2, -0.2, 0.0, 0.0, 0.0])
+    goal = np.array([0.8, -0.3, 0.6, 1.0, -0.5, 1.2])
+    T, t0 = 1.2, 0.3
+    cfg = replace(load_config(), trajectory=MinimumJerk(list(start), list(goal), T, t0))
+    t = np.array([0.0, 0.2, 0.45, 0.9, 1.3, 1.5, 1.9])
+    th, thd, _, thddd = _traj(cfg).values(t)
+    s = np.clip((t - t0) / T, 0, 1)[:, None]
+    shape = 10 * s**3 - 15 * s**4 + 6 * s**5
+    dshape = (30 * s**2 - 60 * s**3 + 30 * s**4) / T
+    inside = ((t > t0) & (t < t0 + T))[:, None]
+    jerk = np.where(inside, (60 - 360 * s + 360 * s**2) / T**3, 0.0)
+    np.testing.assert_allclose(th, start + (goal - start) * shape, atol=1e-12)
+    np.testing.assert_allclose(thd, (goal - start) * dshape, atol=1e-11)
+    np.testing.assert_allclose(thddd, (goal - start) * jerk, atol=1e-8)
+
+
+def test_csv_spline_passes_through_every_sample():
+    cfg = replace(load_config(), trajectory=CsvFile(str(EXAMPLES / "trajectory.csv")))
+    data = np.loadtxt(
+        EXAMPLES / "trajectory.csv", delimiter=",", comments="#", skiprows=5
+    )
+    th = _traj(cfg).values(data[:, 0])[0]
+    err = np.max(np.abs(th - data[:, 1:]))
+    assert err < 1e-12, f"the spline misses a sample by {err:.3g} rad"
+    assert data[0, 1:].tolist() == CSV_START

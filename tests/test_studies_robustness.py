@@ -10,7 +10,6 @@ from drake_ff.sim.closed_loop import build_closed_loop, design_for, motors_for, 
 from drake_ff.studies.robustness import PAPER_BOUND, find_breakpoint, run_case
 from drake_ff.systems import RobustFeedforwardCompensator
 from drake_ff.systems.compensator_variant import CompensatorVariant
-from drake_ff.systems.friction import coulomb_friction_system, coulomb_torques
 
 
 def with_robustness(cfg, **fields):
@@ -155,23 +154,6 @@ def test_split_compensator_equals_the_plain_one(cfg):
     b = simulate(c, design=design, controller=CompensatorVariant(design))
     diff = float(np.max(np.abs(a.q - b.q)))
     assert diff < 1e-8, f"split form differs by {diff} rad"
-
-
-def test_coulomb_sign_rule(cfg):
-    motors = motors_for(cfg)
-    up, down = coulomb_torques(motors)
-    m1, m2 = motors[0], motors[1]
-    # Joint 1 turns its motor backwards (motor_direction -1): Tc- opposes qdot > 0.
-    assert up[0] == pytest.approx(m1.gear_ratio * 0.435), up[0]
-    assert down[0] == pytest.approx(m1.gear_ratio * 0.395), down[0]
-    assert up[1] == pytest.approx(m2.gear_ratio * 0.126), up[1]
-    sys = coulomb_friction_system(motors, 0.01)
-    ctx = sys.CreateDefaultContext()
-    sys.get_input_port().FixValue(ctx, np.concatenate([np.zeros(6), np.full(6, 1.0)]))
-    tau = sys.get_output_port().Eval(ctx)
-    np.testing.assert_allclose(tau, -up, rtol=1e-6, err_msg="friction opposes qdot > 0")
-    sys.get_input_port().FixValue(ctx, np.concatenate([np.zeros(6), np.full(6, -1.0)]))
-    np.testing.assert_allclose(sys.get_output_port().Eval(ctx), down, rtol=1e-6)
 
 
 def test_mismatch_reaches_the_plant_only(cfg):

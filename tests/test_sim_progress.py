@@ -4,11 +4,14 @@ The commands run in a child process whose stderr is either a pseudo-terminal
 (``os.openpty``: what a user's shell gives it) or a pipe (a log file, CI), and
 the bytes that arrive are checked: a tqdm bar redraws with a carriage return
 and a ``NN%|`` gauge, and must appear on the terminal only.
+
+The ProgressBar itself: silent off a terminal, redraws at a bounded rate.
 """
 
 from __future__ import annotations
 
 import fcntl
+import io as stdio
 import os
 import select
 import struct
@@ -18,7 +21,10 @@ import termios
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from drake_ff.sim.progress import ProgressBar
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE_SWEEP = ROOT / "examples" / "sweep.yaml"
@@ -172,3 +178,36 @@ def test_bench_logs_each_phase_into_a_pipe(monkeypatch, capsys):
     ):
         assert line.startswith("bench [") and line.endswith(f" s]: {phase}"), line
     assert captured.out.strip() == "report"
+
+
+class _Context:
+    def __init__(self, t):
+        self.t = t
+
+    def get_time(self):
+        return self.t
+
+
+def test_progress_bar_is_silent_off_a_terminal():
+    stream = stdio.StringIO()
+    bar = ProgressBar(2.0, stream=stream, min_interval=0.0)
+    for t in np.linspace(0, 2, 50):
+        assert bar(_Context(t)) is None, "the monitor must not stop the run"
+    bar.close()
+    assert (bar.enabled, bar.updates, stream.getvalue()) == (False, 0, ""), (
+        f"drew on a non-terminal: {stream.getvalue()!r}"
+    )
+
+
+def test_progress_bar_redraw_rate_is_bounded():
+    stream = stdio.StringIO()
+    with ProgressBar(2.0, stream=stream, enabled=True, min_interval=60.0) as bar:
+        for t in np.linspace(0, 2, 1000):
+            bar(_Context(t))
+        assert bar.updates == 1, f"{bar.updates} redraws in well under 60 s"
+    with ProgressBar(2.0, stream=stream, enabled=True, min_interval=0.0) as bar:
+        for t in (0.5, 1.0, 2.5):
+            bar(_Context(t))
+        assert bar.updates == 3, f"{bar.updates} redraws for 3 calls"
+        assert bar._bar.n == 2.0, f"bar at {bar._bar.n}, beyond the run's end"
+    assert "2.000/2.000 s" in stream.getvalue(), stream.getvalue()[-200:]

@@ -42,35 +42,13 @@ def _first(design):
     return Design(joints=[design[0]])
 
 
-def test_coulomb_friction_blocks_follow_the_sign_rule(motors):
-    """Torque = -|G| Tc (Tc+ or Tc- by the motor's turning direction), ramped."""
-    from drake_ff.systems.friction import CoulombFriction
-
-    vs = 0.01
-    f = CoulombFriction(motors, vs)
-    ctx = f.CreateDefaultContext()
-    n = len(motors)
-    for qd in (0.5, -0.5, 0.003, -0.002, 0.0):
-        f.get_input_port().FixValue(ctx, np.concatenate([np.zeros(n), np.full(n, qd)]))
-        tau = f.get_output_port().Eval(ctx)
-        for j, m in enumerate(motors):
-            motor_speed = m.motor_direction * qd
-            tc = (
-                m.coulomb_friction_positive
-                if motor_speed > 0
-                else -m.coulomb_friction_negative
-            )
-            want = -np.sign(qd) * m.gear_ratio * tc * min(abs(qd) / vs, 1.0)
-            assert tau[j] == pytest.approx(want, rel=1e-12, abs=1e-15)
-
-
 def test_sampled_baseline_applies_the_previous_sample(default_design):
     """PD at 1 kHz, delay 1: the voltage on [t_k, t_k+1) is PD(y(t_{k-1}))."""
     from drake_ff.systems.baselines import PDVoltageController, pd_gains
     from drake_ff.systems.sampled_servo import SampledController
 
     sys.path.insert(0, str(Path(__file__).parent))
-    from test_discrete_compensator import _drive
+    from test_systems_discrete_compensator import _drive
 
     kp, kd = pd_gains(default_design)
     h, n = 1e-3, len(default_design)

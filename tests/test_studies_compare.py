@@ -1,4 +1,10 @@
-"""Baselines in the common harness, and the comparison file's contents."""
+"""Tests of drake_ff.studies.compare: baselines in the common harness.
+
+The comparison file holds every controller; the paper's compensator meets the
+paper's bound, the computed-torque and PD errors are explained by their
+current loop and back-emf ramp; the ``compare`` command's output and figures
+(commands/compare.py, output/compare_plots.py) are checked here too.
+"""
 
 import json
 import re
@@ -231,29 +237,3 @@ def test_operation_counts_back_the_low_burden_claim(comparison):
     assert rf["per_joint"] == 20.0, rf
     assert ct["total"] > 10 * rf["total"], (ct, rf)
     assert entries["computed_torque"]["update_time_s"]["seconds"] > 0, ct
-
-
-def test_current_loop_holds_steady_state(cfg):
-    motors = motors_for(cfg)
-    A, B, C, D = baselines.current_loop_matrices(motors)
-    R = np.array(motors.column("resistance"))
-    Km = np.array(motors.column("torque_constant"))
-    G = np.array(motors.column("gear_ratio"))
-    tau, qd = np.linspace(1, 6, 6), np.linspace(-1, 1, 6)
-    i = tau / (G * Km)
-    v = D @ np.concatenate([tau, i, qd])
-    expected = R * i + Km * G * qd
-    np.testing.assert_allclose(v, expected, rtol=1e-12, err_msg="v = R i + Kb G qdot")
-    np.testing.assert_allclose(B @ np.concatenate([tau, i, qd]), 0, atol=1e-12)
-
-
-def test_pd_gains_place_the_pole_pair(cfg):
-    design = design_for(cfg)
-    kp, kd = baselines.pd_gains(design)
-    for j, d in enumerate(design):
-        m = d.model
-        poles = np.roots([1, m.a2, m.a1 + m.b * kd[j], m.b * kp[j]])
-        pair = poles[np.abs(poles.imag) > 0]
-        zeta = -pair[0].real / abs(pair[0])
-        assert abs(zeta - baselines.PD_DAMPING) < 1e-6, f"{d.name}: zeta {zeta}"
-        assert kd[j] >= 0, f"{d.name}: kd {kd[j]}"

@@ -4,6 +4,14 @@ The references here are computed independently of the Drake diagram: the
 linear error dynamics from the design's outer poles (no-load scenario), a
 scipy ``solve_ivp`` integration of the whole arm + motors + compensator with
 the toolbox's dynamics, and the motor equations checked sample by sample.
+
+Physics checks that would catch a wrongly wired diagram: over the paper
+scenario the electrical energy delivered equals the resistive and viscous
+losses plus the change of kinetic, potential and magnetic energy to 1e-4
+relative; the load torque equals the one the motor equations imply; 10x
+tighter accuracy moves results by less than their reported precision.
+The held start: every controller with state starts at theta_d(0) (not 0)
+in balance, for any trajectory kind, a Drake PiecewisePolynomial included.
 """
 
 from __future__ import annotations
@@ -12,12 +20,30 @@ import numpy as np
 import pytest
 from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import FirstOrderTaylorApproximation
-from scipy.integrate import solve_ivp
+from pydrake.trajectories import PiecewisePolynomial
+from scipy.integrate import simpson, solve_ivp
+from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as D
-from drake_ff.config import SYSTEM_KINDS, Config, FeedforwardOnly, load_config, replace
-from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
+from drake_ff.config import (
+    SYSTEM_KINDS,
+    Config,
+    FeedforwardOnly,
+    MinimumJerk,
+    Piecewise,
+    load_config,
+    replace,
+)
+from drake_ff.sim.closed_loop import (
+    build_closed_loop,
+    design_for,
+    make_simulator,
+    simulate,
+)
+
+#: The examples' start angles (first CSV row, first waypoint, move start).
+CSV_START = [0.1, -0.2, 0.1, 0.0, 0.2, 0.0]
 
 N = 6
 #: The paper's reported tracking-error bound [rad] (Figs. 4-6).
@@ -490,3 +516,232 @@ def test_the_paper_scenarios_are_unchanged_since_0_1(scenario):
     diff = np.max(np.abs(got - ERRORS_010[scenario]))
     assert diff <= 1e-12, f"{scenario}: max error moved by {diff:.3g} rad"
     assert res.steps == STEPS_010[scenario], res.steps
+
+
+# --- h. physics checks -----------------------------------------------------------
+
+
+#: Relative tolerance of the energy balance (the issue's requirement).
+ENERGY_RTOL = 1e-4
+
+
+@pytest.fixture(scope="module")
+def fine_run():
+    """The paper scenario with RK5 at 1e-8 and samples every 1e-4 s (~3 s)."""
+    cfg = replace(
+        load_config(),
+        **{
+            "simulation.integrator": "runge_kutta5",
+            "simulation.accuracy": 1e-8,
+            "simulation.log_period": 1e-4,
+        },
+    )
+    loop = build_closed_loop(cfg)
+    return loop, simulate(cfg, loop=loop)
+
+
+#: Times [s] at which the balance is checked: maximum speed (0.5 s), the far
+#: end of the motion at rest (1 s), maximum speed back (1.5 s) and the end.
+BALANCE_TIMES = (0.5, 1.0, 1.5, 2.0)
+
+
+def _energy_terms(loop, res, t_end: float, rotor_factor: float = 1.0) -> dict:
+    """Each term of the balance [J] over [0, t_end], by Simpson's rule.
+
+    Args:
+        rotor_factor: multiplies the reflected rotor inertia in the kinetic
+            energy (1 = the physics; 2 = the wiring mistake of counting it
+            twice, which the balance must catch).
+    """
+    m = loop.plant_motors
+    R = np.array(m.column("resistance"))
+    L = np.array(m.column("inductance"))
+    damping = np.array([x.joint_damping for x in m])
+    reflected = np.array([x.reflected_inertia for x in m])
+    k_end = int(np.argmin(np.abs(res.t - t_end)))
+    assert abs(res.t[k_end] - t_end) < 1e-9, f"no sample at t = {t_end}"
+    sl = slice(0, k_end + 1)
+    t, v, i, qd = res.t[sl], res.voltage[sl], res.current[sl], res.qd[sl]
+    dt = np.diff(t)
+    assert np.allclose(dt, dt[0], rtol=1e-6, atol=1e-12), "samples are not uniform"
+    plant = loop.plant
+    ctx = plant.CreateDefaultContext()
+
+    def mechanical(k):
+        plant.SetPositions(ctx, res.q[k])
+        plant.SetVelocities(ctx, res.qd[k])
+        M = plant.CalcMassMatrix(ctx) + (rotor_factor - 1.0) * np.diag(reflected)
+        return 0.5 * res.qd[k] @ M @ res.qd[k], plant.CalcPotentialEnergy(ctx)
+
+    ke0, pe0 = mechanical(0)
+    ke1, pe1 = mechanical(k_end)
+    return {
+        "electrical_in": simpson(np.sum(v * i, axis=1), x=t),
+        "resistive": simpson(np.sum(R * i**2, axis=1), x=t),
+        "viscous": simpson(np.sum(damping * qd**2, axis=1), x=t),
+        "kinetic": ke1 - ke0,
+        "potential": pe1 - pe0,
+        "magnetic": np.sum(0.5 * L * (i[-1] ** 2 - i[0] ** 2)),
+    }
+
+
+def _imbalance(e: dict) -> float:
+    out = e["resistive"] + e["viscous"] + e["kinetic"] + e["potential"] + e["magnetic"]
+    return abs(e["electrical_in"] - out) / abs(e["electrical_in"])
+
+
+@pytest.mark.parametrize("t_end", BALANCE_TIMES)
+def test_energy_balance_over_the_paper_scenario(fine_run, t_end):
+    loop, res = fine_run
+    assert not res.partial, "the fine run stopped early"
+    assert res.t[-1] == pytest.approx(2.0), f"run ended at {res.t[-1]} s"
+    e = _energy_terms(loop, res, t_end)
+    rel = _imbalance(e)
+    assert rel < ENERGY_RTOL, (
+        f"energy balance over [0, {t_end}] s misses by {rel:.2e} relative "
+        f"(allowed {ENERGY_RTOL:g}): {e}"
+    )
+    # The losses always matter; the stored energies matter mid-motion (at 2 s
+    # the arm is back at rest at q = 0, where they return to zero).
+    big = ("resistive", "viscous") + (("kinetic",) if t_end in (0.5, 1.5) else ())
+    big += ("potential",) if t_end == 1.0 else ()
+    for name in big:
+        assert abs(e[name]) > 10 * ENERGY_RTOL * abs(e["electrical_in"]), (
+            f"term {name} = {e[name]:.3e} J too small to test the balance: {e}"
+        )
+
+
+def test_energy_balance_catches_a_doubled_rotor_inertia(fine_run):
+    """The check has teeth: counting G^2 Jm twice breaks it at full speed."""
+    loop, res = fine_run
+    rel = _imbalance(_energy_terms(loop, res, 0.5, rotor_factor=2.0))
+    assert rel > 100 * ENERGY_RTOL, f"a doubled rotor inertia passes ({rel:.2e})"
+
+
+def test_load_torque_equals_the_motor_equations(fine_run):
+    loop, res = fine_run
+    m = loop.plant_motors
+    G = np.array(m.column("gear_ratio"))
+    Km = np.array(m.column("torque_constant"))
+    reflected = np.array([x.reflected_inertia for x in m])
+    damping = np.array([x.joint_damping for x in m])
+    implied = G * Km * res.current - reflected * res.qdd - damping * res.qd
+    scale = np.max(np.abs(res.load_torque), axis=0)
+    err = np.max(np.abs(res.load_torque - implied), axis=0)
+    assert np.all(scale[:3] > 1.0), f"load torques too small to test: {scale}"
+    assert np.all(err <= 1e-8 * np.maximum(scale, 1.0)), (
+        f"bare-arm inverse dynamics and G Km i - G^2 Jm qdd - G^2 Bm qd differ by "
+        f"{err} N m (scale {scale})"
+    )
+
+
+def test_tighter_accuracy_changes_results_below_their_reported_precision():
+    """The summaries report the tracking error to 3 significant digits (%.3e).
+
+    10x tighter accuracy must move each joint's max tracking error by less
+    than 0.5 % (the reported 3-digit figure changes by at most a few units
+    of its last digit), and the angle trajectory by less than 2e-6 rad, the
+    integration tolerance of the angles (below 10 % of the smallest joint's
+    max tracking error, about 3e-5 rad).
+    """
+    base = load_config()
+    tight = replace(base, **{"simulation.accuracy": base.simulation.accuracy / 10})
+    r1, r2 = simulate(base), simulate(tight)
+    e1 = np.array(r1.summary()["max_abs_tracking_error"])
+    e2 = np.array(r2.summary()["max_abs_tracking_error"])
+    rel = np.abs(e1 - e2) / e2
+    assert np.all(rel < 5e-3), f"max tracking error moves by {rel} relative"
+    # r1's steps are up to 4 ms long: interpolating it linearly would err by
+    # about h^2 q'' / 8 = 1e-5 rad by itself, so it is interpolated with its
+    # own velocities (cubic Hermite, error about h^4 q'''' / 384).
+    _, i1 = np.unique(r1.t, return_index=True)
+    q1 = np.column_stack(
+        [
+            CubicHermiteSpline(r1.t[i1], r1.q[i1, j], r1.qd[i1, j])(r2.t)
+            for j in range(6)
+        ]
+    )
+    dq = np.max(np.abs(q1 - r2.q), axis=0)
+    assert np.all(dq < 2e-6), f"trajectory moves by {dq} rad (errors {e2} rad)"
+    assert np.all(dq < 0.1 * e2), f"trajectory moves by {dq} rad vs errors {e2}"
+
+
+# --- i. the held start at theta_d(0), any trajectory ------------------------------
+
+
+@pytest.mark.parametrize(
+    "controller",
+    [
+        "!RobustFeedforward {}",
+        "!RobustFeedforward {p: 2}",
+        "!FeedforwardOnly {}",
+        "!ComputedTorque {}",
+    ],
+)
+def test_every_controller_with_state_starts_held_at_theta_d0(motors, controller):
+    """v(0) = R i(0) facing a desired motion at rest at theta_d(0) != 0.
+
+    The move starts at t = 0.2 s, so at t = 0 the desired velocity,
+    acceleration and jerk are 0 and no feedforward adds to the holding
+    voltage.
+    """
+    from drake_ff.config import config_from_data
+    from drake_ff.config.loader import parse_yaml
+
+    cfg = config_from_data(
+        parse_yaml(
+            f"trajectory: !MinimumJerk {{start: {CSV_START}, start_time: 0.2}}\n"
+            f"controller: {controller}\n"
+        )
+    )
+    loop = build_closed_loop(cfg)
+    sim = make_simulator(loop, cfg)
+    ctx = sim.get_context()
+    v = loop.controller.GetOutputPort("voltage").Eval(
+        loop.controller.GetMyContextFromRoot(ctx)
+    )
+    i = loop.motors.GetOutputPort("current").Eval(loop.motors.GetMyContextFromRoot(ctx))
+    q = loop.plant.GetPositions(loop.plant.GetMyContextFromRoot(ctx))
+    np.testing.assert_allclose(q, CSV_START, atol=1e-15)
+    R = np.array(motors.column("resistance"))
+    if controller == "!FeedforwardOnly {}":
+        # No integrator: it cannot hold gravity; its voltage is the law's.
+        assert np.max(np.abs(v - R * i)) > 1e-3
+    else:
+        np.testing.assert_allclose(v, R * i, atol=1e-9, err_msg=controller)
+
+
+def test_a_drake_polynomial_through_the_python_api(motors):
+    t = [0.0, 0.5, 1.0]
+    q = np.array([[0.1] * 6, [0.3] * 6, [0.2] * 6]).T
+    pp = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
+        t, q, np.zeros(6), np.zeros(6)
+    )
+    cfg = replace(
+        load_config(), trajectory=Piecewise(pp), **{"simulation.duration": 0.6}
+    )
+    res = simulate(cfg)
+    np.testing.assert_allclose(res.q[0], 0.1, atol=1e-12)
+    np.testing.assert_allclose(res.q_desired[-1], pp.value(0.6).ravel(), atol=1e-12)
+    assert np.max(np.abs(res.tracking_error)) < 1.4e-3
+
+
+def test_the_leaf_compensator_gets_the_same_held_start(motors):
+    """The Python API's controller= keeps the contract: v(0) = R i(0) too."""
+    from drake_ff.sim.factories import design_for
+    from drake_ff.systems import RobustFeedforwardCompensatorLeaf
+
+    cfg = replace(
+        load_config(),
+        trajectory=MinimumJerk(start=CSV_START, start_time=0.2),
+        **{"simulation.duration": 0.3},
+    )
+    design = design_for(cfg)
+    with np.errstate(invalid="ignore"):
+        leaf = simulate(cfg, controller=RobustFeedforwardCompensatorLeaf(design))
+    fast = simulate(cfg)
+    R = np.array(motors.column("resistance"))
+    np.testing.assert_allclose(leaf.voltage[0], R * leaf.current[0], atol=1e-9)
+    np.testing.assert_allclose(leaf.q[0], CSV_START, atol=1e-15)
+    diff = np.max(np.abs(np.interp(fast.t, leaf.t, leaf.q[:, 1]) - fast.q[:, 1]))
+    assert diff < 1e-7, f"leaf and compiled differ by {diff:.3g} rad on joint 2"

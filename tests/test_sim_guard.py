@@ -1,0 +1,120 @@
+"""Tests of drake_ff.sim.guard: the divergence guard stops unstable runs.
+
+An unstable design (joint 1's integral gain negated) stops ``simulate`` and
+``paper`` early with one line, partial results and no complete-looking file;
+the default run is never stopped, and a non-finite state is caught and named.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from drake_ff import cli
+from drake_ff import design as dm
+from drake_ff.config import load_config
+
+
+def _run_cli(capsys, argv):
+    """cli.main in-process; returns (status, stderr lines)."""
+    status = cli.main(argv)
+    err = capsys.readouterr().err
+    return status, [line for line in err.splitlines() if line.strip()]
+
+
+def _assert_one_line_error(status, lines, expected, what):
+    assert status != 0, f"{what}: exit status {status}, expected non-zero"
+    assert not any("Traceback" in line for line in lines), f"{what}: traceback {lines}"
+    errors = [line for line in lines if line.startswith("error:")]
+    assert len(errors) == 1, f"{what}: expected one 'error:' line, got {lines}"
+    for s in expected:
+        assert s in errors[0], f"{what}: {s!r} missing from the message {errors[0]!r}"
+
+
+def _unstable_design():
+    """The default design with joint 1's integral gain negated (pole ~ +57 1/s)."""
+    from drake_ff.robots.motors import load_motors
+
+    d = dm.design_all(load_motors())
+    j = d[0]
+    mu = j.mu.copy()
+    mu[0] = -mu[0]
+    d.joints[0] = dm.gains_from_table(j.motor, j.K, mu, p=1)
+    assert max(d.joints[0].outer_poles.real) > 10, "the test design must be unstable"
+    return d
+
+
+def test_unstable_design_file_stops_with_partial_results(tmp_path, capsys):
+    path = tmp_path / "unstable.json"
+    path.write_text(json.dumps(_unstable_design().to_json()))
+    out = tmp_path / "out"
+    out.mkdir()
+    # A complete result of an earlier run must not survive beside the partial one.
+    (out / "results.npz").write_bytes(b"stale")
+    status, lines = _run_cli(
+        capsys, ["simulate", "--design", str(path), "--out", str(out)]
+    )
+    _assert_one_line_error(
+        status,
+        lines,
+        ["divergence guard", "joint1", "t = ", "likely cause", "unstable", "partial"],
+        "unstable design",
+    )
+    assert not (out / "results.npz").exists(), "results.npz exists after a guard stop"
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["partial"] is True, "summary.json does not say partial"
+    assert summary["stopped"]["joint"] == "joint1", f"stop: {summary['stopped']}"
+    assert summary["results_file"] == "results_partial.npz", "wrong results_file"
+    with np.load(out / "results_partial.npz") as data:
+        t, current = data["t"], data["current"]
+    assert 0.0 < t[-1] < 0.5, f"guard stopped at t = {t[-1]} s, expected early"
+    assert np.all(np.isfinite(current)), "partial results hold non-finite currents"
+    assert np.max(np.abs(current[:, 0])) >= 40.0, "stopped before leaving 10x 4 A"
+
+
+def test_paper_command_stops_on_an_unstable_design(tmp_path, capsys, monkeypatch):
+    import drake_ff.sim.closed_loop as cl
+
+    design = _unstable_design()
+    monkeypatch.setattr(cl, "design_for", lambda cfg, motors=None: design)
+    out = tmp_path / "paper"
+    status, lines = _run_cli(capsys, ["paper", "--out", str(out)])
+    _assert_one_line_error(status, lines, ["no-load scenario", "joint1"], "paper")
+    written = sorted(p.name for p in out.rglob("*"))
+    assert "results_partial.npz" in written, f"no partial results: {written}"
+    for name in ("results.npz", "report.md", "claims.json"):
+        assert name not in written, f"{name} written after a guard stop: {written}"
+    assert not any(n.endswith(".png") for n in written), f"figures written: {written}"
+
+
+def test_guard_does_not_stop_the_default_run():
+    from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.guard import DivergenceGuard
+
+    cfg = load_config()
+    loop = build_closed_loop(cfg)
+    guard = DivergenceGuard(loop)
+    res = simulate(cfg, loop=loop, monitors=[guard])
+    assert guard.stop is None, f"false alarm: {guard.stop}"
+    assert not res.partial and res.t[-1] == 2.0, f"run ended at {res.t[-1]} s"
+    assert guard.envelope["voltage"][0] == 600.0, "envelope is not 10x 60 V"
+
+
+def test_guard_catches_non_finite_state():
+    from drake_ff.sim.closed_loop import build_closed_loop, make_simulator
+    from drake_ff.sim.guard import DivergenceGuard
+
+    cfg = load_config()
+    loop = build_closed_loop(cfg)
+    sim = make_simulator(loop)
+    ctx = sim.get_mutable_context()
+    guard = DivergenceGuard(loop)
+    assert guard.check(ctx) is None, "the held initial state is not sane"
+    plant_ctx = loop.plant.GetMyMutableContextFromRoot(ctx)
+    x = np.zeros(12)
+    x[6 + 4] = np.nan  # joint 5's velocity; Drake's setters refuse NaN
+    plant_ctx.get_mutable_continuous_state_vector().SetFromVector(x)
+    breach = guard.check(ctx)
+    assert breach is not None and breach["joint"] == "joint5", f"breach {breach}"
+    assert breach["quantity"] == "speed" and "nan" in breach["message"], breach
