@@ -80,7 +80,7 @@ def test_report_is_self_contained(paper_out):
             )
         assert tag not in ("script", "iframe", "link"), f"<{tag}> in the report"
     images = [a["src"] for t, a in page.tags if t == "img"]
-    names = [n for n, *_ in paper.FIGURES]
+    names = [n for n, *_ in paper.FIGURES] + list(paper.COMPARED_FIGURES)
     assert len(images) == len(names), f"{len(images)} images, {len(names)} figures"
     for src, name in zip(images, names, strict=True):
         assert src.startswith("data:image/png;base64,"), src[:40]
@@ -94,17 +94,26 @@ def test_report_is_self_contained(paper_out):
 def test_report_holds_the_claims_scenarios_design_and_margins(paper_out):
     page = Page((paper_out / "report.html").read_text())
     claims = json.loads((paper_out / "claims.json").read_text())
-    claim_table, scenarios, joints, design, margins = page.tables
+    claim_table, scenarios, joints, _, design, compared, margins = page.tables
     assert len(claim_table) == 1 + len(claims), "a row per claim"
     for row, claim in zip(claim_table[1:], claims, strict=True):
         assert row[0] == claim["claim"], row[0]
-        verdicts = [claim["holds"], (claim.get("realistic") or {}).get("holds")]
+        other = claim.get("compared") or {}
+        verdicts = [
+            claim["holds"],
+            (claim.get("realistic") or {}).get("holds"),
+            other.get("holds"),
+            (other.get("realistic") or {}).get("holds"),
+        ]
         words = [
             "-" if v is None else "holds" if v else "does not hold" for v in verdicts
         ]
         assert row[-1] == " / ".join(words), row
-    # One column per scenario the command ran (each has its folder).
-    ran = sorted(p.name for p in paper_out.iterdir() if p.is_dir())
+    # One column per scenario the command ran (each has its folder, the
+    # compared preset's below its name).
+    ran = sorted(
+        str(p.parent.relative_to(paper_out)) for p in paper_out.rglob("summary.json")
+    )
     assert sorted(scenarios[0][1:]) == ran and "paper" in ran, (scenarios[0], ran)
     column = scenarios[0].index("paper")
     rows = {r[0]: r for r in scenarios[1:]}
@@ -122,7 +131,67 @@ def test_report_holds_the_claims_scenarios_design_and_margins(paper_out):
 
     want = paper._poles_text(get_preset().poles(1)[0])
     assert design[1][2] == want, f"joint 1's default poles: {design[1][2]} != {want}"
+    old = paper._poles_text(get_preset(paper.PAPER_PRESET).poles(1)[0])
+    assert compared[1][2] == old, f"the 0.1.0 poles: {compared[1][2]} != {old}"
     assert len(margins) == 7 and all(re.fullmatch(r"[\d.]+", r[1]) for r in margins[1:])
+
+
+def test_report_sets_the_010_design_beside_the_default(paper_out):
+    """Both presets side by side: each column is its own run's figure."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import simulate
+    from drake_ff.studies.robustness import PAPER_BOUND
+
+    other = paper.PAPER_PRESET
+    page = Page((paper_out / "report.html").read_text())
+    claim_table, scenarios, joints, certificate = page.tables[:4]
+    head = claim_table[0]
+    ideal = head.index(f"measured ({other}, ideal)")
+    real = head.index(f"measured ({other}, realistic servo)")
+    for kind, column in (("paper", ideal), ("realistic", real)):
+        s = json.loads((paper_out / other / kind / "summary.json").read_text())
+        assert s["design"]["choice"]["preset"] == other, s["design"]["choice"]
+        for row, key in zip(
+            claim_table[1:],
+            ("max_abs_tracking_error", None, "max_abs_voltage", "max_abs_current"),
+            strict=True,
+        ):
+            if key is None:  # the no-load claim: not run on the servo
+                continue
+            assert float(row[column]) == pytest.approx(max(s[key]), rel=5e-3), row
+        err = max(s["max_abs_tracking_error"])
+        verdict = claim_table[1][-1].split(" / ")[2 if kind == "paper" else 3]
+        assert verdict == ("holds" if err <= PAPER_BOUND else "does not hold")
+    # The compared column is the 0.1.0 design's run, computed here again.
+    cfg = replace(
+        load_config(),
+        **{"simulation.duration": DURATION, "controller.preset": other},
+    )
+    direct = simulate(cfg).summary()["max_abs_tracking_error"]
+    column = joints[0].index(f"{other}/paper: max |theta - theta_d| [rad]")
+    for j, row in enumerate(joints[1:]):
+        assert float(row[column]) == pytest.approx(direct[j], rel=5e-3), row
+    # The certificates side by side: the table is certificates.json's worst
+    # cases; the robust default is stable on the whole box with PM >= 45 deg
+    # (this 0.5 s run's design inertia is the mean over 0.5 s, not 2 s: its
+    # joint 1 delay margin is 0.96 ms), the 0.1.0 design is not.
+    certs = json.loads((paper_out / "certificates.json").read_text())
+    assert list(certs) == ["robust", other], list(certs)
+    assert not certs[other]["ok"]
+    cols = certificate[0]
+    pm = cols.index("PM [deg]")
+    rows = {(r[0], r[1]): r for r in certificate[1:]}
+    assert len(rows) == 2 * 6, rows
+    for label, c in certs.items():
+        for j in c["joints"]:
+            row = rows[(j["name"], label)]
+            worst = j["continuous"]["worst"]["phase_margin_deg"]["value"]
+            assert float(row[pm]) == pytest.approx(worst, rel=5e-3), row
+            stable = "yes" if j["continuous"]["stable_everywhere"] else "no"
+            assert row[cols.index("stable on the box")] == stable, row
+            if label == "robust":
+                assert worst >= 45.0 and stable == "yes", row
+    assert rows[("joint1", other)][cols.index("stable on the box")] == "no"
 
 
 def test_report_opens_in_chromium(paper_out, browser, tmp_path):
@@ -136,7 +205,7 @@ def test_report_opens_in_chromium(paper_out, browser, tmp_path):
     (tmp_path / "report.png").write_bytes(report.png)
     assert report.errors == [], f"JavaScript errors: {report.errors}"
     images = report.value
-    assert len(images) == len(paper.FIGURES), images
+    assert len(images) == len(paper.FIGURES) + len(paper.COMPARED_FIGURES), images
     bad = [i["alt"] for i in images if i["width"] <= 0]
     assert bad == [], f"images not decoded: {bad}"
     assert report.png[:8] == b"\x89PNG\r\n\x1a\n" and len(report.png) > 20_000, (
@@ -171,3 +240,43 @@ def test_paper_says_where_the_report_is_and_nothing_about_meshcat(paper_out):
     assert "Meshcat listening" not in err, "the recording server is not for the user"
     last = err.strip().splitlines()[-1]
     assert last.endswith(f"open {paper_out / 'report.html'}"), last
+
+
+def test_compared_preset_is_the_other_named_design():
+    from drake_ff.config import load_config, replace
+
+    cfg = load_config()
+    assert paper.compared_preset(cfg) == paper.PAPER_PRESET
+    old = replace(cfg, **{"controller.preset": paper.PAPER_PRESET})
+    assert paper.compared_preset(old) == "robust"
+    own = replace(cfg, **{"controller.outer_poles": [[-100] * 4] * 6})
+    assert paper.compared_preset(own) is None, "own poles: no preset to set beside"
+    pd = replace(cfg, controller={"kind": "PD"})
+    assert paper.compared_preset(pd) is None
+
+
+def test_a_refused_compared_design_is_named_not_run(tmp_path):
+    """p = 2: the 0.1.0 poles are unstable on the arm; the report says so."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import motors_for
+
+    cfg = replace(load_config(), **{"controller.p": 2})
+    configs = {
+        s: paper.without_arm(cfg) if s == "no-load" else cfg for s in paper.SCENARIOS
+    }
+    results = {}
+    got = paper._run_compared(
+        paper.PAPER_PRESET,
+        configs,
+        {s: [] for s in configs},
+        motors_for(cfg),
+        tmp_path,
+        results,
+        realistic=True,
+    )
+    assert results == {} and not any(tmp_path.iterdir()), "nothing run or written"
+    assert got["preset"] == paper.PAPER_PRESET
+    assert "joint1 is unstable on the arm (eigenvalue" in got["refused"], got
+    checked = [{"claim": "x", "measured": 1e-5, "holds": True}]
+    text = paper._compared_text(checked, got)
+    assert "not run beside it (refused by the arm check)" in text, text

@@ -288,6 +288,30 @@ def test_010_design_fails_its_certificate_and_names_the_case(motors):
     ), c["problems"]
 
 
+def test_summary_lines_stay_a_few_lines_and_count_the_unstable_cases(
+    certificates, motors
+):
+    """design/linearize text: a line per joint, one per failing joint, a verdict."""
+    good = cert.summary_lines(certificates[1])
+    assert good[-1] == "  verdict: meets every target", good[-1]
+    assert not any(line.startswith("  !") for line in good), good
+    assert len(good) == 2 + 6 + 2, good  # header, targets; joints; Drake, verdict
+    cfg = replace(load_config(), **{"controller.preset": "paper-rotor-only"})
+    c = cert.certificate_for(cfg, design_for(cfg, motors), motors, linearize=False)
+    lines = cert.summary_lines(c)
+    bad = [j for j in c["joints"] if not j["verdict"]["ok"]]
+    problems = [line for line in lines if line.startswith("  ! ")]
+    assert len(problems) == len(bad), problems  # one line per failing joint
+    assert len(lines) == 2 + 6 + len(bad) + 1, lines
+    for j, line in zip(bad, problems, strict=True):
+        assert line.startswith(f"  ! {j['name']}: "), line
+        n = len(j["continuous"]["unstable"])
+        if n:
+            cases = j["continuous"]["cases"]
+            assert f"unstable in {n} of {cases} cases" in line, line
+    assert lines[-1].startswith("  verdict: misses its targets on joint1"), lines[-1]
+
+
 def test_p2_with_010_poles_is_refused_unless_overridden(motors):
     cfg = replace(
         load_config(), **{"controller.preset": "paper-rotor-only", "controller.p": 2}

@@ -105,19 +105,4 @@ def run(args) -> int:
             print("  why: the configuration's controller.outer_poles")
     if cert is not None:
         print("\n".join(summary_lines(cert)))
-        lin = cert.get("linearization")
-        if lin and "skipped" in lin:
-            print(
-                "  Drake linearization along the trajectory: skipped "
-                f"({lin['skipped']})"
-            )
-        elif lin:
-            z, r = lin["worst_damping_eigenvalue"], lin["rightmost_eigenvalue"]
-            print(
-                f"  Drake linearization along the trajectory: worst damping "
-                f"{lin['worst_damping']:.3f} ({z[0]:.4g}{z[1]:+.4g}j 1/s at t = "
-                f"{lin['worst_time']:.2f} s), rightmost eigenvalue "
-                f"{r[0]:.4g}{r[1]:+.4g}j 1/s"
-                + ("  <- RIGHT HALF-PLANE" if lin["right_half_plane"] else "")
-            )
     return 0

@@ -14,6 +14,14 @@ skips it) and report.html: one self-contained page to open in a browser, with
 the claims, the scenarios side by side, the figures, the design and its
 stability margins, and a link to the animation.
 
+Beside the robust default the same runs are made with the 0.1.0 design
+(preset paper-rotor-only; the default beside it when that preset is
+configured), written to DIR/paper-rotor-only/<scenario>, and the report sets
+the two side by side: the claims, the scenarios, the error per joint, two
+figures (designs_*.png) and the robustness certificate of each
+(certificates.json). --no-compare skips them; a configuration with its own
+controller.outer_poles or inertia has no preset to compare with.
+
 Before the runs, each scenario's trajectory is checked against the joint,
 speed, voltage and current limits (warnings, or an error with --strict): the
 paper's trajectory takes joint 3 to 1 rad, beyond its +45 degree
@@ -60,6 +68,12 @@ def register(sub) -> None:
         action="store_true",
         help="do not record DIR/animation.html (saves a run and 2-3 MB)",
     )
+    p.add_argument(
+        "--no-compare",
+        action="store_true",
+        help="do not run the 0.1.0 design (preset paper-rotor-only) beside the "
+        "configured one",
+    )
     p.set_defaults(func=run)
 
 
@@ -72,6 +86,7 @@ def run(args) -> int:
         strict=args.strict,
         realistic=not args.no_realistic,
         animation=not args.no_animation,
+        compare=not args.no_compare,
     )
     log.info(
         "paper scenario: max |theta - theta_d| = %.3e rad (paper: %.4f rad); open %s",

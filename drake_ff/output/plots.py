@@ -226,3 +226,121 @@ def run_figures(results, motors) -> dict:
 
 def close(fig) -> None:
     plt.close(fig)
+
+
+#: Style of each design in the figures that set designs side by side: the
+#: configured one solid, the compared one dashed (ideal and realistic runs).
+DESIGN_STYLES = (
+    {"color": "C0", "ls": "-", "lw": 1.8, "hatch": ""},
+    {"color": "C0", "ls": "-", "lw": 1.8, "hatch": "//"},
+    {"color": "C3", "ls": "--", "lw": 1.5, "hatch": ""},
+    {"color": "C3", "ls": "--", "lw": 1.5, "hatch": "//"},
+)
+
+
+def plot_designs_errors(runs: dict):
+    """|theta - theta_d| per joint [rad], one axes per joint, one curve per run.
+
+    Args:
+        runs: {label: Results}, e.g. the paper run of the robust default and
+            of the 0.1.0 design; log scale, so that errors 4x apart both show.
+
+    Returns:
+        The figure (2 x 3 axes for six joints).
+    """
+    import numpy as np
+
+    first = next(iter(runs.values()))
+    n = first.q.shape[1]
+    cols = min(3, n)
+    rows = -(-n // cols)
+    fig, grid = plt.subplots(
+        rows, cols, figsize=(3.6 * cols, 2.6 * rows), sharex=True, squeeze=False
+    )
+    axes = list(grid.ravel())
+    for extra in axes[n:]:
+        extra.set_visible(False)
+    for j, ax in enumerate(axes[:n]):
+        for k, (label, res) in enumerate(runs.items()):
+            style = DESIGN_STYLES[2 * k % len(DESIGN_STYLES)]
+            err = np.maximum(np.abs(res.tracking_error[:, j]), 1e-12)
+            ax.semilogy(
+                res.t, err, color=style["color"], ls=style["ls"], lw=1.3, label=label
+            )
+        # Four decades below the largest error: the held start's exact zero
+        # at t = 0 would otherwise stretch the axis down to the floor.
+        top = max(float(np.max(np.abs(r.tracking_error[:, j]))) for r in runs.values())
+        if top > 0:
+            ax.set_ylim(top * 1e-4, top * 2)
+        ax.set_title(f"joint {j + 1}", fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.set_ylabel("|theta - theta_d| [rad]", fontsize=8)
+    for ax in axes[max(0, n - cols) : n]:
+        ax.set_xlabel("time t [s]")
+    axes[0].legend(loc="best", fontsize=7)
+    fig.suptitle(
+        "tracking error per joint with the load torques: " + " vs ".join(runs),
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def plot_designs_claims(runs: dict, *, bound, voltage_limits, current_limits):
+    """The paper's claims per joint, one bar per run: error, |v|, |i|.
+
+    Args:
+        runs: {label: Results} (ideal and realistic runs of each design).
+        bound: the paper's error bound [rad], drawn as a line.
+        voltage_limits, current_limits: per joint [V], [A], drawn as marks.
+
+    Returns:
+        The figure: max |theta - theta_d| [rad] (log scale), max |v| [V] and
+        max |i| [A] per joint.
+    """
+    import numpy as np
+
+    summaries = {label: res.summary() for label, res in runs.items()}
+    n = len(voltage_limits)
+    x = np.arange(n)
+    width = 0.8 / len(runs)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    panels = (
+        ("max_abs_tracking_error", "max |theta - theta_d| [rad]", None),
+        ("max_abs_voltage", "max |v| [V]", voltage_limits),
+        ("max_abs_current", "max |i| [A]", current_limits),
+    )
+    for ax, (key, ylabel, limits) in zip(axes, panels, strict=True):
+        for k, (label, s) in enumerate(summaries.items()):
+            style = DESIGN_STYLES[k % len(DESIGN_STYLES)]
+            ax.bar(
+                x + (k - (len(runs) - 1) / 2) * width,
+                s[key],
+                width,
+                label=label,
+                color=style["color"] if not style["hatch"] else "white",
+                edgecolor=style["color"],
+                hatch=style["hatch"],
+            )
+        if limits is None:
+            ax.axhline(bound, color="k", ls=":", lw=1.2, label=f"paper: {bound:g} rad")
+            ax.set_yscale("log")
+        else:
+            mark = ax.scatter(
+                x,
+                limits,
+                marker="_",
+                s=400,
+                color="k",
+                zorder=3,
+                label="motor file's limit",
+            )
+            ax.legend(handles=[mark], loc="best", fontsize=7)
+        ax.set_xticks(x, [str(j + 1) for j in range(n)])
+        ax.set_xlabel("joint")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, axis="y", which="both", alpha=0.3)
+    axes[0].legend(loc="best", fontsize=7)
+    fig.suptitle("the paper's claims per joint, the designs side by side", fontsize=10)
+    fig.tight_layout()
+    return fig

@@ -503,8 +503,8 @@ def joint_verdict(j: dict, s: Settings) -> dict:
     for c in j["continuous"]["unstable"][:3]:
         re, im = c["rightmost"]
         problems.append(
-            f"{name}: unstable with arm inertia {c['arm_inertia']:.4g} kg m^2, "
-            f"{c['corner']} (eigenvalue {re:.4g}{im:+.4g}j 1/s)"
+            f"{name}: unstable with arm inertia {c['arm_inertia']:.3g} kg m^2, "
+            f"{c['corner']} (eigenvalue {re:.3g}{im:+.3g}j 1/s)"
         )
     n_unstable = len(j["continuous"]["unstable"])
     if n_unstable > 3:
@@ -512,7 +512,7 @@ def joint_verdict(j: dict, s: Settings) -> dict:
     for c in j["continuous"]["under_damped"][:2]:
         problems.append(
             f"{name}: damping {c['damping']:.3f} < {t['damping']:g} with arm inertia "
-            f"{c['arm_inertia']:.4g} kg m^2, {c['corner']}"
+            f"{c['arm_inertia']:.3g} kg m^2, {c['corner']}"
         )
     checks = {
         "stable": j["continuous"]["stable_everywhere"],
@@ -531,8 +531,8 @@ def joint_verdict(j: dict, s: Settings) -> dict:
         if checks["stable"] and not checks[key]:
             x = w[fig]
             problems.append(
-                f"{name}: {fig} {x['value']:.4g} {unit} < {target:g} with arm inertia "
-                f"{x['arm_inertia']:.4g} kg m^2, {x['corner']}"
+                f"{name}: {fig} {x['value']:.3g} {unit} < {target:g} with arm inertia "
+                f"{x['arm_inertia']:.3g} kg m^2, {x['corner']}"
             )
     for row in j.get("sampled", []):
         if row["method"] == "discrete" and row["delay_samples"] == max(s.delays):
@@ -549,7 +549,7 @@ def joint_verdict(j: dict, s: Settings) -> dict:
                 problems.append(
                     f"{name}: sampled loop ({row['sample_rate_hz']:g} Hz, "
                     f"{row['delay_samples']} sample delay, discrete design) unstable "
-                    f"with arm inertia {c['arm_inertia']:.4g} kg m^2, {c['corner']}"
+                    f"with arm inertia {c['arm_inertia']:.3g} kg m^2, {c['corner']}"
                 )
     return {"meets": checks, "ok": all(checks.values()), "problems": problems}
 
@@ -577,15 +577,20 @@ def certify(
 
 
 def summary_lines(cert: dict) -> list[str]:
-    """A few readable lines: the worst case per joint, then any problem."""
+    """A few readable lines: the worst case per joint, one line per failing joint
+    (the count of its unstable cases, or its first problem), Drake's
+    linearization along the trajectory when computed, and the verdict."""
     s = cert["settings"]
     box = ", ".join(f"{k} +-{100 * v:.0f} %" for k, v in s["box_relative"].items())
+    t = s["targets"]
     lines = [
-        f"certificate: arm inertia 0-{s['payload_max_kg']:g} kg payload x {box}; "
-        f"worst case per joint (targets PM >= {s['targets']['phase_margin_deg']:g} "
-        f"deg, GM >= {s['targets']['gain_margin_db']:g} dB, damping >= "
-        f"{s['targets']['damping']:g}, delay >= "
-        f"{1e3 * s['targets']['delay_margin_s']:g} ms)"
+        f"certificate: worst case per joint over the arm's inertia "
+        f"(0-{s['payload_max_kg']:g} kg payload) x {box}",
+        f"  targets: PM >= {t['phase_margin_deg']:g} deg, GM >= "
+        f"{t['gain_margin_db']:g} dB up and down, damping >= {t['damping']:g}, "
+        f"delay >= {1e3 * t['delay_margin_s']:g} ms; sampled: the discrete design "
+        f"at {s['sample_rate_hz']:g} Hz with {_samples(max(s['delays_samples']))} "
+        "of delay, stability on the box and PM at the nominal motor",
     ]
     for j in cert["joints"]:
         w = j["continuous"]["worst"]
@@ -604,14 +609,64 @@ def summary_lines(cert: dict) -> list[str]:
             ):
                 nw = row["nominal"]["worst"]
                 text += (
-                    f"; {row['sample_rate_hz']:g} Hz + {row['delay_samples']} delay "
-                    f"(discrete design): "
+                    "; sampled: "
                     + ("stable" if row["box"]["stable_everywhere"] else "UNSTABLE")
-                    + f" on the box, PM {nw['phase_margin_deg']['value']:.1f} deg"
+                    + f", PM {nw['phase_margin_deg']['value']:.1f} deg"
                 )
         lines.append(text + ("" if j["verdict"]["ok"] else "  <- below target"))
-    lines += [f"  ! {p}" for p in cert["problems"]]
+    # One line per joint that misses a target (its unstable cases counted,
+    # else its first problem), so that a failing design stays a few lines.
+    shown = set()
+    for j in cert["joints"]:
+        problems = j["verdict"]["problems"]
+        shown.update(problems)
+        if not problems:
+            continue
+        unstable = j["continuous"]["unstable"]
+        others = [p for p in problems if " unstable with " not in p or "sampled" in p]
+        others = [p for p in others if not p.endswith("more unstable cases")]
+        if unstable:
+            c = unstable[0]
+            re, im = c["rightmost"]
+            first = (
+                f"{j['name']}: unstable in {len(unstable)} of "
+                f"{j['continuous']['cases']} cases, e.g. arm inertia "
+                f"{c['arm_inertia']:.3g} kg m^2, {c['corner']} (eigenvalue "
+                f"{re:.3g}{im:+.3g}j 1/s)"
+            )
+        else:
+            first, others = others[0], others[1:]
+        extra = f" (+{len(others)} more findings)" if others else ""
+        lines.append(f"  ! {first}{extra}")
+    lines += [f"  ! {p}" for p in cert["problems"] if p not in shown]
+    lin = cert.get("linearization")
+    if lin and "skipped" in lin:
+        lines.append(
+            f"  Drake linearization along the trajectory: skipped ({lin['skipped']})"
+        )
+    elif lin:
+        z, r = lin["worst_damping_eigenvalue"], lin["rightmost_eigenvalue"]
+        lines.append(
+            f"  Drake linearization along the trajectory: worst damping "
+            f"{lin['worst_damping']:.3f} ({z[0]:.3g}{z[1]:+.3g}j 1/s at t = "
+            f"{lin['worst_time']:.2f} s), rightmost eigenvalue "
+            f"{r[0]:.3g}{r[1]:+.3g}j 1/s"
+            + ("  <- RIGHT HALF-PLANE" if lin["right_half_plane"] else "")
+        )
+    if cert["ok"]:
+        lines.append("  verdict: meets every target")
+    else:
+        bad = [j["name"] for j in cert["joints"] if not j["verdict"]["ok"]]
+        lines.append(
+            "  verdict: misses its targets"
+            + (f" on {', '.join(bad)}" if bad else "")
+            + " ('--json' lists every case)"
+        )
     return lines
+
+
+def _samples(n: int) -> str:
+    return f"{n} sample" + ("" if n == 1 else "s")
 
 
 def _fmt_db(x: float) -> str:
@@ -734,7 +789,7 @@ def certificate_for(
             cert["ok"] = False
             cert["problems"].append(
                 f"the linearized loop along the trajectory has a right-half-plane "
-                f"eigenvalue {re:.4g}{im:+.4g}j 1/s at t = "
+                f"eigenvalue {re:.3g}{im:+.3g}j 1/s at t = "
                 f"{lin['rightmost_time']:.2f} s"
             )
     return cert

@@ -27,6 +27,47 @@ SCENARIOS = ("no-load", "paper")
 #: The paper's reported bound on the tracking error with load torques [rad].
 PAPER_ERROR_BOUND = 0.0014
 
+#: The 0.1.0 design (models/puma560_design.yaml): all outer poles of a joint at
+#: one point, gains on the rotor alone. :func:`reproduce` runs it beside the
+#: robust default, so that the report shows what the default changed.
+PAPER_PRESET = "paper-rotor-only"
+
+
+def compared_preset(cfg: Config) -> str | None:
+    """The design preset :func:`reproduce` runs beside the configured design.
+
+    The 0.1.0 preset beside any other preset, the robot's default beside the
+    0.1.0 one; None when the controller is not the paper's compensator with a
+    preset's poles and inertia rule (own ``outer_poles`` or ``inertia``: there
+    is no preset to set it beside).
+    """
+    from drake_ff.config.spec import RobustFeedforward
+    from drake_ff.robots import get_preset
+
+    c = cfg.controller
+    if type(c) is not RobustFeedforward:
+        return None
+    if c.outer_poles is not None or c.inertia is not None:
+        return None
+    if get_preset(c.preset).name != PAPER_PRESET:
+        return PAPER_PRESET
+    default = get_preset().name
+    return None if default == PAPER_PRESET else default
+
+
+def compared_key(preset: str, scenario: str) -> str:
+    """The results key (and folder below the output) of a compared preset's run."""
+    return f"{preset}/{scenario}"
+
+
+def compared_in(results: dict) -> str | None:
+    """The compared preset of ``results`` (keys ``"<preset>/paper"``), or None."""
+    for key in results:
+        preset, _, scenario = key.partition("/")
+        if scenario == "paper":
+            return preset
+    return None
+
 
 def without_arm(cfg: Config) -> Config:
     """``cfg`` on the rotors alone (the no-load scenario, Fig. 2).
@@ -109,10 +150,12 @@ FIGURES = (
 REALISTIC = "realistic"
 
 
-def make_figures(results: dict, motors) -> dict:
+def make_figures(results: dict, motors, label: str = "configured design") -> dict:
     """The paper command's figures as matplotlib figures: {file name: figure}.
 
-    The caller closes them (:func:`drake_ff.output.plots.close`).
+    With a compared preset's runs in ``results`` (:func:`compared_in`) also
+    :data:`COMPARED_FIGURES`, the configured design named ``label``. The
+    caller closes them (:func:`drake_ff.output.plots.close`).
     """
     import matplotlib
 
@@ -128,7 +171,33 @@ def make_figures(results: dict, motors) -> dict:
             kwargs["limits"] = motors.column("voltage_limit")
         fig, _ = plots.figure_grid(results[scenario], getattr(plots, plotter), **kwargs)
         made[name] = fig
+    other = compared_in(results)
+    if other is not None:
+        runs = {
+            label: results[key]
+            for label, key in (
+                ("configured, ideal", "paper"),
+                ("configured, realistic servo", REALISTIC),
+                (f"{other}, ideal", compared_key(other, "paper")),
+                (f"{other}, realistic servo", compared_key(other, REALISTIC)),
+            )
+            if key in results
+        }
+        runs = {k.replace("configured", label): v for k, v in runs.items()}
+        ideal = {k: v for k, v in runs.items() if k.endswith("ideal")}
+        made[COMPARED_FIGURES[0]] = plots.plot_designs_errors(ideal)
+        made[COMPARED_FIGURES[1]] = plots.plot_designs_claims(
+            runs,
+            bound=PAPER_ERROR_BOUND,
+            voltage_limits=motors.column("voltage_limit"),
+            current_limits=motors.column("current_limit"),
+        )
     return made
+
+
+#: The figures setting a compared preset beside the configured design (the
+#: paper run of each), after :data:`FIGURES` when :func:`compared_in` finds one.
+COMPARED_FIGURES = ("designs_tracking_error_with_load.png", "designs_claims.png")
 
 
 def figure_caption(fig) -> str:
@@ -138,7 +207,9 @@ def figure_caption(fig) -> str:
     return fig.axes[0].get_title()
 
 
-def write_figures(out: Path, results: dict, motors) -> dict:
+def write_figures(
+    out: Path, results: dict, motors, label: str = "configured design"
+) -> dict:
     """Figs. 2-6 and the all-joints figure as PNG files.
 
     Returns:
@@ -150,7 +221,7 @@ def write_figures(out: Path, results: dict, motors) -> dict:
     from drake_ff.output.report import png_of
 
     made = {}
-    for name, fig in make_figures(results, motors).items():
+    for name, fig in make_figures(results, motors, label).items():
         png = png_of(fig, dpi=120)
         atomic_write_bytes(out / name, png)
         made[name] = {"caption": figure_caption(fig), "png": png}
@@ -167,12 +238,15 @@ def report_html(
     animation=None,
     margins=None,
     cfg=None,
+    certificates=None,
+    compared=None,
 ) -> str:
     """report.html: the claims, the scenarios, the figures, the design, margins.
 
     Args:
         figures: as :func:`write_figures` returns.
-        animation, margins, cfg: as for :func:`report_sections`.
+        animation, margins, cfg, certificates, compared: as for
+            :func:`report_sections`.
     """
     from drake_ff.output.files import git_revision, package_versions
     from drake_ff.output.report import render
@@ -192,6 +266,8 @@ def report_html(
         animation=animation,
         margins=margins,
         cfg=cfg,
+        certificates=certificates,
+        compared=compared,
     )
     return render("drake_ff: the paper's results reproduced", sections, meta=meta)
 
@@ -247,23 +323,64 @@ def claims(design, motors, results) -> list[dict]:
 
     With a ``"realistic"`` entry in ``results`` (the real servo of issue 12)
     every claim also carries ``"realistic": {"measured", "holds", ...}``
-    measured on it (no-load is not run on the servo: None there).
+    measured on it (no-load is not run on the servo: None there). With a
+    compared preset's runs (:func:`compared_in`) every claim carries
+    ``"compared": {"preset", "measured", "per_joint", "holds", "realistic"}``
+    measured the same way with that preset's design.
     """
     rows = _claims_of(results["paper"], results["no-load"], motors)
     if REALISTIC in results:
         for row, real in zip(
             rows, _claims_of(results[REALISTIC], None, motors), strict=True
         ):
-            row["realistic"] = {
-                k: real.get(k) for k in ("measured", "per_joint", "holds")
-            }
+            row["realistic"] = {k: real.get(k) for k in _MEASURED}
+    other = compared_in(results)
+    if other is not None:
+        ideal = _claims_of(
+            results[compared_key(other, "paper")],
+            results.get(compared_key(other, "no-load")),
+            motors,
+        )
+        real_key = compared_key(other, REALISTIC)
+        real = (
+            _claims_of(results[real_key], None, motors) if real_key in results else None
+        )
+        for k, (row, c) in enumerate(zip(rows, ideal, strict=True)):
+            row["compared"] = {"preset": other} | {m: c.get(m) for m in _MEASURED}
+            if real is not None:
+                row["compared"]["realistic"] = {m: real[k].get(m) for m in _MEASURED}
     return rows
 
 
-def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
-    """A short report: the measured figures beside the paper's claims."""
+#: What a claim records per design and scenario.
+_MEASURED = ("measured", "per_joint", "holds")
+
+
+def report_markdown(
+    design, motors, results, figure_names, cfg=None, certificates=None
+) -> str:
+    """A short report: the measured figures beside the paper's claims.
+
+    With ``certificates`` ({design label: certificate}) also the robustness
+    certificate's worst cases, the designs in adjacent rows
+    (:func:`certificate_table`).
+    """
     paper, no_load = results["paper"], results["no-load"]
     sp, sn = paper.summary(), no_load.summary()
+    other = compared_in(results)
+    extra_heads, extra_cols = [], []
+    if other is not None:
+        so = results[compared_key(other, "paper")].summary()
+        extra_heads = [
+            f"{other}: max abs error, with load [rad]",
+            f"{other}: max abs voltage [V]",
+            f"{other}: max abs current [A]",
+        ]
+        extra_cols = [
+            lambda j: f"{so['max_abs_tracking_error'][j]:.3e}",
+            lambda j: f"{so['max_abs_voltage'][j]:.2f}",
+            lambda j: f"{so['max_abs_current'][j]:.3f}",
+        ]
     lines = [
         "# drake_ff: the paper's results reproduced",
         "",
@@ -272,14 +389,19 @@ def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
         f"'{paper.info.get('initial_condition')}'; integrator "
         f"{paper.info.get('integrator')} at accuracy {paper.info.get('accuracy')}.",
         f"{motor_text(cfg)} Gains: the configured design "
-        f"(p = {design.p}; outer poles per joint "
-        + ", ".join(f"{abs(d.outer_poles[0].real):g}" for d in design)
-        + " rad/s).",
+        f"({design_label(design)}, p = {design.p}; outer poles [1/s]: "
+        + "; ".join(f"{d.name} {_poles_text(d.outer_poles)}" for d in design)
+        + ")."
+        + (
+            f" Beside it, the same runs with preset {other} ({preset_text(other)})."
+            if other
+            else ""
+        ),
         "",
         "| joint | max abs error, no load [rad] | max abs error, with load [rad] | "
         "after t >= 0.1 s [rad] | RMS [rad] | max abs voltage [V] | "
-        "max abs current [A] |",
-        "|---|---|---|---|---|---|---|",
+        "max abs current [A] |" + "".join(f" {h} |" for h in extra_heads),
+        "|---|---|---|---|---|---|---|" + "---|" * len(extra_heads),
     ]
     for j, d in enumerate(design):
         lines.append(
@@ -288,6 +410,7 @@ def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
             f"{sp['max_abs_tracking_error_after_start'][j]:.3e} | "
             f"{sp['rms_tracking_error'][j]:.3e} | {sp['max_abs_voltage'][j]:.2f} | "
             f"{sp['max_abs_current'][j]:.3f} |"
+            + "".join(f" {col(j)} |" for col in extra_cols)
         )
     lines += ["", "## The paper's claims", ""]
 
@@ -305,6 +428,11 @@ def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
         if real is not None and real["measured"] is not None:
             rv = "holds" if real["holds"] else "DOES NOT HOLD"
             line += f"; realistic servo: {shown(real['measured'])} — {rv}"
+        for label, get, own in _measured_columns([c])[1:]:
+            m = get(c)
+            if not own and m.get("measured") is not None:
+                v = "holds" if m["holds"] else "DOES NOT HOLD"
+                line += f"; {label}: {shown(m['measured'])} — {v}"
         lines.append(line + ".")
     lines += [
         "",
@@ -317,9 +445,12 @@ def report_markdown(design, motors, results, figure_names, cfg=None) -> str:
         "joint 3 to 1 rad, past its +45 degree limit); the limit checks' "
         "findings are in each scenario's summary.json (limit_warnings).",
         "",
-        "## Figures",
-        "",
     ]
+    if certificates:
+        lines += ["## Robustness certificate", ""]
+        lines += [certificate_sections(certificates)[1]["text"], ""]
+        lines += [markdown_table(certificate_table(certificates)), ""]
+    lines += ["## Figures", ""]
     lines += [f"- ![{n}]({n})" for n in figure_names]
     return "\n".join(lines) + "\n"
 
@@ -334,9 +465,36 @@ SCENARIO_ROWS = (
 )
 
 
+def _measured_columns(claims_list) -> list[tuple[str, object, bool]]:
+    """(label, claim -> its measurement, the configured design's?) per column."""
+
+    def realistic(c):
+        return c.get("realistic") or {}
+
+    def compared(c):
+        return c.get("compared") or {}
+
+    def compared_realistic(c):
+        return compared(c).get("realistic") or {}
+
+    cols = [("ideal", lambda c: c, True)]
+    if any("realistic" in c for c in claims_list):
+        cols.append(("realistic servo", realistic, True))
+    other = next((compared(c)["preset"] for c in claims_list if compared(c)), None)
+    if other is not None:
+        cols.append((f"{other}, ideal", compared, False))
+        if any(compared_realistic(c) for c in claims_list):
+            cols.append((f"{other}, realistic servo", compared_realistic, False))
+    return cols
+
+
 def _claim_rows(claims_list) -> tuple[list, list]:
-    """Rows of the claims table; a realistic-servo column when claims have it."""
-    real = any("realistic" in c for c in claims_list)
+    """Rows of the claims table: a column per design and scenario measured.
+
+    The row's colour (its verdict) is the configured design's (ideal and
+    realistic); a compared preset's verdicts are in the text only.
+    """
+    cols = _measured_columns(claims_list)
 
     def worst(measured):
         if isinstance(measured, list):
@@ -351,31 +509,36 @@ def _claim_rows(claims_list) -> tuple[list, list]:
         measured, what = worst(c["measured"])
         row = [c["claim"], c.get("paper"), measured]
         holds = [c["holds"]]
-        if real:
-            r = c.get("realistic") or {}
-            row.append(worst(r.get("measured"))[0])
-            holds.append(r.get("holds"))
+        for _, get, _ in cols[1:]:
+            row.append(worst(get(c).get("measured"))[0])
+            holds.append(get(c).get("holds"))
         row += [c.get("limit") and max(c["limit"]), what]
         row.append(" / ".join(verdict(h) for h in holds))
         rows.append(row)
-        known = [h for h in holds if h is not None]
+        own = [h for col, h in zip(cols, holds, strict=True) if col[2]]
+        known = [h for h in own if h is not None]
         verdicts.append(bool(all(known)) if known else None)
     return rows, verdicts
 
 
 def claim_columns(claims_list) -> list[str]:
     """Column names of :func:`_claim_rows`' table."""
-    if any("realistic" in c for c in claims_list):
-        return [
-            "claim",
-            "paper",
-            "measured (ideal)",
-            "measured (realistic servo)",
-            "limit",
-            "",
-            "verdict (ideal / realistic)",
-        ]
-    return ["claim", "paper", "measured", "limit", "", "verdict"]
+    cols = _measured_columns(claims_list)
+    if len(cols) == 1:
+        return ["claim", "paper", "measured", "limit", "", "verdict"]
+    labels = [label for label, *_ in cols]
+    if labels[:2] == ["ideal", "realistic servo"] and len(labels) == 2:
+        verdict = "verdict (ideal / realistic)"
+    else:
+        verdict = "verdict (" + " / ".join(labels) + ")"
+    return [
+        "claim",
+        "paper",
+        *(f"measured ({label})" for label in labels),
+        "limit",
+        "",
+        verdict,
+    ]
 
 
 def scenario_table(results: dict) -> dict:
@@ -521,6 +684,8 @@ def report_sections(
     animation=None,
     margins=None,
     cfg=None,
+    certificates=None,
+    compared=None,
 ) -> list[dict]:
     """The sections of report.html (see :mod:`drake_ff.output.report`).
 
@@ -534,6 +699,11 @@ def report_sections(
             :func:`drake_ff.studies.analysis.margins`, or None to compute them.
         cfg: the configuration that ran (for the trajectory and motor file
             named in the text); None: described generically.
+        certificates: {design label: robustness certificate}
+            (:func:`drake_ff.studies.certificate.certificate_for`), shown
+            side by side; None: no certificate section.
+        compared: what :func:`reproduce` ran beside the configured design
+            (``{"preset", "design"}`` or ``{"preset", "refused"}``), or None.
     """
     if margins is None:
         from drake_ff.studies import analysis
@@ -572,7 +742,9 @@ def report_sections(
         {
             "text": f"With the load torques the worst tracking error is "
             f"{worst:.2g} rad, {verdict}; {held} of the {len(checked)} claims "
-            "below hold on the ideal loop." + real_text
+            "below hold on the ideal loop."
+            + real_text
+            + _compared_text(checked, compared)
         },
         {
             "text": f"{trajectory_text(cfg)}, for {paper.t[-1]:.2f} s from rest "
@@ -592,8 +764,10 @@ def report_sections(
         {"heading": "Scenarios side by side"},
         {"table": scenario_table(results)},
         {"table": joint_error_table(results, motors.names)},
-        {"heading": "Animation"},
     ]
+    if certificates:
+        sections += certificate_sections(certificates)
+    sections.append({"heading": "Animation"})
     if animation and animation.endswith(".html"):
         sections.append(
             {
@@ -624,6 +798,23 @@ def report_sections(
             "controller into K and mu."
         },
         {"table": design_table(design)},
+    ]
+    if compared and "design" in compared:
+        sections += [
+            {
+                "text": f"The design run beside it: preset {compared['preset']} "
+                f"({preset_text(compared['preset'])})."
+            },
+            {"table": design_table(compared["design"])},
+        ]
+    elif compared:
+        sections.append(
+            {
+                "text": f"Preset {compared['preset']} was not run beside it: "
+                f"{compared['refused']}"
+            }
+        )
+    sections += [
         {"heading": "Stability margins"},
         {
             "text": "The loop broken at each motor's voltage input, continuous "
@@ -634,6 +825,167 @@ def report_sections(
         {"table": margins_table(*margins)},
     ]
     return sections
+
+
+def preset_text(preset: str) -> str:
+    """What a preset is, in a few words (the 0.1.0 one named as such)."""
+    if preset == PAPER_PRESET:
+        return (
+            "the 0.1.0 design: all outer poles of a joint at one point, gains on "
+            "the rotor alone"
+        )
+    from drake_ff.robots import get_preset
+
+    return (
+        "the robot's default design"
+        if get_preset().name == preset
+        else "a preset of the robot's design file"
+    )
+
+
+def _compared_text(checked: list[dict], compared) -> str:
+    """The headline's sentence on the compared preset's runs."""
+    if not compared:
+        return ""
+    preset = compared["preset"]
+    if "design" not in compared:
+        return f" Preset {preset} was not run beside it (refused by the arm check)."
+    first = checked[0].get("compared") or {}
+    if first.get("measured") is None:
+        return f" Preset {preset}'s paper run was stopped by the guard."
+    held = sum(1 for c in checked if (c.get("compared") or {}).get("holds"))
+    text = (
+        f" With preset {preset} ({preset_text(preset)}) the worst error is "
+        f"{first['measured']:.2g} rad and {held} of the {len(checked)} claims hold"
+    )
+    real = first.get("realistic")
+    if real and real.get("measured") is not None:
+        text += (
+            f"; on the realistic servo its worst error is {real['measured']:.2g} rad"
+        )
+    return text + "."
+
+
+#: Columns of the certificate table: (label, figure, scale, unit).
+CERTIFICATE_FIGURES = (
+    ("PM", "phase_margin_deg", 1.0, "deg"),
+    ("GM up", "gain_margin_up_db", 1.0, "dB"),
+    ("GM down", "gain_margin_down_db", 1.0, "dB"),
+    ("delay margin", "delay_margin_s", 1e3, "ms"),
+    ("disk margin", "disk_margin", 1.0, ""),
+    ("damping", "damping", 1.0, ""),
+)
+
+
+def _sampled_row(j: dict, method: str, delay: int) -> dict | None:
+    """A joint's sampled row of ``method`` with ``delay`` samples, or None."""
+    for row in j.get("sampled", []):
+        if row["method"] == method and row["delay_samples"] == delay:
+            return row
+    return None
+
+
+def certificate_table(certificates: dict) -> dict:
+    """Worst case per joint of each certificate, the designs in adjacent rows.
+
+    Per joint one row per design (``certificates``' order): whether the
+    continuous loop is stable on the whole box, the worst phase, gain (up,
+    down), delay and disk margins and damping over the inertia range and the
+    box; at the certificate's sample rate the emulated design's phase margin
+    with zero-order hold and no delay, and the discrete design with the
+    largest delay: stable on the box, and its worst phase margin (both at the
+    nominal motor, over the inertia range).
+    """
+    certs = list(certificates.values())
+    delays = certs[0]["settings"]["delays_samples"]
+    rate = certs[0]["settings"]["sample_rate_hz"]
+    columns = ["joint", "design", "stable on the box"]
+    columns += [
+        f"{name} [{unit}]" if unit else name for name, _, _, unit in CERTIFICATE_FIGURES
+    ]
+    columns += [
+        f"{rate:g} Hz ZOH: PM [deg]",
+        f"{rate:g} Hz + {max(delays)} delay, discrete design: stable on the box, "
+        "PM [deg]",
+    ]
+    rows = []
+    for k, j0 in enumerate(certs[0]["joints"]):
+        for label, cert in certificates.items():
+            j = cert["joints"][k]
+            row = [j0["name"], label]
+            row.append("yes" if j["continuous"]["stable_everywhere"] else "no")
+            row += [
+                scale * j["continuous"]["worst"][fig]["value"]
+                for _, fig, scale, _ in CERTIFICATE_FIGURES
+            ]
+            zoh = _sampled_row(j, "emulated", 0)
+            row.append(
+                "-"
+                if zoh is None
+                else zoh["nominal"]["worst"]["phase_margin_deg"]["value"]
+            )
+            srow = _sampled_row(j, "discrete", max(delays))
+            if srow is None:
+                row.append("-")
+            else:
+                pm = srow["nominal"]["worst"]["phase_margin_deg"]["value"]
+                box = "yes" if srow["box"]["stable_everywhere"] else "no"
+                row.append(f"{box}, {pm:.3g}")
+            rows.append(row)
+    return {"columns": columns, "rows": rows}
+
+
+def markdown_table(table: dict, digits: int = 3) -> str:
+    """A table of :mod:`drake_ff.output.report`'s kind as Markdown."""
+    from drake_ff.output.report import number
+
+    def cell(v):
+        return v if isinstance(v, str) else number(v, digits)
+
+    lines = ["| " + " | ".join(table["columns"]) + " |"]
+    lines.append("|" + "---|" * len(table["columns"]))
+    lines += ["| " + " | ".join(cell(v) for v in row) + " |" for row in table["rows"]]
+    return "\n".join(lines)
+
+
+def certificate_sections(certificates: dict) -> list[dict]:
+    """The certificate's heading, what it covers, the table and Drake's line."""
+    s = next(iter(certificates.values()))["settings"]
+    box = ", ".join(f"{k} +-{100 * v:.0f} %" for k, v in s["box_relative"].items())
+    text = (
+        "Robustness certificate (drake_ff.studies.certificate, as 'drake-ff design' "
+        "prints it): per joint the worst case over the arm's inertia range (0 to "
+        f"{s['payload_max_kg']:g} kg of payload) times the nominal motor and every "
+        f"corner of {box}; the loop broken at the motor's voltage input. Targets: "
+        f"PM >= {s['targets']['phase_margin_deg']:g} deg, GM >= "
+        f"{s['targets']['gain_margin_db']:g} dB, damping >= "
+        f"{s['targets']['damping']:g}, delay margin >= "
+        f"{1e3 * s['targets']['delay_margin_s']:g} ms."
+    )
+    lin = []
+    for label, cert in certificates.items():
+        li = cert.get("linearization") or {}
+        if "worst_damping" in li:
+            re, im = li["rightmost_eigenvalue"]
+            lin.append(
+                f"{label}: worst damping {li['worst_damping']:.2g}, rightmost "
+                f"eigenvalue {re:.4g}{im:+.4g}j 1/s"
+            )
+    if lin:
+        text += (
+            " Drake's linearization of the whole loop along the trajectory: "
+            + "; ".join(lin)
+            + "."
+        )
+    verdicts = "; ".join(
+        f"{label} " + ("meets every target" if c["ok"] else "misses its targets")
+        for label, c in certificates.items()
+    )
+    return [
+        {"heading": "Robustness certificate"},
+        {"text": f"{text} Verdict: {verdicts}."},
+        {"table": certificate_table(certificates)},
+    ]
 
 
 def paper_tables(literal_joint5: bool = False) -> dict:
@@ -702,6 +1054,7 @@ def reproduce(
     strict: bool = False,
     realistic: bool = True,
     animation: bool = True,
+    compare: bool = True,
 ) -> dict:
     """``drake-ff paper``: both scenarios, the realistic servo, every file.
 
@@ -712,12 +1065,24 @@ def reproduce(
     under the divergence guard and is written to ``out_dir/<scenario>``; then
     the realistic servo run (``realistic``; with ``simulation.systems: leaf``
     it keeps the compiled systems, its sampled controller having no leaf
-    kind), the figures, claims.json, report.md, animation.html
-    (``animation``) and report.html.
+    kind), the figures, claims.json, certificates.json (the robustness
+    certificate of each design), report.md, animation.html (``animation``)
+    and report.html.
+
+    With ``compare`` the same runs are repeated with the preset of
+    :func:`compared_preset` (the 0.1.0 design beside the robust default),
+    written to ``out_dir/<preset>/<scenario>``, and the report sets the two
+    designs side by side: the claims, the scenarios, the errors per joint,
+    the figures and the robustness certificates. A compared run the guard
+    stops is reported, not raised; a compared design the arm check refuses
+    (e.g. the 0.1.0 poles at p = 2) is named in the report instead.
 
     Returns:
-        ``{"out": the folder, "results": {scenario: Results}, "worst": the
-        paper run's max |theta - theta_d| over the joints [rad]}``.
+        ``{"out": the folder, "results": {scenario: Results} (compared runs
+        under ``"<preset>/<scenario>"``), "worst": the paper run's max
+        |theta - theta_d| over the joints [rad], "compared": the compared
+        preset and its design or why it was refused (None without one),
+        "certificates": {design label: certificate}}``.
 
     Raises:
         SimulationError: a scenario the guard stopped (its partial results
@@ -776,11 +1141,21 @@ def reproduce(
             )
         else:
             results[REALISTIC] = real
-    figures = write_figures(out, results, motors)
+    other = compared_preset(cfg) if compare else None
+    compared = None
+    if other is not None:
+        compared = _run_compared(
+            other, configs, checks, motors, out, results, realistic=realistic
+        )
+    certificates = _certificates(configs["paper"], design, compared, motors)
+    atomic_write_json(out / "certificates.json", certificates)
+    figures = write_figures(out, results, motors, design_label(design))
     atomic_write_json(out / "claims.json", claims(design, motors, results))
     atomic_write_text(
         out / "report.md",
-        report_markdown(design, motors, results, figures, cfg=cfg),
+        report_markdown(
+            design, motors, results, figures, cfg=cfg, certificates=certificates
+        ),
     )
     page = (
         _record_animation(configs["paper"], out)
@@ -790,11 +1165,103 @@ def reproduce(
     atomic_write_text(
         out / "report.html",
         report_html(
-            design, motors, results, figures, animation=page, cfg=configs["paper"]
+            design,
+            motors,
+            results,
+            figures,
+            animation=page,
+            cfg=configs["paper"],
+            certificates=certificates,
+            compared=compared,
         ),
     )
     worst = max(results["paper"].summary()["max_abs_tracking_error"])
-    return {"out": out, "results": results, "worst": worst}
+    return {
+        "out": out,
+        "results": results,
+        "worst": worst,
+        "compared": compared,
+        "certificates": certificates,
+    }
+
+
+def design_label(design) -> str:
+    """A design's name in the report: its preset, or where its poles came from."""
+    info = getattr(design, "info", None) or {}
+    poles = info.get("poles")
+    if poles and poles == info.get("preset"):
+        return str(poles)
+    return "configured design"
+
+
+def _run_compared(preset, configs, checks, motors, out, results, *, realistic):
+    """The scenarios again with ``preset``'s design; adds them to ``results``.
+
+    Returns:
+        ``{"preset", "design"}`` (the paper scenario's design), or
+        ``{"preset", "refused"}`` when the design is refused.
+    """
+    from drake_ff.config import replace
+    from drake_ff.errors import DesignError
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.sim.runs import guarded_run, write_run
+
+    cfgs = {s: replace(c, **{"controller.preset": preset}) for s, c in configs.items()}
+    try:
+        designs = {s: design_for(c, motors) for s, c in cfgs.items()}
+    except DesignError as e:
+        log.info("preset %s is not run beside the configured design: %s", preset, e)
+        return {"preset": preset, "refused": str(e)}
+    for scenario, c in cfgs.items():
+        # The same trajectory and motors: the limit check's findings apply.
+        res, guard, violations = guarded_run(
+            c,
+            designs[scenario],
+            motors,
+            violations=checks[scenario],
+            check_certificate=False,
+        )
+        key = compared_key(preset, scenario)
+        write_run(out / key, res, c, designs[scenario], guard, violations, motors)
+        if res.partial:
+            log.warning(
+                "warning: %s scenario with preset %s stopped: %s",
+                scenario,
+                preset,
+                guard.stop["message"],
+            )
+            continue
+        results[key] = res
+    if realistic:
+        from drake_ff.studies.servo import guarded_servo_run
+
+        servo_cfg = cfgs["paper"]
+        if servo_cfg.simulation.systems == "leaf":
+            servo_cfg = replace(servo_cfg, **{"simulation.systems": "compiled"})
+        real, guard, real_cfg = guarded_servo_run(servo_cfg, design=designs["paper"])
+        key = compared_key(preset, REALISTIC)
+        write_run(out / key, real, real_cfg, designs["paper"], guard, [], motors)
+        if real.partial:
+            log.warning(
+                "warning: realistic servo scenario with preset %s stopped: %s",
+                preset,
+                guard.stop["message"],
+            )
+        else:
+            results[key] = real
+    return {"preset": preset, "design": designs["paper"], "config": cfgs["paper"]}
+
+
+def _certificates(cfg, design, compared, motors) -> dict:
+    """{design label: robustness certificate} of the configured and compared one."""
+    from drake_ff.studies.certificate import certificate_for
+
+    out = {design_label(design): certificate_for(cfg, design, motors)}
+    if compared and "design" in compared:
+        out[compared["preset"]] = certificate_for(
+            compared["config"], compared["design"], motors
+        )
+    return out
 
 
 def _record_animation(cfg, out) -> str:
