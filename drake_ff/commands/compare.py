@@ -23,15 +23,13 @@ realistic scenario for five noise seeds.
 from __future__ import annotations
 
 import argparse
-import logging
 
-log = logging.getLogger(__name__)
-
-#: Studies of the realistic servo scenario (drake_ff.studies.servo).
-SERVO_STUDIES = ("budget", "friction", "seeds")
+# The docstring above is the command's --help. The run itself is
+# drake_ff.studies.compare.run_compare; this module parses and prints.
 
 
 def register(sub) -> None:
+    from drake_ff.studies.compare import SERVO_STUDIES
     from drake_ff.studies.robustness import STUDIES
 
     p = sub.add_parser(
@@ -79,97 +77,59 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from drake_ff.config import load_config
-    from drake_ff.errors import ConfigError
-    from drake_ff.output.compare_plots import plot_comparison, plot_study
-    from drake_ff.output.files import (
-        atomic_write_json,
-        atomic_write_text,
-        ensure_dir,
-        run_metadata,
+    from drake_ff.studies.compare import run_compare
+
+    def show(kind, part):
+        if kind == "comparison":
+            data = part["data"]
+            print(controller_table(data))
+            if "robustness_cases" in data:
+                print()
+                print(cases_table(data["robustness_cases"], data["bound_rad"]))
+            print(f"all figures: {part['file']}")
+        elif kind == "servo":
+            show_servo_study(part)
+        elif kind == "breakpoint":
+            if not shown_study:
+                print()
+                shown_study.append(True)
+            print(study_line(part))
+        elif kind == "breakpoints":
+            print(f"all points: {part['file']}")
+
+    shown_study: list = []
+    run_compare(
+        load_config(args.config),
+        args.out,
+        scenario=args.scenario,
+        cases=args.cases,
+        studies=args.study,
+        repeats=args.repeats,
+        strict=args.strict,
+        on_part=show,
     )
-    from drake_ff.sim.runs import refuse_unused_sections
-    from drake_ff.studies.compare import (
-        compare,
-        compare_realistic,
-        format_budget,
-        robustness_matrix,
-        servo_study,
-    )
-    from drake_ff.studies.robustness import STUDIES, find_breakpoint
-
-    cfg = load_config(args.config)
-    refuse_unused_sections(cfg, "compare")
-    studies, servo_studies = [], []
-    for s in args.study:
-        if s == "all":
-            studies.extend(STUDIES)
-        elif s in STUDIES:
-            studies.append(s)
-        elif s in SERVO_STUDIES:
-            servo_studies.append(s)
-        else:
-            raise ConfigError(
-                f"--study {s!r}; allowed: all, {', '.join(STUDIES)}, "
-                f"{', '.join(SERVO_STUDIES)}"
-            )
-    from drake_ff.sim.closed_loop import design_for, motors_for
-    from drake_ff.studies.certificate import pre_run_check
-
-    motors = motors_for(cfg)
-    pre_run_check(cfg, design_for(cfg, motors), motors, strict=args.strict)
-    out = ensure_dir(args.out)
-    if args.scenario == "realistic":
-        data, runs = compare_realistic(cfg)
-    else:
-        data, runs = compare(cfg, repeats=args.repeats)
-    if args.cases:
-        data["robustness_cases"] = robustness_matrix(cfg)
-    data["metadata"] = run_metadata(cfg)
-    atomic_write_json(out / "comparison.json", data)
-    plot_comparison(data, runs, out)
-    print(controller_table(data))
-    if args.cases:
-        print()
-        print(cases_table(data["robustness_cases"], data["bound_rad"]))
-    print(f"all figures: {out / 'comparison.json'}")
-    for name in dict.fromkeys(servo_studies):
-        from drake_ff.sim.closed_loop import motors_for
-
-        result = servo_study(cfg, name)
-        result["metadata"] = run_metadata(cfg)
-        atomic_write_json(out / f"servo_{name}.json", result)
-        if name == "budget":
-            table = format_budget(result, motors_for(cfg).names)
-            atomic_write_text(out / "budget.md", table)
-            print(table, end="")
-        elif name == "seeds":
-            print(
-                f"seeds: worst error {result['worst_error_rad']:.3g} rad, "
-                f"diverged {result['diverged']}, voltages within limits "
-                f"{result['voltages_within_limits']}, currents within limits "
-                f"{result['currents_within_limits']}"
-            )
-        else:
-            for r in result["rows"]:
-                print(
-                    f"friction x{r['friction_scale']:g} feedforward "
-                    f"{'on ' if r['feedforward'] else 'off'}: max error "
-                    f"{r['max_error_rad']:.3g} rad"
-                )
-    if studies:
-        results = []
-        print()
-        for name in dict.fromkeys(studies):
-            r = find_breakpoint(cfg, name)
-            results.append(r)
-            plot_study(r, out / f"study_{name}.png")
-            print(study_line(r))
-        atomic_write_json(
-            out / "breakpoints.json",
-            {"studies": results, "metadata": run_metadata(cfg)},
-        )
-        print(f"all points: {out / 'breakpoints.json'}")
     return 0
+
+
+def show_servo_study(part: dict) -> None:
+    """Prints a servo study: the budget's table, or one line per result."""
+    result = part["result"]
+    if part["name"] == "budget":
+        print(part["table"], end="")
+    elif part["name"] == "seeds":
+        print(
+            f"seeds: worst error {result['worst_error_rad']:.3g} rad, "
+            f"diverged {result['diverged']}, voltages within limits "
+            f"{result['voltages_within_limits']}, currents within limits "
+            f"{result['currents_within_limits']}"
+        )
+    else:
+        for r in result["rows"]:
+            print(
+                f"friction x{r['friction_scale']:g} feedforward "
+                f"{'on ' if r['feedforward'] else 'off'}: max error "
+                f"{r['max_error_rad']:.3g} rad"
+            )
 
 
 def update_time_text(timing: dict) -> str:

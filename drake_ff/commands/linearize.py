@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import argparse
 
+# The docstring above is the command's --help. The analyses are
+# drake_ff.studies.analysis.linearize_study, the figures
+# drake_ff.output.analysis_plots; this module parses, prints and writes.
 import numpy as np
 
 
@@ -32,113 +35,6 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--out", default=None, help="folder for linearize.json and plots")
     p.set_defaults(func=run)
-
-
-def analyse(cfg) -> tuple[dict, dict]:
-    """All the analyses of the command; returns (JSON data, Bode data)."""
-    from drake_ff.config import replace
-    from drake_ff.sim.closed_loop import design_for, motors_for
-    from drake_ff.studies import analysis
-
-    design = design_for(cfg)
-    # The rotors-only check uses that plant's own design (the same poles on
-    # G^2 Jm): the default design of the arm assumes the arm's inertia.
-    data = analysis.linearize_rotors_only(cfg)
-    other_p = 2 if design.p == 1 else 1
-    cfg_other = replace(
-        cfg,
-        **{
-            "controller.p": other_p,
-            "controller.outer_poles": None,
-            "controller.inner_poles": None,
-            "controller.b": None,
-            "controller.allow_unstable": True,
-        },
-    )
-    design_other = design_for(cfg_other)
-    data["other_p"] = analysis.linearize_rotors_only(cfg_other)
-    data["along_trajectory"] = analysis.eigenvalues_along_trajectory(cfg, design)
-    from drake_ff.studies.certificate import certificate_for
-
-    data["certificate"] = certificate_for(
-        cfg, design, along_trajectory=data["along_trajectory"]
-    )
-    rate = cfg.deviations.sampling.rate
-    rates = tuple(
-        sorted({1000.0, 500.0} | ({rate} if rate > 0 else set()), reverse=True)
-    )
-    data["margins_rotors_only"] = analysis.margins(
-        design, sample_rates=rates, extra_inertia=[0.0] * len(design)
-    )
-    data["margins_nominal_model"] = analysis.margins(design, sample_rates=rates)
-    data["margins_with_arm_inertia_at_rest"] = analysis.margins(
-        design,
-        sample_rates=rates,
-        extra_inertia=analysis.arm_inertia_at_rest(motors_for(cfg)),
-    )
-    d1 = design if design.p == 1 else design_other
-    d2 = design_other if design.p == 1 else design
-    bode = analysis.disturbance_bode(
-        {"p = 1": (d1, True), "p = 2": (d2, True), "feedforward only": (d1, False)}
-    )
-    return data, bode
-
-
-def _plot_trajectory(data, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from drake_ff.output.files import atomic_savefig
-
-    fig, ax = plt.subplots(figsize=(7, 5))
-    rows = data["rows"]
-    cmap = plt.get_cmap("viridis")
-    for k, row in enumerate(rows):
-        z = np.array(row["eigenvalues"])
-        ax.scatter(
-            z[:, 0],
-            z[:, 1],
-            s=12,
-            color=cmap(k / max(len(rows) - 1, 1)),
-            label=f"t = {row['t']:.2f} s",
-        )
-    d = np.array(data["designed_poles"])
-    ax.scatter(d[:, 0], d[:, 1], marker="x", s=80, color="red", label="designed")
-    ax.set_xlabel("Re [1/s]")
-    ax.set_ylabel("Im [rad/s]")
-    ax.set_title("Full-arm closed-loop eigenvalues along the paper run")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(True)
-    atomic_savefig(fig, path, dpi=120)
-    plt.close(fig)
-
-
-def _plot_bode(bode, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from drake_ff.output.files import atomic_savefig
-
-    w = np.array(bode["omega_rad_s"])
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
-    for label, rows in bode["controllers"].items():
-        for ax, row in zip(axes.flat, rows, strict=True):
-            ax.loglog(w, row["magnitude"], label=label)
-            ax.set_title(row["name"])
-    for ax in axes.flat:
-        ax.grid(True, which="both")
-    for ax in axes[1]:
-        ax.set_xlabel("frequency [rad/s]")
-    for ax in axes[:, 0]:
-        ax.set_ylabel("|error / load torque| [rad/(N m)]")
-    axes[0, 0].legend(fontsize=8)
-    fig.tight_layout()
-    atomic_savefig(fig, path, dpi=120)
-    plt.close(fig)
 
 
 def mismatch_note(joints) -> list[str]:
@@ -252,25 +148,27 @@ def table(data) -> str:
 
 def run(args) -> int:
     from drake_ff.config import load_config
+    from drake_ff.output.analysis_plots import plot_bode, plot_eigenvalues
     from drake_ff.output.files import (
         atomic_write_json,
         ensure_dir,
         run_metadata,
         to_json_text,
     )
+    from drake_ff.studies.analysis import linearize_study
 
     cfg = load_config(args.config)
-    data, bode = analyse(cfg)
+    data, bode = linearize_study(cfg)
     if args.out:
         out = ensure_dir(args.out)
         atomic_write_json(
             out / "linearize.json", {**data, "metadata": run_metadata(cfg)}
         )
         atomic_write_json(out / "disturbance_bode.json", bode)
-        _plot_trajectory(
+        plot_eigenvalues(
             data["along_trajectory"], out / "eigenvalues_along_trajectory.png"
         )
-        _plot_bode(bode, out / "disturbance_bode.png")
+        plot_bode(bode, out / "disturbance_bode.png")
     if args.json:
         print(to_json_text(data), end="")
     else:

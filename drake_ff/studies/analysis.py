@@ -13,6 +13,8 @@
   continuous and sampled, with python-control.
 - :func:`disturbance_bode`: the linearized response from a load torque on a
   joint to its tracking error.
+- :func:`linearize_study`: all of these for ``drake-ff linearize``, with the
+  robustness certificate.
 
 The per-joint models of :func:`joint_loop` are the rotors-only plant of
 ``drake_ff.robots.make_plant`` (``J = G^2 Jm`` plus an optional arm inertia, damping
@@ -438,3 +440,65 @@ def arm_inertia_at_rest(motors) -> np.ndarray:
     plant = make_plant(motors, kind="bare")
     ctx = plant.CreateDefaultContext()
     return np.diag(plant.CalcMassMatrix(ctx)).copy()
+
+
+def linearize_study(cfg: Config) -> tuple[dict, dict]:
+    """``drake-ff linearize``: every analysis of this module on ``cfg``.
+
+    The rotors-only linearization of the configured design and of the other
+    p (its default poles; a p = 2 check beside the default p = 1), the full
+    arm along the trajectory, the robustness certificate (reusing that
+    linearization), the margins of the nominal model, of the rotors alone and
+    with the arm's inertia at rest (continuous, 1 kHz, 500 Hz and the
+    configured rate), and the disturbance Bode magnitude of p = 1, p = 2 and
+    the feedforward alone.
+
+    Returns:
+        (the JSON data: ``p``, ``joints``, ``other_p``, ``along_trajectory``,
+        ``certificate``, ``margins_*``; the Bode data of
+        :func:`disturbance_bode`).
+    """
+    from drake_ff.sim.closed_loop import motors_for
+
+    design = design_for(cfg)
+    # The rotors-only check uses that plant's own design (the same poles on
+    # G^2 Jm): the default design of the arm assumes the arm's inertia.
+    data = linearize_rotors_only(cfg)
+    other_p = 2 if design.p == 1 else 1
+    cfg_other = replace(
+        cfg,
+        **{
+            "controller.p": other_p,
+            "controller.outer_poles": None,
+            "controller.inner_poles": None,
+            "controller.b": None,
+            "controller.allow_unstable": True,
+        },
+    )
+    design_other = design_for(cfg_other)
+    data["other_p"] = linearize_rotors_only(cfg_other)
+    data["along_trajectory"] = eigenvalues_along_trajectory(cfg, design)
+    from drake_ff.studies.certificate import certificate_for
+
+    data["certificate"] = certificate_for(
+        cfg, design, along_trajectory=data["along_trajectory"]
+    )
+    rate = cfg.deviations.sampling.rate
+    rates = tuple(
+        sorted({1000.0, 500.0} | ({rate} if rate > 0 else set()), reverse=True)
+    )
+    data["margins_rotors_only"] = margins(
+        design, sample_rates=rates, extra_inertia=[0.0] * len(design)
+    )
+    data["margins_nominal_model"] = margins(design, sample_rates=rates)
+    data["margins_with_arm_inertia_at_rest"] = margins(
+        design,
+        sample_rates=rates,
+        extra_inertia=arm_inertia_at_rest(motors_for(cfg)),
+    )
+    d1 = design if design.p == 1 else design_other
+    d2 = design_other if design.p == 1 else design
+    bode = disturbance_bode(
+        {"p = 1": (d1, True), "p = 2": (d2, True), "feedforward only": (d1, False)}
+    )
+    return data, bode

@@ -8,6 +8,9 @@ of each and counts its operations. :func:`robustness_matrix` runs the
 standard robustness cases; :func:`compare_realistic` every controller on the
 realistic servo of issue 12 (:mod:`drake_ff.studies.servo`), and
 :func:`servo_study` its effect budget, friction and seed studies.
+:func:`run_compare` is ``drake-ff compare``: it puts these together, writes
+every file and hands each part to the caller as it is done, so that the
+command only prints.
 """
 
 from __future__ import annotations
@@ -20,6 +23,9 @@ from drake_ff.config import CONTROLLER_NAMES
 from drake_ff.systems import baselines
 
 log = logging.getLogger(__name__)
+
+#: Studies of the realistic servo scenario (:func:`servo_study`).
+SERVO_STUDIES = ("budget", "friction", "seeds")
 
 
 def electrical_energy(res) -> list:
@@ -197,3 +203,127 @@ def robustness_matrix(cfg) -> dict:
         out[case] = {"fields": fields, "controllers": row}
         log.info("case %s done", case)
     return out
+
+
+def split_studies(names) -> tuple[list[str], list[str]]:
+    """The break-point searches and the servo studies among ``names``.
+
+    ``all`` stands for every break-point search
+    (:data:`drake_ff.studies.robustness.STUDIES`); each name is kept once, in
+    the order first given.
+
+    Raises:
+        ConfigError: a name that is neither, naming the allowed ones.
+    """
+    from drake_ff.errors import ConfigError
+    from drake_ff.studies.robustness import STUDIES
+
+    studies, servo_studies = [], []
+    for s in names:
+        if s == "all":
+            studies.extend(STUDIES)
+        elif s in STUDIES:
+            studies.append(s)
+        elif s in SERVO_STUDIES:
+            servo_studies.append(s)
+        else:
+            raise ConfigError(
+                f"--study {s!r}; allowed: all, {', '.join(STUDIES)}, "
+                f"{', '.join(SERVO_STUDIES)}"
+            )
+    return list(dict.fromkeys(studies)), list(dict.fromkeys(servo_studies))
+
+
+def run_compare(
+    cfg,
+    out_dir,
+    *,
+    scenario: str = "ideal",
+    cases: bool = False,
+    studies=(),
+    repeats: int = 2000,
+    strict: bool = False,
+    on_part=None,
+) -> dict:
+    """``drake-ff compare``: the comparison, its extra studies, every file.
+
+    In order: the specification's sections that compare cannot apply are
+    refused and the study names checked (before anything runs); the
+    certificate is checked (:func:`drake_ff.studies.certificate.pre_run_check`,
+    refusing with ``strict``); the controllers run (``scenario`` ``"ideal"``:
+    :func:`compare` with ``repeats`` timed updates each; ``"realistic"``:
+    :func:`compare_realistic`), plus the robustness matrix with ``cases``,
+    into ``out_dir/comparison.json`` and its figures; then each servo study
+    (``out_dir/servo_NAME.json``, the budget also as ``budget.md``); then each
+    break-point search (``study_NAME.png``), all in ``breakpoints.json``.
+
+    Args:
+        cfg: the specification.
+        out_dir: the output folder (created).
+        scenario: ``"ideal"`` or ``"realistic"``.
+        cases: also run :func:`robustness_matrix`.
+        studies: names for :func:`split_studies`.
+        repeats: control updates timed per controller (ideal scenario).
+        strict: refuse a design whose certificate misses its targets.
+        on_part: called as ``on_part(kind, part)`` when each part is written:
+            ``("comparison", {"data", "file"})``, ``("servo", {"name",
+            "result", "table"})`` (``table``: the budget's Markdown, else
+            None), ``("breakpoint", result)`` and ``("breakpoints", {"file"})``.
+
+    Returns:
+        ``{"out", "data", "servo": {name: result}, "breakpoints": [result]}``.
+    """
+    from drake_ff.output.compare_plots import plot_comparison, plot_study
+    from drake_ff.output.files import (
+        atomic_write_json,
+        atomic_write_text,
+        ensure_dir,
+        run_metadata,
+    )
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.runs import refuse_unused_sections
+    from drake_ff.studies.certificate import pre_run_check
+    from drake_ff.studies.robustness import find_breakpoint
+
+    def report(kind, part):
+        if on_part is not None:
+            on_part(kind, part)
+
+    refuse_unused_sections(cfg, "compare")
+    breakpoint_studies, servo_studies = split_studies(studies)
+    motors = motors_for(cfg)
+    pre_run_check(cfg, design_for(cfg, motors), motors, strict=strict)
+    out = ensure_dir(out_dir)
+    if scenario == "realistic":
+        data, runs = compare_realistic(cfg)
+    else:
+        data, runs = compare(cfg, repeats=repeats)
+    if cases:
+        data["robustness_cases"] = robustness_matrix(cfg)
+    data["metadata"] = run_metadata(cfg)
+    atomic_write_json(out / "comparison.json", data)
+    plot_comparison(data, runs, out)
+    report("comparison", {"data": data, "file": out / "comparison.json"})
+    done = {"out": out, "data": data, "servo": {}, "breakpoints": []}
+    for name in servo_studies:
+        result = servo_study(cfg, name)
+        result["metadata"] = run_metadata(cfg)
+        atomic_write_json(out / f"servo_{name}.json", result)
+        table = None
+        if name == "budget":
+            table = format_budget(result, motors.names)
+            atomic_write_text(out / "budget.md", table)
+        done["servo"][name] = result
+        report("servo", {"name": name, "result": result, "table": table})
+    if breakpoint_studies:
+        for name in breakpoint_studies:
+            r = find_breakpoint(cfg, name)
+            done["breakpoints"].append(r)
+            plot_study(r, out / f"study_{name}.png")
+            report("breakpoint", r)
+        atomic_write_json(
+            out / "breakpoints.json",
+            {"studies": done["breakpoints"], "metadata": run_metadata(cfg)},
+        )
+        report("breakpoints", {"file": out / "breakpoints.json"})
+    return done
