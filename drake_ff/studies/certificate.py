@@ -41,6 +41,7 @@ emulated one keeps 20 deg on joint 1.
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -227,14 +228,28 @@ class LoopResponse:
     """
 
     def __init__(self, A, B, C, period: float = 0.0):
+        self.A, self.B, self.C, self.period = A, B, C, period
+        self._Acl = A + B @ C
+        self._eig = np.linalg.eigvals(self._Acl)
+
+    # The polynomials only when L is evaluated: the box's sampled corners
+    # need the eigenvalues alone, and two balanced characteristic
+    # polynomials cost more than the eigenvalues.
+    @functools.cached_property
+    def den(self) -> np.ndarray:
         from drake_ff.design import charpoly
 
-        self.A, self.B, self.C, self.period = A, B, C, period
-        Acl = A + B @ C
-        self._eig = np.linalg.eigvals(Acl)
-        self.den = charpoly(A)
-        self.cl = charpoly(Acl)
-        self.num = self.cl - self.den
+        return charpoly(self.A)
+
+    @functools.cached_property
+    def cl(self) -> np.ndarray:
+        from drake_ff.design import charpoly
+
+        return charpoly(self._Acl)
+
+    @functools.cached_property
+    def num(self) -> np.ndarray:
+        return self.cl - self.den
 
     def __call__(self, w):
         w = np.asarray(w, dtype=float)
