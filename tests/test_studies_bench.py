@@ -68,6 +68,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
         scaling_runs=1,
         durations=(0.25, 0.5),
         accuracies=(1e-2, 1e-3),
+        max_steps=(0.004, 0.01),
     )
     for key in (
         "drake_ff_s",
@@ -125,8 +126,20 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
     assert acc[1]["max_deviation_rad"] < acc[0]["max_deviation_rad"], (
         "a tighter accuracy is closer to the reference"
     )
+    cap, coarse = out["scaling"]["max_step"]
+    assert coarse["steps"] < 0.6 * cap["steps"], "a 2.5x cap takes far fewer steps"
+    # The cap sets the tracking error's accuracy: 0.7 % of the wrist's peak
+    # error at 4 ms and about 10 % at 10 ms (2 s run); both figures are
+    # measured against the DOP853 reference, independently of the cap.
+    assert max(cap["tracking_error_error"]) < 0.02, cap["tracking_error_error"]
+    assert max(coarse["tracking_error_error"]) > 3 * max(cap["tracking_error_error"]), (
+        cap["tracking_error_error"],
+        coarse["tracking_error_error"],
+    )
+    assert cap["realtime_factor"] == pytest.approx(0.5 / cap["drake_ff_s"], rel=1e-12)
     text = bench.format_report(out)
     assert "ratio_to_floor" in text and "speedup_vs_scipy" in text
+    assert "max step [ms]" in text, "the report shows the step-cap table"
     assert "leaf systems" in text, "the report shows the leaf path's time"
 
 

@@ -13,9 +13,11 @@ monitors off:
 and reports speedup_vs_scipy, ratio_to_floor, the real-time factor,
 max_deviation_rad (of all three from a DOP853 1e-10 reference), the pure-Python
 compensator variant's ratio, a derivative-cost profile, how the wall time
-grows with the simulated duration (2, 4, 8 s) and the integrator accuracy,
-and the processor time of one call of the exported C controller's step
-(drake-ff export's full sampled servo; median of 5 loops of 200000 calls).
+grows with the simulated duration (2, 4, 8 s), the integrator accuracy and
+the step cap (4, 5, 10 ms: the time, the real-time factor and what a coarser
+cap costs in the tracking error's accuracy), and the processor time of one
+call of the exported C controller's step (drake-ff export's full sampled
+servo; median of 5 loops of 200000 calls).
 
 Each phase logs one line on stderr as it starts (with the seconds elapsed),
 also into a file or a pipe, so a run of about a minute is never silent; -q
@@ -51,7 +53,7 @@ def register(sub) -> None:
     p.add_argument(
         "--no-scaling",
         action="store_true",
-        help="skip the duration and accuracy scaling tables",
+        help="skip the duration, accuracy and step-cap scaling tables",
     )
     p.set_defaults(func=run)
 

@@ -12,6 +12,28 @@ supplies the load torques physically: its actuators carry the rotors'
 reflected inertia ``G^2 Jm`` and its joints the damping ``G^2 Bm``, so the
 motors see exactly the arm's rigid-body torque as ``tau_l``. A separate
 LoadTorque system (bare-arm inverse dynamics) reports ``tau_l`` for the logs.
+
+What a run costs (the paper scenario, radau3 at accuracy 5e-3 and max step
+4 ms: 510 steps, 6744 derivative evaluations, 5183 of them the Radau stages
+and 1561 the error estimate's; one Jacobian): the wall time is almost all
+derivative evaluations. One costs about 20 us, of which the
+MultibodyPlant's articulated-body forward dynamics is about 11 us and
+Drake's cache invalidation about a quarter (each evaluation sets the time
+and the state, which marks stale every cache entry downstream of them, so
+every block and every Diagram boundary on that path costs a little). The
+native floor of the benchmark (one flat diagram of the same C++ blocks,
+the trajectory's offset and jerk folded into the compensator's
+AffineSystem) costs 17-18 us; the remaining 3-4 us are the card's named
+systems as Diagrams (1.5-2 us: their exported ports and contexts) and the
+blocks that the controller contract's ports need (the ``[q; qdot; qddot]``
+Multiplexer, the compensator's input Multiplexer, the velocity
+Demultiplexer for the back-emf, the motors' output Demultiplexer). The
+logging-only blocks (LoadTorque, the log Multiplexer) are evaluated only
+when the logger publishes, once per step (about 27 us a step with the
+load torque's inverse dynamics, 14 ms of a run).
+Measured on the 2-core machine: drake_ff 180 ms against the floor's 141 ms
+(ratio 1.27; 1.35 before the trajectory lost its Multiplexer and
+Demultiplexer).
 """
 
 from __future__ import annotations

@@ -69,11 +69,14 @@ REFERENCE_METHOD, REFERENCE_TOL = "DOP853", 1e-10
 SCALING_DURATIONS = (2.0, 4.0, 8.0)
 #: Integrator accuracies of the scaling table.
 SCALING_ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5)
-#: The targets of the performance issue (checked and reported, not enforced).
+#: Step caps [s] of the step-cap table: the default's and two coarser ones.
+SCALING_MAX_STEPS = (0.004, 0.005, 0.01)
+#: The targets of the performance issues (checked and reported, not enforced):
+#: issue 11 asks 20x real time on the robust default (0.1.0's issue: 15x).
 TARGETS = {
     "ratio_to_floor_max": 1.3,
     "speedup_vs_scipy_min": 6.0,
-    "realtime_factor_min": 15.0,
+    "realtime_factor_min": 20.0,
     "max_deviation_rad_max": 1e-6,
 }
 
@@ -591,6 +594,7 @@ def run_bench(
     scaling_runs: int = 3,
     durations=SCALING_DURATIONS,
     accuracies=SCALING_ACCURACIES,
+    max_steps=SCALING_MAX_STEPS,
     python_variant: bool = True,
     c_step: bool = True,
     realistic: bool = True,
@@ -605,6 +609,8 @@ def run_bench(
         scaling_runs: timed runs per row of the scaling tables (median).
         durations: simulated durations [s] of the scaling table.
         accuracies: integrator accuracies of the scaling table.
+        max_steps: step caps [s] of the step-cap table (what a coarser cap
+            buys in time and costs in the tracking error's accuracy).
         python_variant: also time the pure-Python compensator variant.
         c_step: also time one call of the exported C controller
             (:func:`c_step_figures`; skipped without a C compiler).
@@ -639,6 +645,7 @@ def run_bench(
             runs=scaling_runs,
             durations=durations,
             accuracies=accuracies,
+            max_steps=max_steps,
             reference=m.reference,
             progress=say,
         )
@@ -857,16 +864,24 @@ def scaling_tables(
     runs: int = 5,
     durations=SCALING_DURATIONS,
     accuracies=SCALING_ACCURACIES,
+    max_steps=SCALING_MAX_STEPS,
     reference=None,
     progress=None,
 ) -> dict:
-    """Wall time of the project's diagram and the floor against duration and accuracy.
+    """Wall time of the project's diagram and the floor against duration,
+    accuracy and step cap.
 
     Returns:
-        ``{"duration": [...], "accuracy": [...]}``, one row per setting with
-        the median wall times [s], the steps and (for the accuracy rows, when
-        a ``reference`` covering the configured duration is given) the largest
-        deviation of q [rad] from it.
+        ``{"duration": [...], "accuracy": [...], "max_step": [...]}``, one
+        row per setting with the median wall times [s], the steps and (for
+        the accuracy and step-cap rows, when a ``reference`` covering the
+        configured duration is given) the largest deviation of q [rad] from
+        it. A step-cap row also has the real-time factor and
+        ``tracking_error_error``: per joint, the largest deviation of q from
+        the reference over the reference's peak tracking error
+        ``max |q_ref - theta_d|`` (the accuracy of the figure the paper is
+        about; the tracking errors are about 1e-5 of the angles, so the cap,
+        not the error control, sets it).
     """
     say = progress or (lambda message: None)
 
@@ -910,7 +925,41 @@ def scaling_tables(
         if reference is not None:
             row["max_deviation_rad"] = _dev(reference, d["t"], d["q"])
         table["accuracy"].append(row)
+    table["max_step"] = []
+    for h in max_steps:
+        say(f"scaling: max step {h * 1e3:g} ms")
+        c = replace(cfg, **{"simulation.max_step": float(h)})
+        d, f, dws, fws = measure(c)
+        row = {
+            "max_step_s": float(h),
+            "drake_ff_s": dws,
+            "native_floor_s": fws,
+            "realtime_factor": c.simulation.duration / dws,
+            "steps": d["steps"],
+        }
+        if reference is not None:
+            row["max_deviation_rad"] = _dev(reference, d["t"], d["q"])
+            row["tracking_error_error"] = _tracking_error_error(
+                reference, cfg, d["t"], d["q"]
+            )
+        table["max_step"].append(row)
     return table
+
+
+def _tracking_error_error(reference, cfg: Config, t, q) -> list[float]:
+    """Per joint ``max |q - q_ref| / max |q_ref - theta_d|`` at a run's times.
+
+    The reference's peak tracking error is read on a 0.1 ms grid of its dense
+    output; theta_d is eq. (32) (the benchmark runs only that trajectory).
+    """
+    from drake_ff.systems.trajectory import trajectory_values
+
+    n = q.shape[1]
+    grid = np.arange(0.0, cfg.simulation.duration + 1e-12, 1e-4)
+    th = trajectory_values(grid, cfg.trajectory.amplitude, cfg.trajectory.period)[0]
+    peak = np.max(np.abs(reference.sol(grid)[:n].T - th), axis=0)
+    dq = np.max(np.abs(q - reference.sol(np.asarray(t))[:n].T), axis=0)
+    return (dq / peak).tolist()
 
 
 def _realistic_mark(out: dict) -> str:
@@ -950,6 +999,8 @@ def format_report(out: dict) -> str:
         f"  max deviation from the tight reference {out['max_deviation_rad']:.2e} rad "
         f"({mark('max_deviation_rad')})",
     ]
+    if not ok["realtime_factor"]:
+        lines.append(_realtime_note(out))
     if "leaf_s" in out:
         lines.append(
             f"  leaf systems    {out['leaf_s'] * 1e3:8.1f} ms  "
@@ -1000,4 +1051,31 @@ def format_report(out: dict) -> str:
                 f"{r['native_floor_s'] * 1e3:10.1f}  {r['steps']:5d}  "
                 + (f"{dev:.2e}" if dev is not None else "-")
             )
+        caps = out["scaling"].get("max_step", [])
+        if caps:
+            lines.append(
+                "  max step [ms]  drake_ff [ms]  x real time  steps  "
+                "|q - q_ref| / peak error, worst joint"
+            )
+        for r in caps:
+            tee = r.get("tracking_error_error")
+            lines.append(
+                f"  {r['max_step_s'] * 1e3:13g}  {r['drake_ff_s'] * 1e3:13.1f}  "
+                f"{r['realtime_factor']:11.1f}  {r['steps']:5d}  "
+                + (f"{max(tee) * 100:.2f} %" if tee is not None else "-")
+            )
     return "\n".join(lines)
+
+
+def _realtime_note(out: dict) -> str:
+    """Why the real-time target is missed: the time it needs against the floor's."""
+    duration = out["settings"]["duration_s"]
+    need = duration / TARGETS["realtime_factor_min"]
+    floor = out["native_floor_s"]
+    return (
+        f"  {TARGETS['realtime_factor_min']:g}x real time needs <= "
+        f"{need * 1e3:.0f} ms; the native floor itself takes {floor * 1e3:.0f} ms "
+        f"({duration / floor:.1f}x) at max step "
+        f"{out['settings']['max_step_s'] * 1e3:g} ms (the step cap sets the "
+        "tracking error's accuracy; see the max-step table of the full run)"
+    )
