@@ -90,6 +90,14 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
     assert out["ratio_to_floor"] == pytest.approx(
         out["drake_ff_s"] / out["native_floor_s"], rel=1e-12
     )
+    cpu = out["cpu_s"]
+    assert out["ratio_to_floor_cpu"] == pytest.approx(
+        cpu["drake_ff"] / cpu["floor"], rel=1e-12
+    )
+    # A thread's processor time cannot exceed the wall time it ran in (one
+    # run each, so the medians are those runs; 1 ms for the clocks' grain).
+    assert cpu["drake_ff"] <= out["drake_ff_s"] + 1e-3
+    assert cpu["floor"] <= out["native_floor_s"] + 1e-3
     c = out["counts"]
     assert c["drake_ff_steps"] == c["native_floor_steps"], (
         "the same equations under the same integrator take the same steps"

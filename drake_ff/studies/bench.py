@@ -18,7 +18,9 @@ continuous compensator, the configuration's integrator, accuracy and logging):
 Each figure is the median wall time of ``runs`` fresh simulations (a new
 Simulator and context each time, nothing cached between runs) after one
 warm-up run, the three interleaved so that a change of machine load hits them
-alike. Diagram construction is timed apart. All three trajectories are
+alike; beside the wall times, the simulating thread's processor time of the
+project's diagram and the floor (``cpu_s``, ``ratio_to_floor_cpu``), which a
+busy shared machine moves far less. Diagram construction is timed apart. All three trajectories are
 compared with a tight reference (DOP853 at rtol = atol = 1e-10 of the numpy
 equations, read through its dense output at each trajectory's own sample
 times, so no interpolation error of the coarse runs enters): the largest
@@ -398,7 +400,7 @@ def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
     )
     floor.motors.GetMyMutableContextFromRoot(root).SetContinuousState(current)
     floor.compensator.GetMyMutableContextFromRoot(root).SetContinuousState(w0)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     simulator.Initialize()
     simulator.AdvanceTo(cfg.simulation.duration)
     context = simulator.get_context()
@@ -417,6 +419,7 @@ def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
         out["t"] = np.array([context.get_time()])
         out["q"] = floor.plant.GetPositions(plant_ctx).reshape(1, n).copy()
     out["wall_s"] = time.perf_counter() - start
+    out["cpu_s"] = time.thread_time() - cpu
     out["steps"] = simulator.get_num_steps_taken()
     out["derivative_evaluations"] = (
         simulator.get_integrator().get_num_derivative_evaluations()
@@ -436,10 +439,17 @@ def run_drake_ff(cfg: Config, loop=None) -> dict:
     the loggers into a Results.
     """
     loop = build_closed_loop(cfg) if loop is None else loop
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.thread_time()
     res = simulate(cfg, loop=loop)
-    wall = time.perf_counter() - start
-    return {"t": res.t, "q": res.q, "wall_s": wall, "steps": res.steps, "results": res}
+    wall, cpu = time.perf_counter() - start, time.thread_time() - cpu
+    return {
+        "t": res.t,
+        "q": res.q,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "steps": res.steps,
+        "results": res,
+    }
 
 
 def drake_ff_derivative_evaluations(cfg: Config, loop) -> int:
@@ -698,12 +708,15 @@ class _Measured:
         }
         self.sp_sol, _, self.sp_evals = run_scipy(cfg, model=self.model)
         self.walls = {"drake_ff": [], "floor": [], "scipy": []}
+        self.cpus = {"drake_ff": [], "floor": []}
         for k in range(self.runs):
             say(f"timed run {k + 1}/{self.runs}")
             self.last["drake_ff"] = run_drake_ff(cfg, self.loop)
             self.walls["drake_ff"].append(self.last["drake_ff"]["wall_s"])
+            self.cpus["drake_ff"].append(self.last["drake_ff"]["cpu_s"])
             self.last["floor"] = run_native_floor(cfg, self.floor)
             self.walls["floor"].append(self.last["floor"]["wall_s"])
+            self.cpus["floor"].append(self.last["floor"]["cpu_s"])
             self.sp_sol, wall, self.sp_evals = run_scipy(cfg, model=self.model)
             self.walls["scipy"].append(wall)
         self.drake_ff_s = _median(self.walls["drake_ff"])
@@ -729,6 +742,12 @@ class _Measured:
             "max_deviation_rad": max(deviations.values()),
             "deviation_rad": deviations,
             "runs_s": self.walls,
+            # Processor time of the simulating thread (time.thread_time): what
+            # a run takes with a core to itself, so the ratio survives the
+            # load of a shared machine; the targets are on the wall times.
+            "cpu_s": {k: _median(v) for k, v in self.cpus.items()},
+            "ratio_to_floor_cpu": _median(self.cpus["drake_ff"])
+            / _median(self.cpus["floor"]),
             "counts": {
                 "drake_ff_steps": last["drake_ff"]["steps"],
                 "drake_ff_derivative_evaluations": drake_ff_derivative_evaluations(
@@ -974,6 +993,7 @@ def format_report(out: dict) -> str:
     def mark(key):
         return "ok" if ok[key] else "MISSED"
 
+    cpu = out.get("cpu_s")
     lines = [
         f"paper scenario, {out['settings']['duration_s']:g} s simulated, "
         f"{out['settings']['integrator']} at accuracy {out['settings']['accuracy']:g}, "
@@ -998,6 +1018,15 @@ def format_report(out: dict) -> str:
         f"speedup_vs_scipy {out['speedup_vs_scipy']:.1f} ({mark('speedup_vs_scipy')})",
         f"  max deviation from the tight reference {out['max_deviation_rad']:.2e} rad "
         f"({mark('max_deviation_rad')})",
+        *(
+            [
+                f"  processor time: drake_ff {cpu['drake_ff'] * 1e3:.1f} ms, floor "
+                f"{cpu['floor'] * 1e3:.1f} ms, ratio {out['ratio_to_floor_cpu']:.3f}"
+                " (the simulating thread's; steadier than wall time under load)"
+            ]
+            if cpu
+            else []
+        ),
     ]
     if not ok["realtime_factor"]:
         lines.append(_realtime_note(out))
