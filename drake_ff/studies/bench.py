@@ -21,9 +21,10 @@ warm-up run, the three interleaved so that a change of machine load hits them
 alike; beside the wall times, the simulating thread's processor time of the
 project's diagram and the floor (``cpu_s``, ``ratio_to_floor_cpu``), which a
 busy shared machine moves far less. Diagram construction is timed apart.
-All three trajectories are compared with a tight reference (DOP853 at rtol = atol = 1e-10 of the numpy
-equations, read through its dense output at each trajectory's own sample
-times, so no interpolation error of the coarse runs enters): the largest
+All three trajectories are compared with a tight reference (DOP853 at
+rtol = atol = 1e-10 of the numpy equations, read through its dense output
+at each trajectory's own sample times, so no interpolation error of the
+coarse runs enters): the largest
 deviation of q shows that they are the same simulation.
 
 Beside them (``python_variant``): ``leaf``, the same specification with
