@@ -365,8 +365,9 @@ def integration_settings(diagram, cfg: Config) -> tuple[str, float]:
     s = cfg.simulation
     if s.integrator != "auto":
         return s.integrator, s.max_step
-    ctx = diagram.CreateDefaultContext()
-    if ctx.num_discrete_state_groups() > 0 or ctx.num_abstract_states() > 0:
+    # The system's own counts: no context to allocate (a context of the
+    # closed loop costs about 1 ms, a tenth of a percent of a run each).
+    if diagram.num_discrete_state_groups() > 0 or diagram.num_abstract_states() > 0:
         return AUTO_SCHEMES[1], min(s.max_step, AUTO_EVENT_MAX_STEP)
     return AUTO_SCHEMES[0], s.max_step
 

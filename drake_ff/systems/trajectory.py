@@ -12,9 +12,10 @@ care which kind it is. None has state: the outputs are functions of time.
   ``-a w^3 sin``. Two implementations with the same ports:
   :class:`TrajectoryGenerator`, built from Drake's C++ ``Sine`` (evaluated
   exactly at the simulation time, so the reference carries no integration
-  error) and a static AffineSystem that adds the offset ``a`` and forms the
-  third derivative ``-w^2 theta_d'``; and :data:`TrajectoryGeneratorLeaf`,
-  the formulas written out in one pure-Python LeafSystem.
+  error): one Sine for the angle, speed and acceleration followed by a
+  static AffineSystem that adds the offset ``a``, and one for the jerk; and
+  :data:`TrajectoryGeneratorLeaf`, the formulas written out in one
+  pure-Python LeafSystem.
 - :class:`SplineTrajectory`: any ``PiecewisePolynomial`` in a C++
   ``TrajectorySource`` with ``output_derivative_order=3`` (no Python per
   step), held at its last value after its end. :func:`quintic_spline` makes
@@ -32,7 +33,6 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem_
 from pydrake.systems.primitives import (
     AffineSystem,
     Demultiplexer,
-    Multiplexer,
     Sine,
     TrajectorySource,
 )
@@ -106,28 +106,35 @@ class TrajectoryGenerator(Diagram):
         w = np.pi / T
         self.amplitude, self.period = a, T
         b = DiagramBuilder()
-        # -a sin(w t + pi/2) = -a cos(w t); its derivatives are the Sine's y1, y2.
-        sine = b.AddNamedSystem("sine", Sine(-a, w, np.full(n, np.pi / 2)))
-        mux = b.AddNamedSystem("mux", Multiplexer([n, n, n]))
-        for k in range(3):
-            b.Connect(sine.get_output_port(k), mux.get_input_port(k))
-        eye, Z = np.eye(n), np.zeros((n, n))
-        D = np.block([[eye, Z, Z], [Z, eye, Z], [Z, Z, eye], [Z, -np.diag(w**2), Z]])
-        y0 = np.concatenate([a, np.zeros(3 * n)])
-        shape = AffineSystem(
-            np.zeros((0, 0)),
-            np.zeros((0, 3 * n)),
-            np.zeros(0),
-            np.zeros((4 * n, 0)),
-            D,
-            y0,
+        # One Sine of size 3n gives [-a cos; a w sin; a w^2 cos] (amplitude
+        # times sin(w t + phase)); an AffineSystem adds the offset a to the
+        # angles. The jerk -a w^3 sin = a w^3 sin(w t + pi) is a second Sine,
+        # so each output is one block from the time: no Multiplexer or
+        # Demultiplexer on the path of a derivative evaluation.
+        zero, half = np.zeros(n), np.full(n, np.pi / 2)
+        sine = b.AddNamedSystem(
+            "sine",
+            Sine(
+                np.concatenate([a, a * w, a * w**2]),
+                np.tile(w, 3),
+                np.concatenate([-half, zero, half]),
+            ),
         )
-        affine = b.AddNamedSystem("offset_and_jerk", shape)
-        demux = b.AddNamedSystem("demux", Demultiplexer([3 * n, n]))
-        b.Connect(mux.get_output_port(), affine.get_input_port())
-        b.Connect(affine.get_output_port(), demux.get_input_port())
-        b.ExportOutput(demux.get_output_port(0), "desired_state")
-        b.ExportOutput(demux.get_output_port(1), "desired_jerk")
+        offset = b.AddNamedSystem(
+            "offset",
+            AffineSystem(
+                np.zeros((0, 0)),
+                np.zeros((0, 3 * n)),
+                np.zeros(0),
+                np.zeros((3 * n, 0)),
+                np.eye(3 * n),
+                np.concatenate([a, np.zeros(2 * n)]),
+            ),
+        )
+        jerk = b.AddNamedSystem("jerk", Sine(a * w**3, w, np.full(n, np.pi)))
+        b.Connect(sine.get_output_port(0), offset.get_input_port())
+        b.ExportOutput(offset.get_output_port(), "desired_state")
+        b.ExportOutput(jerk.get_output_port(0), "desired_jerk")
         b.BuildInto(self)
         self.set_name("trajectory")
         self.num_joints = n
