@@ -237,3 +237,79 @@ def test_operation_counts_back_the_low_burden_claim(comparison):
     assert rf["per_joint"] == 20.0, rf
     assert ct["total"] > 10 * rf["total"], (ct, rf)
     assert entries["computed_torque"]["update_time_s"]["seconds"] > 0, ct
+
+
+# --- compare --presets: the designs side by side ---------------------------------
+
+
+def test_presets_run_each_design_and_set_them_side_by_side(tmp_path, capsys):
+    """Each column is that preset's own run, checked against a direct run."""
+    from drake_ff.config import replace
+    from drake_ff.sim.closed_loop import simulate
+
+    cfg_file = tmp_path / "short.yaml"
+    cfg_file.write_text("simulation:\n  duration: 0.2\n")
+    out = tmp_path / "run"
+    presets = ["robust", "paper-rotor-only"]
+    argv = ["compare", "--config", str(cfg_file), "--out", str(out), "--cases"]
+    assert main([*argv, "--repeats", "20", "--presets", ",".join(presets)]) == 0
+    text = capsys.readouterr().out
+    side = json.loads((out / "presets.json").read_text())
+    assert side["presets"] == presets
+    assert list(side["controllers"]) == list(baselines.CONTROLLERS)
+    lines = text.splitlines()
+    table = lines.index(
+        "presets side by side: max tracking error [rad] and max |i| [A]"
+    )
+    row = lines[table + 3].split()  # header, rule, then robust_feedforward
+    assert row[0] == "robust_feedforward", row
+    for k, name in enumerate(presets):
+        assert f"preset {name}:" in lines, lines[:3]
+        data = json.loads((out / name / "comparison.json").read_text())
+        own = {e["name"]: e for e in data["controllers"]}
+        for controller, per in side["controllers"].items():
+            assert per[name]["max_error_rad"] == own[controller]["max_error_rad"]
+        # The paper's controller with that preset's design, run here directly.
+        c = replace(load_config(cfg_file), **{"controller.preset": name})
+        direct = max(simulate(c).summary()["max_abs_tracking_error"])
+        got = side["controllers"]["robust_feedforward"][name]["max_error_rad"]
+        assert got == pytest.approx(direct, rel=1e-9), (name, got, direct)
+        assert float(row[1 + k]) == pytest.approx(direct, rel=5e-3), row
+        for case, per in side["cases"].items():
+            entry = data["robustness_cases"][case]["controllers"]["robust_feedforward"]
+            assert per[name] == (None if entry["diverged"] else entry["max_error_rad"])
+    # The robust default is the better design on every mismatch case here.
+    for case, per in side["cases"].items():
+        if case.startswith("mismatch_"):
+            assert per["robust"] < per["paper-rotor-only"], (case, per)
+
+
+@pytest.mark.parametrize(
+    "presets, config, needle",
+    [
+        ("robust", "", "--presets 'robust'; allowed: two or more preset names"),
+        ("robust,nope", "", "--presets = 'nope'; allowed: robust, paper-rotor-only"),
+        ("robust,robust", "", "a preset named twice"),
+        (
+            "robust,paper-rotor-only",
+            "controller: !RobustFeedforward\n  outer_poles: "
+            + str([[-100] * 4] * 6)
+            + "\n",
+            "--presets with controller.outer_poles",
+        ),
+        (
+            "robust,paper-rotor-only",
+            "controller: !PD {}\n",
+            "--presets with controller PD",
+        ),
+    ],
+)
+def test_presets_refused_with_one_line(tmp_path, capsys, presets, config, needle):
+    argv = ["compare", "--out", str(tmp_path / "out"), "--presets", presets]
+    if config:
+        (tmp_path / "c.yaml").write_text(config)
+        argv += ["--config", str(tmp_path / "c.yaml")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and needle in err[0], err
+    assert not (tmp_path / "out").exists(), "refused before anything is written"

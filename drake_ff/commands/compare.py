@@ -18,6 +18,12 @@ budget`` is the effect budget of that scenario (each effect off in turn and
 alone, max error per joint), ``--study friction`` the plant's friction at
 0.5x, 1x, 1.5x with the feedforward on and off, ``--study seeds`` the
 realistic scenario for five noise seeds.
+
+``--presets robust,paper-rotor-only`` runs all of it once per design preset
+(here the robust default and the 0.1.0 design) into ``DIR/<preset>/`` and
+then prints and writes (``DIR/presets.json``) the presets side by side: each
+controller's max error and current, each robustness case and each break
+point of the paper's controller.
 """
 
 from __future__ import annotations
@@ -39,6 +45,8 @@ def register(sub) -> None:
         epilog=(
             "examples:\n  drake-ff compare --out results/compare\n"
             "  drake-ff compare --out results/compare --cases --study all\n"
+            "  drake-ff compare --out results/compare --presets "
+            "robust,paper-rotor-only\n"
             f"studies: {', '.join(STUDIES)}, {', '.join(SERVO_STUDIES)}"
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -65,6 +73,14 @@ def register(sub) -> None:
         default=[],
         metavar="NAME",
         help="a break-point search (repeatable; 'all' for every one)",
+    )
+    p.add_argument(
+        "--presets",
+        default=None,
+        metavar="A,B",
+        help="run everything once per design preset (e.g. robust,paper-rotor-only: "
+        "the robust default and the 0.1.0 design) into DIR/<preset>/, then set "
+        "them side by side (DIR/presets.json)",
     )
     p.add_argument(
         "--repeats",
@@ -96,8 +112,20 @@ def run(args) -> int:
             print(study_line(part))
         elif kind == "breakpoints":
             print(f"all points: {part['file']}")
+        elif kind == "preset":
+            # Each preset's run prints as a run alone would, under its name.
+            if presets_seen:
+                print()
+            presets_seen.append(part["name"])
+            shown_study.clear()
+            print(f"preset {part['name']}:")
+        elif kind == "presets":
+            print()
+            print(presets_tables(part["data"]))
+            print(f"side by side: {part['file']}")
 
     shown_study: list = []
+    presets_seen: list = []
     run_compare(
         load_config(args.config),
         args.out,
@@ -107,8 +135,89 @@ def run(args) -> int:
         repeats=args.repeats,
         strict=args.strict,
         on_part=show,
+        presets=presets_arg(args.presets),
     )
     return 0
+
+
+def presets_arg(text) -> tuple:
+    """``--presets A,B`` as a tuple of names (empty: the configured design)."""
+    from drake_ff.errors import ConfigError
+
+    if text is None:
+        return ()
+    names = tuple(n.strip() for n in text.split(","))
+    if len(names) < 2 or not all(names):
+        raise ConfigError(
+            f"--presets {text!r}; allowed: two or more preset names separated by "
+            "commas, e.g. robust,paper-rotor-only"
+        )
+    return names
+
+
+def presets_tables(side: dict) -> str:
+    """The presets side by side: controllers, cases and break points."""
+    from drake_ff.output.text import sig, table
+
+    names = side["presets"]
+
+    def error(e):
+        if e is None:
+            return "-"
+        if e["diverged"]:
+            return "diverged"
+        return sig(e["max_error_rad"])
+
+    rows = []
+    for controller, per in side["controllers"].items():
+        row = [controller]
+        row += [error(per.get(n)) for n in names]
+        row += [sig((per.get(n) or {}).get("max_abs_current")) for n in names]
+        rows.append(row)
+    parts = [
+        "presets side by side: max tracking error [rad] and max |i| [A]\n"
+        + table(
+            ["controller"]
+            + [f"error: {n}" for n in names]
+            + [f"max |i|: {n}" for n in names],
+            rows,
+        )
+    ]
+    bound = side["bound_rad"]
+    if side.get("cases"):
+        rows = []
+        for case, per in side["cases"].items():
+            cells = []
+            for n in names:
+                v = per.get(n)
+                cells.append(
+                    "diverged"
+                    if v is None
+                    else sig(v) + ("" if v <= bound else " (fails)")
+                )
+            rows.append([case, *cells])
+        parts.append(
+            f"robustness cases, {side['controller_of_cases']}: max tracking error "
+            f"[rad]; fails = above {sig(bound)} rad\n" + table(["case", *names], rows)
+        )
+    if side.get("breakpoints"):
+        rows = []
+        for study, per in side["breakpoints"].items():
+            unit = study_unit(per["label"])
+            cells = []
+            for n in names:
+                b = per.get(n) or {}
+                last, first = b.get("last_passing"), b.get("first_failing")
+                cells.append(
+                    f"{sig(last, unit=unit)} / "
+                    + ("none on the grid" if first is None else sig(first, unit=unit))
+                )
+            rows.append([study, *cells])
+        parts.append(
+            "break points: last passing / first failing value\n"
+            + table(["study", *names], rows)
+        )
+    return "\n\n".join(parts)
 
 
 def show_servo_study(part: dict) -> None:
@@ -204,13 +313,9 @@ def cases_table(matrix: dict, bound: float) -> str:
 
 def study_line(result: dict) -> str:
     """One line per study: last passing and first failing value, 3 digits, unit."""
-    import re
-
     from drake_ff.output.text import sig
 
-    unit = re.search(r"\[([^\]]+)\]\s*$", result["label"])
-    unit = unit.group(1) if unit else ""
-    unit = "x" if unit == "-" else unit
+    unit = study_unit(result["label"])
     last, first = result["last_passing"], result["first_failing"]
     last = (
         "none (even the mildest value fails)" if last is None else sig(last, unit=unit)
@@ -220,3 +325,12 @@ def study_line(result: dict) -> str:
         f"study {result['study']} ({result['label']}): last passing {last}, "
         f"first failing {first}"
     )
+
+
+def study_unit(label: str) -> str:
+    """The unit of a study's label ("... [rad]"), "x" for a factor ("[-]")."""
+    import re
+
+    unit = re.search(r"\[([^\]]+)\]\s*$", label)
+    unit = unit.group(1) if unit else ""
+    return "x" if unit == "-" else unit

@@ -234,6 +234,40 @@ def split_studies(names) -> tuple[list[str], list[str]]:
     return list(dict.fromkeys(studies)), list(dict.fromkeys(servo_studies))
 
 
+def preset_configs(cfg, presets) -> dict:
+    """``{preset: cfg with controller.preset}`` for ``compare --presets``.
+
+    Raises:
+        ConfigError: an unknown preset, a repeated one, or a configuration
+            whose controller is not the paper's compensator with a preset's
+            poles (its own ``controller.outer_poles`` or ``inertia``).
+    """
+    from drake_ff.config import replace
+    from drake_ff.config.spec import RobustFeedforward
+    from drake_ff.errors import ConfigError
+    from drake_ff.robots import get_preset
+
+    names = [get_preset(p, where="--presets").name for p in presets]
+    if len(set(names)) != len(names):
+        raise ConfigError(
+            f"--presets {','.join(presets)}: a preset named twice; allowed: "
+            "distinct names of the robot's design file"
+        )
+    c = cfg.controller
+    if type(c) is not RobustFeedforward:
+        raise ConfigError(
+            f"--presets with controller {type(c).__name__}; allowed: the "
+            "RobustFeedforward controller, whose poles the presets give"
+        )
+    for key in ("outer_poles", "inertia"):
+        if getattr(c, key) is not None:
+            raise ConfigError(
+                f"--presets with controller.{key} = {getattr(c, key)!r}; allowed: "
+                f"controller.{key}: null, so that each preset's own applies"
+            )
+    return {p: replace(cfg, **{"controller.preset": p}) for p in names}
+
+
 def run_compare(
     cfg,
     out_dir,
@@ -244,8 +278,16 @@ def run_compare(
     repeats: int = 2000,
     strict: bool = False,
     on_part=None,
+    presets=(),
 ) -> dict:
     """``drake-ff compare``: the comparison, its extra studies, every file.
+
+    With ``presets`` (names of the robot's design presets, e.g. ``("robust",
+    "paper-rotor-only")``) the whole run below is made once per preset, into
+    ``out_dir/<preset>/`` (``on_part("preset", {"name"})`` before each), then
+    the presets are set side by side in ``out_dir/presets.json``
+    (:func:`presets_side_by_side`; ``on_part("presets", {"data", "file"})``).
+    Returns then ``{"out", "presets": {name: the run's result}, "side_by_side"}``.
 
     In order: the specification's sections that compare cannot apply are
     refused and the study names checked (before anything runs); the
@@ -273,6 +315,102 @@ def run_compare(
     Returns:
         ``{"out", "data", "servo": {name: result}, "breakpoints": [result]}``.
     """
+    kwargs = {
+        "scenario": scenario,
+        "cases": cases,
+        "studies": studies,
+        "repeats": repeats,
+        "strict": strict,
+        "on_part": on_part,
+    }
+    if not presets:
+        return _run_one(cfg, out_dir, **kwargs)
+    from drake_ff.output.files import atomic_write_json, ensure_dir, run_metadata
+    from drake_ff.sim.runs import refuse_unused_sections
+
+    # Everything that can be refused is, before anything runs.
+    refuse_unused_sections(cfg, "compare")
+    split_studies(studies)
+    configs = preset_configs(cfg, presets)
+    out = ensure_dir(out_dir)
+    runs = {}
+    for name, c in configs.items():
+        if on_part is not None:
+            on_part("preset", {"name": name})
+        runs[name] = _run_one(c, out / name, **kwargs)
+    side = presets_side_by_side(runs)
+    side["metadata"] = run_metadata(cfg)
+    atomic_write_json(out / "presets.json", side)
+    if on_part is not None:
+        on_part("presets", {"data": side, "file": out / "presets.json"})
+    return {"out": out, "presets": runs, "side_by_side": side}
+
+
+def presets_side_by_side(runs: dict) -> dict:
+    """The presets' runs side by side: per controller, case and study.
+
+    Args:
+        runs: {preset: :func:`run_compare`'s result for that preset}.
+
+    Returns:
+        ``{"presets": [names], "controllers": {controller: {preset: {
+        "max_error_rad", "max_abs_voltage", "max_abs_current", "diverged",
+        "meets_paper_bound"}}}, "cases": {case: {preset: max error of the
+        paper's controller or None when diverged}} (with ``cases``),
+        "breakpoints": {study: {preset: {"last_passing", "first_failing"}}},
+        "bound_rad"}``.
+    """
+    names = list(runs)
+    first = runs[names[0]]["data"]
+    out = {"presets": names, "bound_rad": first["bound_rad"], "controllers": {}}
+    for name, r in runs.items():
+        for e in r["data"]["controllers"]:
+            m = e["metrics"]
+            out["controllers"].setdefault(e["name"], {})[name] = {
+                "max_error_rad": e["max_error_rad"],
+                "max_abs_voltage": max(m["max_abs_voltage"])
+                if m.get("max_abs_voltage")
+                else None,
+                "max_abs_current": max(m["max_abs_current"])
+                if m.get("max_abs_current")
+                else None,
+                "diverged": e["diverged"],
+                "meets_paper_bound": e["meets_paper_bound"],
+            }
+    if "robustness_cases" in first:
+        from drake_ff.config.spec import RobustFeedforward
+
+        paper = CONTROLLER_NAMES[RobustFeedforward]
+        out["controller_of_cases"] = paper
+        out["cases"] = {}
+        for name, r in runs.items():
+            for case, entry in r["data"]["robustness_cases"].items():
+                c = entry["controllers"][paper]
+                out["cases"].setdefault(case, {})[name] = (
+                    None if c["diverged"] else c["max_error_rad"]
+                )
+    out["breakpoints"] = {}
+    for name, r in runs.items():
+        for b in r["breakpoints"]:
+            out["breakpoints"].setdefault(b["study"], {"label": b["label"]})[name] = {
+                "last_passing": b["last_passing"],
+                "first_failing": b["first_failing"],
+            }
+    return out
+
+
+def _run_one(
+    cfg,
+    out_dir,
+    *,
+    scenario: str,
+    cases: bool,
+    studies,
+    repeats: int,
+    strict: bool,
+    on_part,
+) -> dict:
+    """One design's compare run (:func:`run_compare` without ``presets``)."""
     from drake_ff.output.compare_plots import plot_comparison, plot_study
     from drake_ff.output.files import (
         atomic_write_json,
