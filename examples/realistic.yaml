@@ -19,8 +19,11 @@ deviations:
     # angle noise before the count, std in counts (per joint, seeded)
     encoder_noise_counts: 1.0
     noise_seed: 0
-    # kinematic observer for theta' and theta'' [rad/s]
-    observer_bandwidth: 1000.0
+    # theta' and theta'' from an observer on the design's motor model, driven
+    # by the applied voltage, with a load state (drake_ff.systems.encoder);
+    # bandwidth [rad/s]
+    estimator: model
+    observer_bandwidth: 300.0
   saturation:
     # the motor file's voltage limit, back-calculation anti-windup [s]
     enabled: true

@@ -69,10 +69,19 @@ def _short_yaml(tmp_path) -> Path:
     return path
 
 
-def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False) -> Path:
+def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False, kinematic=False):
     """examples/realistic.yaml, with half the voltage limit (so that joint 2,
-    which needs about 41 V, saturates whatever the design) or pinned poles."""
+    which needs about 41 V, saturates whatever the design) or pinned poles;
+    ``kinematic``: with the kinematic observer at 1000 rad/s (the realistic
+    servo's estimator before the motor-model one)."""
     text = REALISTIC_YAML.read_text()
+    if kinematic:
+        for old, new in (
+            ("estimator: model", "estimator: kinematic"),
+            ("observer_bandwidth: 300.0", "observer_bandwidth: 1000.0"),
+        ):
+            assert old in text
+            text = text.replace(old, new)
     if limit_scale is not None:
         assert "limit_scale: 1.0" in text
         text = text.replace("limit_scale: 1.0", f"limit_scale: {limit_scale}")
@@ -492,10 +501,12 @@ def test_export_refuses_unstable_design(tmp_path, capsys):
 
 
 def test_per_joint_loops_make_up_the_whole_spectrum(tmp_path):
-    """The joints' blocks of the realistic servo's loop hold all of its poles."""
+    """The joints' blocks of the realistic servo's loop hold all of its poles
+    (kinematic observer: with the model observer the 0.1.0 poles' clusters
+    make the whole matrix's eigenvalues too ill-conditioned for 1e-9)."""
     from drake_ff.export.writer import joint_spectral_radii, sampled_loop_matrix
 
-    cfg = load_config(_realistic_yaml(tmp_path, poles=True))
+    cfg = load_config(_realistic_yaml(tmp_path, poles=True, kinematic=True))
     servo = controller_and_law(cfg)
     A = sampled_loop_matrix(servo.law, servo.design)
     radii = joint_spectral_radii(servo.law, servo.design)
@@ -626,10 +637,11 @@ def test_export_takes_a_saved_design(tmp_path, capsys):
 
 
 def test_export_refuses_the_realistic_servo_of_the_010_design(tmp_path, capsys):
-    """The realistic servo of the 0.1.0 default design: its sampled loop,
-    observer and delay included, is unstable on the rotor models; the
-    refusal names the joints (joint 1 and the wrist)."""
-    cfg = _realistic_yaml(tmp_path, poles=True)
+    """The realistic servo of the 0.1.0 default design with the kinematic
+    observer: its sampled loop, observer and delay included, is unstable on
+    the rotor models; the refusal names the joints (joint 1 and the wrist).
+    (With the motor-model observer the nominal loop is stable: separation.)"""
+    cfg = _realistic_yaml(tmp_path, poles=True, kinematic=True)
     code, err = _cli(
         ["export", "--config", str(cfg), "--out", str(tmp_path / "c")], capsys
     )

@@ -53,6 +53,8 @@ SAMPLED_METHODS = ("emulated", "discrete")
 SYSTEM_KINDS = ("compiled", "leaf")
 #: Acceleration sources of the state feedback (``deviations.sensing``).
 ACCELERATION_SOURCES = ("measured", "filtered_derivative")
+#: Estimators of the encoder sensing (drake_ff.systems.encoder.ESTIMATORS).
+ESTIMATORS = ("kinematic", "model")
 
 
 def _path_field(default: str = ""):
@@ -579,6 +581,10 @@ class Sensing:
     encoder_noise_counts: float = 0.0
     # Bandwidth w_o of the observer [rad/s] (> 0): its poles at exp(-w_o h).
     observer_bandwidth: float = 1000.0
+    # Estimator of theta' and theta'' from the counts: "kinematic" (a triple
+    # integrator, no model) or "model" (the design's motor model driven by
+    # the applied voltage, with a load state; drake_ff.systems.encoder).
+    estimator: str = "kinematic"
 
     def validate(self, where: str = "deviations.sensing") -> None:
         for name in ("encoder_lines", "encoder_noise_counts"):
@@ -589,6 +595,11 @@ class Sensing:
             raise ConfigError(
                 f"{where}.observer_bandwidth = {self.observer_bandwidth!r}; "
                 "allowed: a number > 0 [rad/s]"
+            )
+        if self.estimator not in ESTIMATORS:
+            raise ConfigError(
+                f"{where}.estimator = {self.estimator!r}; allowed: "
+                f"{', '.join(ESTIMATORS)}"
             )
         if self.encoder and (
             self.angle_noise_std > 0

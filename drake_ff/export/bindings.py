@@ -201,29 +201,52 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
             Const("voltage_limit", limit, "|v| limit per joint [V]", MOTOR_SRC)
         )
     temps, ops, init_ops, facts = [], [], [], {}
+    model_obs = sensing is not None and sensing.estimator == "model"
     if sensing is not None:
-        obs = sensing._obs
+        obs = sensing.observer_law
+        ns = sensing.states_per_joint
         osrc = (
-            "drake_ff.systems.encoder.observer_matrices (current-form "
-            f"Luenberger observer, bandwidth {sensing.bandwidth:g} rad/s)"
+            (
+                "drake_ff.systems.encoder.model_observer_matrices (current-form "
+                "Luenberger observer on the design's motor model with a load "
+                f"state, bandwidth {sensing.bandwidth:g} rad/s)"
+            )
+            if model_obs
+            else (
+                "drake_ff.systems.encoder.observer_matrices (current-form "
+                f"Luenberger observer, bandwidth {sensing.bandwidth:g} rad/s)"
+            )
         )
-        obs_init = np.zeros((3 * n, n))
+        obs_init = np.zeros((ns * n, n))
         for j in range(n):
-            obs_init[3 * j, j] = 1.0
+            obs_init[ns * j, j] = 1.0
         consts += [
-            Const("obs_a", obs.A(), "observer state matrix (joint-major x_bar)", osrc),
-            Const("obs_b", obs.B(), "observer input matrix on q_meas", osrc),
+            Const("obs_a", obs["A"], "observer state matrix (joint-major z_bar)", osrc),
             Const(
-                "obs_c",
-                obs.C(),
-                "observer output matrix: [q'_hat (n); q''_hat (n)]",
+                "obs_b",
+                obs["B"],
+                "observer input matrix on q_meas"
+                + (" and the observer's voltage" if model_obs else ""),
                 osrc,
             ),
-            Const("obs_d", obs.D(), "observer feedthrough of q_meas", osrc),
+        ]
+        if not model_obs:
+            consts += [
+                Const(
+                    "obs_c",
+                    obs["C"],
+                    "observer output matrix: [q'_hat (n); q''_hat (n)]",
+                    osrc,
+                ),
+                Const("obs_d", obs["D"][:, :n], "observer feedthrough of q_meas", osrc),
+            ]
+        consts += [
             Const(
                 "obs_init",
                 obs_init,
-                "observer at rest at q0: x_bar = [q0, 0, 0] per joint",
+                "observer at rest at q0: z_bar = [q0, 0, 0"
+                + (", -v_hold" if model_obs else "")
+                + "] per joint",
                 "the state layout of EncoderSensing",
             ),
             Const(
@@ -233,13 +256,38 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
                 "the motor file's encoder_counts and gear_ratio",
             ),
         ]
-        states.append(Vector("xo", 3 * n, "observer prediction x_bar, joint-major"))
+        states.append(Vector("xo", ns * n, "observer prediction z_bar, joint-major"))
         temps += [
             Vector("est", 2 * n, "[q'_hat (n) rad/s; q''_hat (n) rad/s^2]"),
-            Vector("xon", 3 * n, "next observer state"),
+            Vector("xon", ns * n, "next observer state"),
         ]
-        ops.append(Affine("est", [("obs_c", ["xo"]), ("obs_d", ["measured"])]))
         init_ops.append(Affine("xo", [("obs_init", ["q0"])]))
+        if not model_obs:
+            ops.append(Affine("est", [("obs_c", ["xo"]), ("obs_d", ["measured"])]))
+        else:
+            # One product on [z_bar; q_meas], as the Drake MatrixGain computes it.
+            ops.append(Affine("est", [("obs_cd", ["xo", "measured"])]))
+            load_init = np.zeros((ns * n, n))
+            for j in range(n):
+                load_init[ns * j + 3, j] = -1.0
+            consts += [
+                Const(
+                    "obs_cd",
+                    np.hstack([obs["C"], obs["D"][:, :n]]),
+                    "[obs_c, obs_d]: the estimates from [z_bar; q_meas]",
+                    osrc,
+                ),
+                Const(
+                    "obs_load_init",
+                    load_init,
+                    "load state at the held start: v_d = -v per joint",
+                    "drake_ff.systems.encoder.EncoderSensing.set_state",
+                ),
+            ]
+            init_ops.append(
+                Affine("xo", [("obs_init", ["q0"]), ("obs_load_init", ["v"])])
+            )
+            init_ops.pop(-2)
         y = ["measured", "est", "desired"]
         measured = Vector(
             "measured",
@@ -279,7 +327,24 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         Elementwise("aw", "sub", "u", "u_raw"),
         Affine("wn", [("ad", ["w"]), ("bd_ed", [*y, "aw"])]),
     ]
-    if sensing is not None:
+    if model_obs:
+        # The observer's voltage: the one applied until the next sample (u for
+        # d = 0, r for d = 1) less its friction feedforward (held one sample
+        # for d = 1), as the DiscreteCompensator's next_voltage port.
+        applied = "r" if delay else "u"
+        if friction:
+            temps.append(Vector("vobs", n, "observer's voltage input [V]"))
+            if delay:
+                states.append(
+                    Vector("fh", n, "friction feedforward of the previous sample [V]")
+                )
+                ops.append(Elementwise("vobs", "sub", "r", "fh"))
+                init_ops.append(Elementwise("fh", "sub", "v", "v"))
+            else:
+                ops.append(Elementwise("vobs", "sub", "u", "fric"))
+            applied = "vobs"
+        ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", ["measured", applied])]))
+    elif sensing is not None:
         ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", ["measured"])]))
     ops += [
         Elementwise("voltage", "copy", "r" if delay else "u"),
@@ -287,6 +352,8 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     ]
     if sensing is not None:
         ops.append(Assign("xo", "xon"))
+    if model_obs and friction and delay:
+        ops.append(Assign("fh", "fric"))
     if delay:
         ops.append(Assign("a", "r"))
     ops.append(Assign("r", "u"))

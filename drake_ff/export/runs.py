@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer
+from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer
 
 from drake_ff.config import Config
 from drake_ff.design import Design
@@ -79,6 +79,7 @@ class Servo:
             "r": (self.compensator, "computed_voltage"),
             "a": (self.compensator, "applied_voltage"),
             "xo": (self.sensing, "observer"),
+            "fh": (self.compensator, "friction_held"),
         }
         parts = []
         for v in self.law.states:
@@ -144,7 +145,7 @@ def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
     if sensing is not None:
 
         def make_sensing():
-            return factories.encoder_sensing(cfg, nominal)
+            return factories.encoder_sensing(cfg, nominal, design)
 
     return Servo(
         cfg,
@@ -173,6 +174,12 @@ class CServo(Diagram):
         split = b.AddNamedSystem("counted_angle", Demultiplexer([n, 2 * n]))
         b.Connect(sensing.GetOutputPort("measured_state"), split.get_input_port())
         b.Connect(split.get_output_port(0), controller.GetInputPort("measured_state"))
+        if sensing.HasInputPort("applied_voltage"):
+            # The C law runs its own observer; this copy's (unused) gets 0 V.
+            zero = b.AddNamedSystem(
+                "unused_observer_voltage", ConstantVectorSource(np.zeros(n))
+            )
+            b.Connect(zero.get_output_port(), sensing.GetInputPort("applied_voltage"))
         b.ExportInput(sensing.GetInputPort("true_state"), "measured_state")
         b.ExportInput(controller.GetInputPort("desired_state"), "desired_state")
         b.ExportInput(controller.GetInputPort("desired_jerk"), "desired_jerk")

@@ -380,8 +380,12 @@ def make_controller(
     return ctrl
 
 
-def encoder_sensing(cfg: LoopSpec, nominal: MotorSet):
-    """The EncoderSensing of ``deviations.sensing`` (None without the encoder)."""
+def encoder_sensing(cfg: LoopSpec, nominal: MotorSet, design=None):
+    """The EncoderSensing of ``deviations.sensing`` (None without the encoder).
+
+    The "model" estimator runs on the design's motor models (``design``,
+    default :func:`design_for` of the specification).
+    """
     sens, rate = cfg.deviations.sensing, cfg.deviations.sampling.rate
     if not sens.encoder:
         return None
@@ -389,6 +393,10 @@ def encoder_sensing(cfg: LoopSpec, nominal: MotorSet):
 
     counts = 4.0 * sens.encoder_lines if sens.encoder_lines else None
     res = encoder_resolutions(nominal, counts)
+    models = None
+    if sens.estimator == "model":
+        design = design_for(cfg, nominal) if design is None else design
+        models = [jd.model for jd in design]
     return EncoderSensing(
         res,
         1.0 / rate,
@@ -396,6 +404,8 @@ def encoder_sensing(cfg: LoopSpec, nominal: MotorSet):
         noise_std=sens.encoder_noise_counts * res,
         seed=sens.noise_seed,
         duration=cfg.simulation.duration,
+        estimator=sens.estimator,
+        models=models,
     )
 
 
@@ -420,7 +430,7 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
     dev = cfg.deviations
     period = 1.0 / dev.sampling.rate
     limit = voltage_limit(cfg, nominal)
-    encoder = encoder_sensing(cfg, nominal)
+    encoder = encoder_sensing(cfg, nominal, design)
     name = controller_name(spec)
     if law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly):
         feedback = isinstance(spec, RobustFeedforward)

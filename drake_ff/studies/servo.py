@@ -128,8 +128,11 @@ class ServoOptions:
     # Encoder lines per motor revolution (x4 quadrature); 0 = the motor file's
     # encoder_counts.
     encoder_lines: float = 0.0
-    # Observer bandwidth w_o [rad/s] (> 0).
-    observer_bandwidth: float = 1000.0
+    # Estimator of theta', theta'' from the counts: "model" (the motor model
+    # driven by the applied voltage, with a load state) or "kinematic"
+    # (drake_ff.systems.encoder), and its bandwidth w_o [rad/s] (> 0).
+    estimator: str = "model"
+    observer_bandwidth: float = 300.0
     # Angle noise std in encoder counts, per joint (>= 0), seeded.
     angle_noise_counts: float = 1.0
     noise_seed: int = 0
@@ -168,6 +171,10 @@ class ServoOptions:
                 raise ConfigError(f"{where}.{name} = {v!r}; allowed: a number >= 0")
         if self.delay not in (0, 1):
             raise ConfigError(f"{where}.delay = {self.delay!r}; allowed: 0 or 1")
+        if self.estimator not in ("model", "kinematic"):
+            raise ConfigError(
+                f"{where}.estimator = {self.estimator!r}; allowed: model, kinematic"
+            )
         if self.method not in ("discrete", "emulated"):
             raise ConfigError(
                 f"{where}.method = {self.method!r}; allowed: discrete, emulated"
@@ -213,6 +220,7 @@ def servo_spec(cfg, opts: ServoOptions):
             if opts.encoder
             else 0.0,
             "deviations.sensing.observer_bandwidth": opts.observer_bandwidth,
+            "deviations.sensing.estimator": opts.estimator,
             "deviations.sensing.noise_seed": opts.noise_seed,
             "deviations.saturation.enabled": opts.voltage_saturation,
             "deviations.saturation.anti_windup_time_constant": (

@@ -510,9 +510,14 @@ class DiscreteCompensator(Diagram):
         - desired_jerk
         output_ports:
         - voltage
+        - next_voltage
 
     Ports as :class:`~drake_ff.systems.compensator.RobustFeedforwardCompensator`
-    (``voltage`` [V] is the held, clipped voltage applied to the motors).
+    (``voltage`` [V] is the held, clipped voltage applied to the motors), and
+    ``next_voltage`` [V]: read at a sample instant ``t_k`` (before Drake's
+    update there), the voltage the motors will get on ``[t_k, t_{k+1})``
+    (``u_k`` for d = 0, ``r_k = u_{k-1}`` for d = 1), what a motor-model
+    observer integrates its prediction with.
 
     Blocks: a discrete LinearSystem (the integrators ``w``: input ``[y;
     u - u_raw]``, output ``w``), a MatrixGain forming ``u_raw = C w + D y +
@@ -596,8 +601,10 @@ class DiscreteCompensator(Diagram):
         b.Connect(y, raw_in.get_input_port(1))
         b.Connect(hold.get_output_port(), raw_in.get_input_port(2))
         gains = [law["C"], law["D"], law["F"]]
+        fric = None
         if with_friction:
-            b.Connect(_add_friction(b, law, y), raw_in.get_input_port(3))
+            fric = _add_friction(b, law, y)
+            b.Connect(fric, raw_in.get_input_port(3))
             gains.append(np.eye(n))
         raw = b.AddNamedSystem("raw_voltage", MatrixGain(np.hstack(gains)))
         b.Connect(raw_in.get_output_port(), raw.get_input_port())
@@ -617,11 +624,32 @@ class DiscreteCompensator(Diagram):
         b.Connect(u, hold.get_input_port())
         out = hold.get_output_port()
         self._pipe = None
+        self._friction_hold = None
         if delay:
             self._pipe = b.AddNamedSystem("applied_voltage", ZeroOrderHold(period, n))
             b.Connect(hold.get_output_port(), self._pipe.get_input_port())
             out = self._pipe.get_output_port()
         b.ExportOutput(out, "voltage")
+        # Read at t_k (before the update): the voltage applied on [t_k,
+        # t_{k+1}), u_k for d = 0, r_k = u_{k-1} for d = 1 (a model-based
+        # observer's input).
+        nxt = hold.get_output_port() if delay else u
+        if fric is not None:
+            # Minus the friction feedforward in it (held one sample for d = 1).
+            if delay:
+                fhold = b.AddNamedSystem("friction_held", ZeroOrderHold(period, n))
+                b.Connect(fric, fhold.get_input_port())
+                fric = fhold.get_output_port()
+                self._friction_hold = fhold
+            both = b.AddNamedSystem("model_voltage_inputs", Multiplexer([n, n]))
+            b.Connect(nxt, both.get_input_port(0))
+            b.Connect(fric, both.get_input_port(1))
+            diff = b.AddNamedSystem(
+                "model_voltage", MatrixGain(np.hstack([np.eye(n), -np.eye(n)]))
+            )
+            b.Connect(both.get_output_port(), diff.get_input_port())
+            nxt = diff.get_output_port()
+        b.ExportOutput(nxt, "next_voltage")
         b.BuildInto(self)
         self.set_name("discrete_compensator")
         self._integ, self._hold = integ, hold

@@ -55,6 +55,8 @@ from drake_ff.systems.discrete_compensator import _injection
 
 #: Default observer bandwidth w_o [rad/s].
 OBSERVER_BANDWIDTH = 1000.0
+#: The estimators of theta' and theta'' (module docstring).
+ESTIMATORS = ("kinematic", "model")
 
 
 def encoder_resolutions(motors, counts=None) -> np.ndarray:
@@ -100,6 +102,81 @@ def observer_matrices(period: float, bandwidth: float) -> dict:
         "B": Phi @ L,
         "C": M[1:],
         "D": L[1:],
+    }
+
+
+def model_observer_poles(model, period: float, bandwidth: float) -> np.ndarray:
+    """The z-plane poles of the motor-model observer's prediction error.
+
+    Four poles: each of the model's own modes faster than the bandwidth
+    (``Re s < -w_o``: the wrist's electrical pole near -R/L = -3000 1/s) stays
+    where it is, ``exp(s h)``; the others, and the load state's, go to
+    ``exp(-w_o h)``. Slowing a fast mode would take an injection gain that
+    amplifies the counts' noise by orders of magnitude (a 500 rad/s observer
+    on the wrist with all four poles moved passes 13 V of noise per count
+    std into the voltage, one that keeps the mode 0.1 V).
+    """
+    s_model = np.linalg.eigvals(model.A)
+    z = [np.exp(s * period) for s in s_model if s.real < -bandwidth]
+    z += [np.exp(-bandwidth * period)] * (4 - len(z))
+    return np.asarray(z, dtype=complex)
+
+
+def _place_output_injection(Phi, Co, z_poles) -> np.ndarray:
+    """Column gain Lp with the eigenvalues of ``Phi - Lp Co`` at ``z_poles``."""
+    from drake_ff.design import real_poly
+    from drake_ff.systems.discrete_compensator import _ackermann
+
+    n = Phi.shape[0]
+    return _ackermann(Phi.T, Co.reshape(n, 1), real_poly(list(z_poles))).T
+
+
+def model_observer_matrices(model, period: float, bandwidth: float) -> dict:
+    """One joint's motor-model observer (module docstring), numpy arrays.
+
+    Args:
+        model: the joint's :class:`~drake_ff.design.MotorModel` (eq. 31, at
+            the design inertia): ``q''' = -a1 q' - a2 q'' + b v``.
+        period: sample period h [s].
+        bandwidth: w_o [rad/s]: the prediction error's poles at
+            ``exp(-w_o h)``, but for the model's faster modes
+            (:func:`model_observer_poles`).
+
+    Returns:
+        ``{"Phi" (4 x 4), "Gam" (4 x 1), "L" (4 x 1), "A", "B" (4 x 2, on
+        [q_meas, v_applied]), "C" (2 x 4), "D" (2 x 2)}``: the state is the
+        prediction ``z_bar = [q, q', q'', v_d]`` (``v_d`` [V] the load's
+        voltage equivalent); ``C, D`` give ``[q'_hat, q''_hat]``.
+    """
+    from drake_ff.systems.discrete_compensator import zoh
+
+    if not (period > 0 and bandwidth > 0):
+        raise ConfigError(
+            f"observer period = {period!r}, bandwidth = {bandwidth!r}; "
+            "allowed: numbers > 0 [s], [rad/s]"
+        )
+    ns = 4
+    Ac = np.zeros((ns, ns))
+    Ac[:3, :3] = model.A
+    Ac[:3, 3:4] = model.B  # the disturbance enters where the voltage does
+    Bc = np.zeros((ns, 1))
+    Bc[:3] = model.B
+    Phi, Gam = zoh(Ac, Bc, period)
+    Co = np.zeros((1, ns))
+    Co[0, 0] = 1.0
+    Lp = _place_output_injection(
+        Phi, Co, model_observer_poles(model, period, bandwidth)
+    )
+    L = np.linalg.solve(Phi, Lp)
+    M = np.eye(ns) - L @ Co  # z_hat = M z_bar + L q_meas
+    return {
+        "Phi": Phi,
+        "Gam": Gam,
+        "L": L,
+        "A": Phi @ M,
+        "B": np.hstack([Phi @ L, Gam]),
+        "C": M[1:3],
+        "D": np.hstack([L[1:3], np.zeros((2, 1))]),
     }
 
 
@@ -169,11 +246,16 @@ class EncoderSensing(Diagram):
         name: EncoderSensing
         input_ports:
         - true_state
+        - applied_voltage (model estimator only)
         output_ports:
         - measured_state
 
     - ``true_state`` [rad, rad/s, rad/s^2]: the plant's ``[q; q'; q'']`` (3n);
       only ``q`` is used.
+    - ``applied_voltage`` [V] (n), ``estimator="model"`` only: read at
+      ``t_k``, the voltage the motors get on ``[t_k, t_{k+1})`` (the held,
+      clipped, delayed one; :class:`~drake_ff.systems.sampled_servo.SampledServo`
+      connects it).
     - ``measured_state``: ``[q_meas; q'_hat; q''_hat]`` (3n), meaningful at the
       sample instants (a sampled controller reads it there).
 
@@ -184,6 +266,10 @@ class EncoderSensing(Diagram):
         noise_std: per joint std of the angle noise [rad] (0 = none).
         seed: noise generator seed (numpy default_rng).
         duration: how long noise samples are needed for [s].
+        estimator: "kinematic" (triple integrator) or "model" (the motor
+            model with the applied voltage and a load state).
+        models: per joint :class:`~drake_ff.design.MotorModel` (the design's,
+            ``[jd.model for jd in design]``), needed by "model".
     """
 
     def __init__(
@@ -195,6 +281,8 @@ class EncoderSensing(Diagram):
         noise_std=0.0,
         seed: int = 0,
         duration: float = 2.0,
+        estimator: str = "kinematic",
+        models=None,
     ):
         super().__init__()
         res = np.asarray(resolution, dtype=float).reshape(-1)
@@ -204,18 +292,41 @@ class EncoderSensing(Diagram):
         std = np.broadcast_to(np.asarray(noise_std, dtype=float), (n,))
         if not np.all(std >= 0):
             raise ConfigError(f"angle noise std = {std.tolist()}; allowed: >= 0 [rad]")
+        if estimator not in ESTIMATORS:
+            raise ConfigError(
+                f"estimator = {estimator!r}; allowed: {', '.join(ESTIMATORS)}"
+            )
+        if estimator == "model" and (models is None or len(models) != n):
+            raise ConfigError(
+                f"estimator = 'model' needs one motor model per joint ({n}); "
+                f"got {None if models is None else len(models)}"
+            )
         self.resolution, self.period, self.bandwidth = res, float(period), bandwidth
-        o = observer_matrices(period, bandwidth)
-        A = np.kron(np.eye(n), o["A"])
-        B = np.kron(np.eye(n), o["B"])
-        # Output [q'_hat (n); q''_hat (n)] stacked by quantity.
-        C = np.zeros((2 * n, 3 * n))
-        D = np.zeros((2 * n, n))
-        for j in range(n):
+        self.estimator = estimator
+        if estimator == "model":
+            per_joint = [model_observer_matrices(m, period, bandwidth) for m in models]
+        else:
+            per_joint = [observer_matrices(period, bandwidth)] * n
+        self.observer = per_joint[0]
+        self.observer_per_joint = per_joint
+        ns = per_joint[0]["A"].shape[0]  # states per joint: 3 or 4
+        ni = per_joint[0]["B"].shape[1]  # inputs per joint: q (, v)
+        # Joint-major state; inputs stacked by quantity [q_meas (n); v (n)];
+        # output [q'_hat (n); q''_hat (n)] stacked by quantity.
+        A = np.zeros((ns * n, ns * n))
+        B = np.zeros((ns * n, ni * n))
+        C = np.zeros((2 * n, ns * n))
+        D = np.zeros((2 * n, ni * n))
+        for j, o in enumerate(per_joint):
+            s = slice(ns * j, ns * j + ns)
+            A[s, s] = o["A"]
+            for c in range(ni):
+                B[s, c * n + j] = o["B"][:, c]
+                for r in range(2):
+                    D[r * n + j, c * n + j] = o["D"][r, c]
             for r in range(2):
-                C[r * n + j, 3 * j : 3 * j + 3] = o["C"][r]
-                D[r * n + j, j] = o["D"][r, 0]
-        self.observer = o
+                C[r * n + j, s] = o["C"][r]
+        self.states_per_joint = ns
         b = DiagramBuilder()
         count = int(np.ceil(duration / period)) + 3
         rng = np.random.default_rng(seed)
@@ -231,20 +342,52 @@ class EncoderSensing(Diagram):
         b.Connect(noise.get_output_port(), mux.get_input_port(1))
         b.ExportInput(mux.get_input_port(0), "true_state")
         counts = _add_counter(b, res, n, mux.get_output_port())
-        obs = b.AddNamedSystem("observer", LinearSystem(A, B, C, D, period))
-        b.Connect(counts, obs.get_input_port())
+        #: The whole observer, numpy: z_bar' = A z_bar + B [q_meas; v],
+        #: [q'_hat; q''_hat] = C z_bar + D [q_meas; v].
+        self.observer_law = {"A": A, "B": B, "C": C, "D": D}
         out = b.AddNamedSystem("measured", Multiplexer([n, 2 * n]))
         b.Connect(counts, out.get_input_port(0))
-        b.Connect(obs.get_output_port(), out.get_input_port(1))
+        if ni == 1:
+            obs = b.AddNamedSystem("observer", LinearSystem(A, B, C, D, period))
+            b.Connect(counts, obs.get_input_port())
+            b.Connect(obs.get_output_port(), out.get_input_port(1))
+        else:
+            # The state alone out of the LinearSystem (no feedthrough of the
+            # voltage, which may depend on this sample's estimate for d = 0),
+            # the estimates from a MatrixGain on [z_bar; q_meas].
+            obs_in = b.AddNamedSystem("observer_inputs", Multiplexer([n, n]))
+            b.Connect(counts, obs_in.get_input_port(0))
+            b.ExportInput(obs_in.get_input_port(1), "applied_voltage")
+            nz = ns * n
+            obs = b.AddNamedSystem(
+                "observer",
+                LinearSystem(A, B, np.eye(nz), np.zeros((nz, ni * n)), period),
+            )
+            b.Connect(obs_in.get_output_port(), obs.get_input_port())
+            est_in = b.AddNamedSystem("estimate_inputs", Multiplexer([nz, n]))
+            b.Connect(obs.get_output_port(), est_in.get_input_port(0))
+            b.Connect(counts, est_in.get_input_port(1))
+            est = b.AddNamedSystem("estimates", MatrixGain(np.hstack([C, D[:, :n]])))
+            b.Connect(est_in.get_output_port(), est.get_input_port())
+            b.Connect(est.get_output_port(), out.get_input_port(1))
         b.ExportOutput(out.get_output_port(), "measured_state")
         b.BuildInto(self)
         self.set_name("encoder_sensing")
         self._obs = obs
         self.num_joints = n
 
-    def set_state(self, diagram_context, q0) -> None:
-        """Starts the observer at rest at ``q0`` [rad] (its prediction x_bar)."""
+    def set_state(self, diagram_context, q0, voltage=None) -> None:
+        """Starts the observer at rest at ``q0`` [rad] (its prediction z_bar).
+
+        For the model estimator, ``voltage`` [V] (per joint, default 0) is the
+        voltage applied at the start: at rest the load's voltage equivalent
+        is then ``v_d = -voltage`` (what holds the arm, from the model's
+        balance ``b (v + v_d) = 0``).
+        """
         q0 = np.asarray(q0, dtype=float).reshape(-1)
-        x = np.zeros(3 * self.num_joints)
-        x[0::3] = q0
+        ns = self.states_per_joint
+        x = np.zeros(ns * self.num_joints)
+        x[0::ns] = q0
+        if ns >= 4 and voltage is not None:
+            x[3::ns] = -np.asarray(voltage, dtype=float).reshape(-1)
         self._obs.GetMyMutableContextFromRoot(diagram_context).SetDiscreteState(x)

@@ -12,6 +12,7 @@ already includes the sample of ``t_k``).
 
 from __future__ import annotations
 
+import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import PassThrough
 
@@ -57,6 +58,11 @@ class SampledServo(Diagram):
                 sensing.GetOutputPort("measured_state"),
                 compensator.GetInputPort("measured_state"),
             )
+            if sensing.HasInputPort("applied_voltage"):
+                b.Connect(
+                    compensator.GetOutputPort("next_voltage"),
+                    sensing.GetInputPort("applied_voltage"),
+                )
             sensed = sensing.GetOutputPort("measured_state")
         else:
             n = len(compensator.design)
@@ -87,10 +93,18 @@ class SampledServo(Diagram):
         hold_by_design(self, self.design, root_context, voltage)
 
     def set_state(self, diagram_context, w_continuous) -> None:
-        """Holding start (see DiscreteCompensator.set_state); observer at rest."""
+        """Holding start (see DiscreteCompensator.set_state); the observer at
+        rest at the measured angle, with the held voltage applied."""
         self.compensator.set_state(diagram_context, w_continuous)
         if self.sensing is not None:
-            self.sensing.set_state(diagram_context, [0.0] * self.sensing.num_joints)
+            n = self.sensing.num_joints
+            ctx = self.GetMyContextFromRoot(diagram_context)
+            q0 = np.asarray(self.GetInputPort("measured_state").Eval(ctx))[:n]
+            comp = self.compensator
+            v = comp.GetOutputPort("voltage").Eval(
+                comp.GetMyContextFromRoot(diagram_context)
+            )
+            self.sensing.set_state(diagram_context, q0, v)
 
 
 class SampledController(Diagram):
@@ -143,6 +157,16 @@ class SampledController(Diagram):
         u = inner.GetOutputPort("voltage")
         hold = b.AddNamedSystem("voltage_hold", ZeroOrderHold(period, u.size()))
         b.Connect(u, hold.get_input_port())
+        if sensing is not None and sensing.HasInputPort("applied_voltage"):
+            # Read at t_k, the inner law's (clipped) output is what the hold
+            # takes there: the voltage applied on [t_k, t_{k+1}), either delay.
+            nxt = u
+            if voltage_limit is not None:
+                lim = np.asarray(voltage_limit, dtype=float)
+                clip = b.AddNamedSystem("next_saturation", Saturation(-lim, lim))
+                b.Connect(u, clip.get_input_port())
+                nxt = clip.get_output_port()
+            b.Connect(nxt, sensing.GetInputPort("applied_voltage"))
         u = hold.get_output_port()
         self._voltage_hold, self._sensing = hold, sensing
         if voltage_limit is not None:
@@ -163,7 +187,9 @@ class SampledController(Diagram):
         if self._sensing is not None:
             ctx = self._sensing.GetMyContextFromRoot(root_context)
             q = self._sensing.GetInputPort("true_state").Eval(ctx)
-            self._sensing.set_state(root_context, q[: self._sensing.num_joints])
+            self._sensing.set_state(
+                root_context, q[: self._sensing.num_joints], voltage
+            )
         for hold in self._input_holds:
             hold_sample(hold, root_context)
         set_initial_state(self.inner, root_context, voltage)
