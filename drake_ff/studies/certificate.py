@@ -86,6 +86,10 @@ class Settings:
         delays: computation delays [samples] of the sampled analysis.
         methods: sampled-law designs ("emulated", "discrete").
         targets: see :data:`TARGETS`.
+        estimator: what the sampled law measures: "exact" (the plant's
+            theta, theta', theta''), or the encoder's observer, "kinematic"
+            or "model" (on the design's motor model), at
+            ``observer_bandwidth`` [rad/s].
     """
 
     payload_max: float = 2.5
@@ -95,6 +99,8 @@ class Settings:
     delays: tuple = (0, 1)
     methods: tuple = ("emulated", "discrete")
     targets: dict = field(default_factory=lambda: dict(TARGETS))
+    estimator: str = "exact"
+    observer_bandwidth: float = 1000.0
 
     def corners(self) -> list[dict]:
         """The nominal point (``{}``) and every corner of the box."""
@@ -114,7 +120,20 @@ class Settings:
             "delays_samples": list(self.delays),
             "methods": list(self.methods),
             "targets": dict(self.targets),
+            "estimator": self.estimator,
+            "observer_bandwidth_rad_s": self.observer_bandwidth,
         }
+
+    def observer(self, d: JointDesign):
+        """One joint's observer matrices for the sampled loop, or None."""
+        from drake_ff.systems import encoder
+
+        h = 1.0 / self.sample_rate_hz
+        if self.estimator == "kinematic":
+            return encoder.observer_matrices(h, self.observer_bandwidth)
+        if self.estimator == "model":
+            return encoder.model_observer_matrices(d.model, h, self.observer_bandwidth)
+        return None
 
 
 def vary_motor(motor, corner: dict):
@@ -171,27 +190,53 @@ def sampled_law(d: JointDesign, period: float, delay: int, method: str) -> dict:
     return discrete_law(Design(joints=[d]), period, delay=delay, method=method)
 
 
-def sampled_loop(law: dict, motor, arm_inertia: float = 0.0):
+def sampled_loop(law: dict, motor, arm_inertia: float = 0.0, observer=None):
     """``(A, B, C)`` of the sampled ``L(z) = -u/v``; closes as ``A + B C``.
 
     State ``[x_plant (3), w (p), r (1)]``: ``v`` drives the ZOH plant, the law
     computes ``u_k = C w + D_x y + F r`` (``y = Cm x``), ``r_{k+1} = u_k``, and
     the loop's output is ``u_k`` (no delay) or ``r_k`` (one sample).
+
+    With ``observer`` (one joint's matrices of
+    :func:`drake_ff.systems.encoder.observer_matrices` or
+    :func:`~drake_ff.systems.encoder.model_observer_matrices`) the law sees
+    ``y = [q; C z + D q]`` instead (the angle exact: quantization is not
+    linear) and the state gains the observer's prediction ``z``, updated from
+    ``q`` and, for the model observer, from the voltage applied until the
+    next sample (``u_k`` or ``r_k``: the controller's own signal, so the
+    observer's model error against the varied plant is in the loop).
     """
     h, p, dly = law["period"], law["p"], law["delay"]
     Ap, Bv, Cm = joint_plant(motor, arm_inertia)
     Phi, Gam = zoh(Ap, Bv, h)
-    ns = 3 + p + 1
+    no = 0 if observer is None else observer["A"].shape[0]
+    ns = 3 + p + 1 + no
+    ir = 3 + p
+    # y = Ey X: the law's measured inputs [q, q', q''] from the loop state.
+    Ey = np.zeros((3, ns))
+    if observer is None:
+        Ey[:, :3] = Cm
+    else:
+        Ey[0, 0] = 1.0
+        Ey[1:, ir + 1 :] = observer["C"]
+        Ey[1:, 0] += observer["D"][:, 0]
     A = np.zeros((ns, ns))
     A[:3, :3] = Phi
-    A[3 : 3 + p, :3] = law["Bd"][:, :3] @ Cm
-    A[3 : 3 + p, 3 : 3 + p] = law["Ad"]
-    u_row = np.hstack([law["D"][:, :3] @ Cm, law["C"], law["F"]])
-    A[ns - 1] = u_row
+    A[3:ir] = law["Bd"][:, :3] @ Ey
+    A[3:ir, 3:ir] += law["Ad"]
+    u_row = law["D"][:, :3] @ Ey
+    u_row[:, 3:ir] += law["C"]
+    u_row[:, ir : ir + 1] += law["F"]
+    A[ir] = u_row
+    applied = np.eye(ns)[ir : ir + 1] if dly else u_row
+    if observer is not None:
+        A[ir + 1 :, ir + 1 :] = observer["A"]
+        A[ir + 1 :, 0] += observer["B"][:, 0]
+        if observer["B"].shape[1] > 1:
+            A[ir + 1 :] += observer["B"][:, 1:2] @ applied
     B = np.zeros((ns, 1))
     B[:3] = Gam
-    C = np.eye(ns)[ns - 1 : ns] if dly else u_row
-    return A, B, C
+    return A, B, applied
 
 
 def zoh(A, B, period: float):
@@ -480,6 +525,7 @@ def certify_joint(
     }
     if sampled:
         h = 1.0 / s.sample_rate_hz
+        obs = s.observer(d)
         rows = []
         for method in s.methods:
             for dly in s.delays:
@@ -489,7 +535,9 @@ def certify_joint(
                 nominal, box = [], []
                 for a in arms:
                     for c in corners:
-                        loop = LoopResponse(*sampled_loop(law, vary_motor(m, c), a), h)
+                        loop = LoopResponse(
+                            *sampled_loop(law, vary_motor(m, c), a, obs), h
+                        )
                         tag = {"arm_inertia": float(a), "corner": _corner_text(c)}
                         if c:
                             box.append(eigen_figures(loop) | tag)
@@ -697,12 +745,16 @@ def settings_for(cfg, *, inertia_points: int | None = None) -> Settings:
 
     The sampled analysis runs at the configured compensator rate
     (``deviations.sampling.rate``), or at 1 kHz for a continuous one, with 0
-    and 1 sample of delay (the configured one is among them); the payload
-    range is 0 to the larger of 2.5 kg and the configured payload.
+    and 1 sample of delay (the configured one is among them), on the exact
+    state (``estimator="exact"``: the encoder's observer is not in this
+    certificate; :func:`drake_ff.studies.servo.estimator_certificate` puts
+    it in); the payload range is 0 to the larger of 2.5 kg and the
+    configured payload.
     """
     rate = float(cfg.deviations.sampling.rate)
     payload = float(cfg.deviations.payload.mass)
     s = Settings(payload_max=max(2.5, payload), sample_rate_hz=rate or 1000.0)
+
     if inertia_points is not None:
         s.inertia_points = inertia_points
     return s

@@ -11,8 +11,9 @@ Per joint, at the sample instants ``t_k = k h`` (SI units, joint side):
 
       q_meas_k = res * round((q(t_k) + n_k) / res)      (halves rounded up)
 
-- velocity and acceleration are estimated from ``q_meas`` alone by a
-  kinematic Luenberger observer (a triple integrator, the jerk unknown) in
+- velocity and acceleration are estimated from ``q_meas`` (and, for the
+  motor-model observer below, the applied voltage) by a
+  kinematic Luenberger observer (``estimator="kinematic"``) (a triple integrator, the jerk unknown) in
   the "current estimator" form, so the estimate at ``t_k`` already uses the
   sample of ``t_k`` (no extra sample of delay)::
 
@@ -32,6 +33,51 @@ velocity with a gain of order ``w_o`` and to the acceleration with ``w_o^2``
 acceleration by about ``3 / w_o`` seconds (the phase the loop loses near its
 crossover). The compensator gets ``[q_meas; q'_hat; q''_hat]``; the angle is
 the count itself (unbiased, integer steps), not the filtered estimate.
+
+The motor-model observer (``estimator="model"``)
+-----------------------------------------------
+The kinematic observer differentiates counts: at 1000 rad/s one count of
+angle noise reaches joint 1's voltage as 1.7 V rms through the velocity
+estimate and 1.4 V through the acceleration, its current as 0.7 A rms (5.91 A peaks on the realistic servo, limit 4 A); slower, it lags
+the trajectory's jerk and the discrete design's loop goes unstable (500
+rad/s: 4.7e-3 rad, 25 A). The model observer predicts the motion from what
+drives it instead: per joint the design's motor model (eq. 31 at the design
+inertia) plus a load state ``v_d`` [V] (the load torque's voltage
+equivalent, constant between corrections), discretized with ZOH at the
+sample period, driven by the voltage the motors get until the next sample
+(the compensator's ``next_voltage``: delayed and clipped as applied)::
+
+    z = [q, q', q'', v_d],   z_hat_k = z_bar_k + L (q_meas_k - z_bar_k[0])
+    z_bar_{k+1} = Phi z_hat_k + Gam (v_k - f_k)
+
+``f_k`` is the compensator's friction feedforward inside ``v_k``: it is
+there to cancel the plant's Coulomb friction, which the model does not
+have, so the model sees the voltage without it (with it, each reversal of
+joint 1 is a 2 Tc step the load state must catch: 5.4e-4 rad and 4.7 A
+instead of 3.1e-4 rad and 4.1 A at 300 rad/s). Luenberger gains, not a
+steady-state Kalman filter: the load's spectrum (gravity, the arm's
+inertia around the design's, friction residue, a warm motor) is not
+known, so a Kalman filter's process covariance would be one more guess; a
+pole set is one number whose cost is read directly (a Kalman filter
+tuned over the load state's intensity, 3 to 30 V/s^0.5, gave 4.15 to
+4.6 A at the same seed: no better). The poles: ``exp(-w_o h)``, except
+that a model mode already faster than ``w_o`` stays where it is (the
+wrist's electrical pole, -3000 1/s; moving it would put 13 V of noise per
+count into the wrist's voltage instead of 0.1 V).
+
+What its bandwidth costs (realistic servo, 1 kHz, one sample of delay,
+seed 0): noise falls with ``w_o`` (joint 1 current noise, from the linear
+loop: 0.95 A rms at 1000 rad/s, 0.21 A at 300, 0.09 A at 150), while a load
+change is tracked with a lag of order ``1 / w_o``: the warm motor (R +30 %
+makes the model over-predict every acceleration by about 27 %), the arm's
+inertia away from the design's and the start of the motion are load
+changes, so the tracking error grows as ``w_o`` falls (3.1e-4 rad at 300,
+4.8e-4 at 150) and so does the start's current transient
+(joint 1 without noise: 3.96 A at 300 against 3.72 A with exact samples).
+300 rad/s is the best joint-1 peak current found (5 seeds: 4.28 A; the
+kinematic observer 5.91 A); no setting tried kept joint 1 within 4 A
+(README "Real servo"). The observer also needs the voltage, so a law
+without a voltage output (none here) could not use it.
 
 The plant's back-emf keeps using the true velocity (the sensing stage only
 feeds the controller).
