@@ -113,3 +113,76 @@ def test_velocity_error_is_bounded_by_resolution_and_sample_period(well_damped):
     assert np.all(worst <= bound), (worst, bound)
     # The bound is not vacuous: within a factor 10 of what happens.
     assert np.all(worst >= bound / 10), (worst, bound)
+
+
+def test_model_observer_keeps_fast_modes_and_places_the_rest():
+    """Wrist: its electrical mode (faster than w_o) stays, three poles at w_o."""
+    from drake_ff.design import real_poly
+    from drake_ff.systems.encoder import model_observer_matrices, model_observer_poles
+
+    design = design_for(Config())
+    for jd in (design[0], design[3]):
+        o = model_observer_matrices(jd.model, H, 300.0)
+        want = model_observer_poles(jd.model, H, 300.0)
+        assert np.allclose(np.real(np.poly(o["A"])), real_poly(want), atol=1e-12)
+        s_model = np.linalg.eigvals(jd.model.A)
+        fast = [s for s in s_model if s.real < -300.0]
+        assert sum(np.isclose(want, np.exp(s * H), rtol=1e-12).any() for s in fast)
+        assert np.sum(np.isclose(want, np.exp(-0.3), rtol=1e-12)) == 4 - len(fast)
+    # The wrist has one (its R/L near 3000 1/s); joint 1's 357 1/s mode too.
+    assert len([s for s in np.linalg.eigvals(design[3].model.A) if s.real < -300]) == 1
+
+
+def test_model_observer_loop_separates_on_the_design_model():
+    """On the design's own model the observer's loop has exactly the designed
+    z-poles and the observer's (separation): characteristic polynomials
+    within 1e-9 (scaled); the kinematic observer's loop does not."""
+    from drake_ff.design import Design, charpoly, real_poly, scaled_mismatch
+    from drake_ff.studies.certificate import sampled_loop
+    from drake_ff.systems.discrete_compensator import discrete_joint_gains, discrete_law
+    from drake_ff.systems.encoder import model_observer_matrices, model_observer_poles
+
+    design = design_for(Config())
+    for jd in design:
+        law = discrete_law(Design(joints=[jd]), H, delay=1, method="discrete")
+        arm = jd.design_inertia - jd.motor.gear_ratio**2 * jd.motor.rotor_inertia
+        obs = model_observer_matrices(jd.model, H, 300.0)
+        A, B, C = sampled_loop(law, jd.motor, arm, obs)
+        want = np.concatenate(
+            [
+                discrete_joint_gains(jd, H, 1)["z_poles"],
+                model_observer_poles(jd.model, H, 300.0),
+            ]
+        )
+        got = charpoly(A + B @ C)
+        assert scaled_mismatch(got, real_poly(want)) <= 1e-9, jd.name
+        kin = sampled_loop(law, jd.motor, arm, observer_matrices(H, 300.0))
+        k_poly = charpoly(kin[0] + kin[1] @ kin[2])
+        other = real_poly(np.concatenate([want[:-4], [np.exp(-0.3)] * 3]))
+        assert scaled_mismatch(k_poly, other) > 1e-6, jd.name
+
+
+def test_model_observer_cuts_the_realistic_current_ripple():
+    """Realistic servo, seed 0: the motor-model observer (300 rad/s) against
+    the kinematic one (1000 rad/s). Joints 2-6 within the motor file's
+    current limits only with the model observer; joint 1 from 5.9 A down to
+    within 5 % of its 4 A limit (not within it: README "Real servo"); the
+    error stays within the paper's bound on every joint."""
+    from drake_ff.config import LoopSpec
+    from drake_ff.studies.servo import REALISTIC, run_servo_case
+
+    cfg = LoopSpec()
+    ilim = np.array(load_motors().column("current_limit"))
+    model = run_servo_case(cfg, REALISTIC)
+    kin = run_servo_case(
+        cfg, REALISTIC.replace(estimator="kinematic", observer_bandwidth=1000.0)
+    )
+    assert not (model.diverged or kin.diverged)
+    i_model = np.array(model.summary["max_abs_current"])
+    i_kin = np.array(kin.summary["max_abs_current"])
+    print("peak currents model", i_model, "kinematic", i_kin)
+    assert np.all(i_model[1:] <= ilim[1:]), i_model
+    assert i_kin[0] > 1.4 * ilim[0] and i_model[0] <= 1.05 * ilim[0], (i_kin, i_model)
+    assert np.all(i_model < i_kin), (i_model, i_kin)
+    assert np.all(i_model[3:] <= 0.6 * i_kin[3:]), (i_model, i_kin)  # the wrist
+    assert max(model.summary["max_abs_tracking_error"]) <= 0.0014

@@ -546,3 +546,31 @@ def guarded_servo_run(cfg, opts: ServoOptions = None, *, design=None):
     res.info["scenario"] = "realistic"
     res.info["servo"] = dataclasses.asdict(opts)
     return res, guard, run_cfg
+
+
+def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
+    """The robustness certificate with the configured encoder's observer in
+    the sampled loop (:func:`drake_ff.studies.certificate.certify` with
+    ``Settings.estimator`` set from ``deviations.sensing``).
+
+    The default certificate assumes the sampled law reads the exact state;
+    this one closes the loop through the observer (the angle exact,
+    quantization and noise left out), with the observer's model the
+    design's while the plant varies over the box. Measured on the realistic
+    servo (examples/realistic.yaml, default design): neither observer keeps
+    the box stable; the motor-model one at 300 rad/s keeps joint 1 PM 15.6
+    deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s 3.1 deg
+    (joint 1 unstable at the nominal motor with a 2.5 kg payload).
+    """
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.design_choice import arm_ranges
+    from drake_ff.studies.certificate import certify, settings_for
+
+    design = design_for(cfg) if design is None else design
+    s = settings_for(cfg, inertia_points=inertia_points)
+    sens = cfg.deviations.sensing
+    if sens.encoder:
+        s.estimator = sens.estimator
+        s.observer_bandwidth = float(sens.observer_bandwidth)
+    motors = motors_for(cfg)
+    return certify(design, arm_ranges(cfg, motors, s.payload_max), s)

@@ -12,10 +12,11 @@ Per joint, at the sample instants ``t_k = k h`` (SI units, joint side):
       q_meas_k = res * round((q(t_k) + n_k) / res)      (halves rounded up)
 
 - velocity and acceleration are estimated from ``q_meas`` (and, for the
-  motor-model observer below, the applied voltage) by a
-  kinematic Luenberger observer (``estimator="kinematic"``) (a triple integrator, the jerk unknown) in
-  the "current estimator" form, so the estimate at ``t_k`` already uses the
-  sample of ``t_k`` (no extra sample of delay)::
+  motor-model observer below, the applied voltage); the kinematic one
+  (``estimator="kinematic"``) is a Luenberger observer on a triple
+  integrator (the jerk unknown) in the "current estimator" form, so the
+  estimate at ``t_k`` already uses the sample of ``t_k`` (no extra sample of
+  delay)::
 
       x_hat_k  = x_bar_k + L (q_meas_k - x_bar_k[0])      x = [q, q', q'']
       x_bar_{k+1} = Phi x_hat_k,   Phi = [[1, h, h^2/2], [0, 1, h], [0, 0, 1]]
@@ -23,9 +24,9 @@ Per joint, at the sample instants ``t_k = k h`` (SI units, joint side):
   with ``L`` placing the prediction error's three poles at
   ``z = exp(-w_o h)`` (bandwidth ``w_o`` [rad/s]).
 
-Why this observer: it needs no motor or arm model (a motor-model observer
-would attribute the arm's inertia and load, up to 4x the rotor's on joint 1,
-to a wrong acceleration), it is linear and time-invariant (one discrete
+Why the kinematic observer: it needs no motor or arm model (a motor-model
+observer must attribute the arm's inertia and load, up to 4x the rotor's on
+joint 1, to a load state, with a lag), it is linear and time-invariant (one discrete
 LinearSystem), and with the repeated pole its one parameter ``w_o`` trades
 noise for lag. What the bandwidth costs: quantization noise passes to the
 velocity with a gain of order ``w_o`` and to the acceleration with ``w_o^2``
@@ -38,8 +39,9 @@ The motor-model observer (``estimator="model"``)
 -----------------------------------------------
 The kinematic observer differentiates counts: at 1000 rad/s one count of
 angle noise reaches joint 1's voltage as 1.7 V rms through the velocity
-estimate and 1.4 V through the acceleration, its current as 0.7 A rms (5.91 A peaks on the realistic servo, limit 4 A); slower, it lags
-the trajectory's jerk and the discrete design's loop goes unstable (500
+estimate and 1.4 V through the acceleration, its current as 0.7 A rms
+(5.91 A peaks on the realistic servo, limit 4 A); slower, it lags the
+trajectory's jerk and the discrete design's loop goes unstable (500
 rad/s: 4.7e-3 rad, 25 A). The model observer predicts the motion from what
 drives it instead: per joint the design's motor model (eq. 31 at the design
 inertia) plus a load state ``v_d`` [V] (the load torque's voltage
