@@ -270,7 +270,6 @@ def build_servo_kwargs(
     ctrl = factories.make_controller(spec_cfg, design, nominal, spec=spec)
     return {
         "design": design,
-        "plant_motors": factories.plant_motors(spec_cfg, nominal),
         "controller": ctrl,
         "extend": None,
         "sample_period": 1.0 / opts.sample_rate,
