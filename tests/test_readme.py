@@ -194,6 +194,10 @@ CLAIMS = {
     "drake-ff compare --out": [
         "tests/test_studies_compare.py::test_compare_command_output"
     ],
+    "drake-ff compare --out DIR --presets": [
+        "tests/test_studies_compare.py::"
+        "test_presets_run_each_design_and_set_them_side_by_side"
+    ],
     "drake-ff bench": ["tests/test_studies_bench.py::test_bench_json_command"],
     "drake-ff sweep --samples": [
         "tests/test_studies_sweep.py::test_other_seed_or_config_is_refused_unless_forced",
@@ -297,6 +301,101 @@ def test_readme_claim(check, tmp_path, capsys):
     check(tmp_path, capsys)
 
 
+# --- the README's measured tables are the code's figures ----------------------
+
+
+def readme_table(header_start: str) -> tuple[list[str], list[list[str]]]:
+    """The README's Markdown table whose header starts with ``header_start``."""
+    lines = README.read_text().splitlines()
+    start = next(k for k, line in enumerate(lines) if line.startswith(header_start))
+    rows = []
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    head = [c.strip() for c in lines[start].strip().strip("|").split("|")]
+    return head, rows
+
+
+def shown(cell: str) -> float:
+    """A table cell's number ("2.3e-05", "inf", "1.5e-05 (fails)")."""
+    return float(cell.split()[0])
+
+
+@pytest.fixture(scope="module")
+def both_designs():
+    """The paper runs and certificates of the robust default and the 0.1.0 design."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+    from drake_ff.studies import paper
+    from drake_ff.studies.certificate import certificate_for
+
+    cfg = load_config()
+    motors = motors_for(cfg)
+    out = {}
+    for preset in ("robust", paper.PAPER_PRESET):
+        c = replace(cfg, **{"controller.preset": preset})
+        design = design_for(c, motors)
+        out[preset] = {
+            "paper": simulate(c, design=design).summary(),
+            "certificate": certificate_for(c, design, motors, linearize=False),
+        }
+    out["robust"]["no-load"] = simulate(paper.without_arm(cfg)).summary()
+    return out
+
+
+def test_readme_results_table_is_both_presets_paper_runs(both_designs):
+    """'Results': `drake-ff paper`'s report.md figures, both designs."""
+    head, rows = readme_table("| joint | max abs error, no load [rad]")
+    robust, old = both_designs["robust"], both_designs["paper-rotor-only"]
+    columns = {
+        "max abs error, no load [rad]": robust["no-load"]["max_abs_tracking_error"],
+        "max abs error, with load [rad]": robust["paper"]["max_abs_tracking_error"],
+        "after t >= 0.1 s [rad]": robust["paper"]["max_abs_tracking_error_after_start"],
+        "max abs voltage [V]": robust["paper"]["max_abs_voltage"],
+        "max abs current [A]": robust["paper"]["max_abs_current"],
+        "0.1.0 design, with load [rad]": old["paper"]["max_abs_tracking_error"],
+        "0.1.0 design: max abs current [A]": old["paper"]["max_abs_current"],
+    }
+    assert set(columns) <= set(head), head
+    assert [r[0] for r in rows] == [str(j) for j in range(1, 7)], rows
+    for name, values in columns.items():
+        k = head.index(name)
+        for row, value in zip(rows, values, strict=True):
+            # Two significant digits (voltages and currents three).
+            assert shown(row[k]) == pytest.approx(value, rel=0.05), (name, row)
+
+
+def test_readme_certificate_table_is_the_certificates(both_designs):
+    """'The robust default and its certificate': certificate_table of both."""
+    from drake_ff.studies import paper
+
+    table = paper.certificate_table(
+        {p: d["certificate"] for p, d in both_designs.items()}
+    )
+    head, rows = readme_table("| joint | design | stable on the box |")
+    assert head == table["columns"], head
+    assert len(rows) == len(table["rows"]) == 12, rows
+    for got, want in zip(rows, table["rows"], strict=True):
+        assert got[:3] == want[:3], (got, want)
+        for cell, value in zip(got[3:-1], want[3:-1], strict=True):
+            assert shown(cell) == pytest.approx(value, rel=5e-3), (got, want)
+        assert got[-1] == want[-1], (got, want)
+    # What the README says of them.
+    robust = [r for r in table["rows"] if r[1] == "robust"]
+    assert all(r[2] == "yes" and r[3] >= 45 and r[8] >= 0.35 for r in robust)
+
+
+def test_readme_comparison_rows_of_the_paper_controller(both_designs):
+    """'Comparison on the paper scenario': its robust feedforward rows."""
+    head, rows = readme_table("| controller | design | max error [rad]")
+    k = head.index("max error [rad]")
+    got = {r[1]: shown(r[k]) for r in rows if r[0] == "robust_feedforward"}
+    for label, preset in (("robust", "robust"), ("0.1.0", "paper-rotor-only")):
+        want = max(both_designs[preset]["paper"]["max_abs_tracking_error"])
+        assert got[label] == pytest.approx(want, rel=0.05), (label, got, want)
+
+
 def test_readme_shows_the_report_first():
     """The first picture after the set-up commands is report.html's screenshot."""
     text = README.read_text()
@@ -305,3 +404,33 @@ def test_readme_shows_the_report_first():
     assert first_image and first_image.group(1) == "docs/report.png", first_image
     png = (ROOT / "docs" / "report.png").read_bytes()
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 50_000
+
+
+@pytest.mark.slow
+def test_readme_robustness_and_break_point_tables_are_the_code_s():
+    """'Robustness' and 'Where it holds': the paper's controller, both designs."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.factories import design_for
+    from drake_ff.studies.robustness import find_breakpoint, run_case, standard_cases
+
+    _, cases = readme_table("| case | robust feedforward: robust |")
+    _, points = readme_table("| knob | robust: holds up to |")
+    points = {r[0].split()[0]: r for r in points}
+    for k, preset in enumerate(("robust", "paper-rotor-only")):
+        cfg = replace(load_config(), **{"controller.preset": preset})
+        design = design_for(cfg)
+        fields = standard_cases()
+        for row in cases:
+            r = run_case(
+                replace(cfg, **fields[row[0]]), "robust_feedforward", design=design
+            )
+            assert not r.diverged, (preset, row)
+            assert shown(row[1 + k]) == pytest.approx(r.max_error, rel=0.05), (
+                preset,
+                row,
+            )
+        for study in ("torque_constant_up", "payload"):
+            b = find_breakpoint(cfg, study)
+            assert shown(points[study][1 + 2 * k]) == pytest.approx(
+                b["last_passing"], rel=5e-3
+            ), (preset, study, b["last_passing"])
