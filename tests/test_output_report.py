@@ -214,13 +214,15 @@ def test_report_opens_in_chromium(paper_out, browser, tmp_path):
 
 
 def test_paper_writes_what_the_readme_says(paper_out):
-    """README: 'both scenarios, Figs. 2-6, report.html, report.md, animation.html'."""
-    for scenario in ("no-load", "paper"):
+    """README: 'both scenarios, Figs. 2-6, the 0.1.0 design beside the default,
+    report.html, report.md, animation.html', 'certificates.json'."""
+    for scenario in ("no-load", "paper", "paper-rotor-only/no-load"):
         for name in ("results.npz", "summary.json"):
             assert (paper_out / scenario / name).exists(), f"{scenario}/{name}"
     figs = sorted(p.name for p in paper_out.glob("fig*.png"))
     assert [f[:4] for f in figs] == ["fig2", "fig3", "fig4", "fig5", "fig6"], figs
-    for name in ("report.html", "report.md", "animation.html", "claims.json"):
+    names = ("report.html", "report.md", "animation.html", "claims.json")
+    for name in (*names, "certificates.json", *paper.COMPARED_FIGURES):
         assert (paper_out / name).stat().st_size > 500, name
 
 
