@@ -246,7 +246,7 @@ def plot_designs_errors(runs: dict):
             of the 0.1.0 design; log scale, so that errors 4x apart both show.
 
     Returns:
-        The figure (2 x 3 axes for six joints).
+        The figure (a grid of axes, one per joint).
     """
     import numpy as np
 

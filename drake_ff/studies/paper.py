@@ -27,8 +27,8 @@ SCENARIOS = ("no-load", "paper")
 #: The paper's reported bound on the tracking error with load torques [rad].
 PAPER_ERROR_BOUND = 0.0014
 
-#: The 0.1.0 design (models/puma560_design.yaml): all outer poles of a joint at
-#: one point, gains on the rotor alone. :func:`reproduce` runs it beside the
+#: The 0.1.0 design (preset paper-rotor-only of the design file): all outer
+#: poles of a joint at one point, gains on the rotor alone. :func:`reproduce` runs it beside the
 #: robust default, so that the report shows what the default changed.
 PAPER_PRESET = "paper-rotor-only"
 
