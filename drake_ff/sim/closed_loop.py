@@ -16,18 +16,21 @@ LoadTorque system (bare-arm inverse dynamics) reports ``tau_l`` for the logs.
 What a run costs (the paper scenario, radau3 at accuracy 5e-3 and max step
 4 ms: 510 steps, 6744 derivative evaluations, 5183 of them the Radau stages
 and 1561 the error estimate's; one Jacobian): the wall time is almost all
-derivative evaluations. One costs about 20 us, of which the
+derivative evaluations. One costs 20-23 us (idle to loaded), of which the
 MultibodyPlant's articulated-body forward dynamics is about 11 us and
 Drake's cache invalidation about a quarter (each evaluation sets the time
 and the state, which marks stale every cache entry downstream of them, so
 every block and every Diagram boundary on that path costs a little). The
 native floor of the benchmark (one flat diagram of the same C++ blocks,
 the trajectory's offset and jerk folded into the compensator's
-AffineSystem) costs 17-18 us; the remaining 3-4 us are the card's named
-systems as Diagrams (1.5-2 us: their exported ports and contexts) and the
-blocks that the controller contract's ports need (the ``[q; qdot; qddot]``
-Multiplexer, the compensator's input Multiplexer, the velocity
-Demultiplexer for the back-emf, the motors' output Demultiplexer). The
+AffineSystem) costs 17-18 us; the remaining 4-5 us are the card's named
+systems as Diagrams (about 2 us: their contexts and exported ports; the
+same blocks in one flat diagram measured 21.1 us against 23.4 us) and the
+blocks that the controller contract's ports and the trajectory's two
+outputs need (the ``[q; qdot; qddot]`` Multiplexer, the compensator's input
+Multiplexer, the velocity Demultiplexer for the back-emf, the motors'
+output Demultiplexer for an exact current, the offset AffineSystem and the
+jerk's Sine: about 3 us, the flat version against the floor). The
 logging-only blocks (LoadTorque, the log Multiplexer) are evaluated only
 when the logger publishes, once per step (about 27 us a step with the
 load torque's inverse dynamics, 14 ms of a run).
