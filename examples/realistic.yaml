@@ -44,7 +44,9 @@ deviations:
     torque_constant_scale: 0.95
 simulation:
   duration: 2.0
-  # RK3 at fixed steps of half a sample, logs once per sample
+  # RK3 at fixed steps of half a sample, logs once per sample (the stiffest
+  # mode, the warm wrist's -R/L = -3900 1/s, keeps RK3 from 1 ms steps;
+  # radau3 or implicit Euler at 1 ms cost more: drake_ff.studies.servo.servo_spec)
   integrator: runge_kutta3
   error_control: false
   max_step: 0.0005

@@ -117,8 +117,7 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         f     = friction feedforward (y)       (when the law has it)
         u_raw = [C, D, F, I] @ [w; y; r; f]   (one MatrixGain, row by row)
         u     = clip(u_raw, -V, V)            (Saturation; none if V is inf)
-        aw    = u - u_raw                     (MatrixGain [I, -I])
-        w'    = Ad w + [Bd, Ed] @ [y; aw]     (the integrators' LinearSystem)
+        w'    = Ad w + [Bd, Ed, -Ed] @ [y; u; u_raw]   (the integrators)
         xo'   = Ao xo + Bo q_meas             (the observer's LinearSystem)
         a'    = r                             (d = 1: the second ZeroOrderHold)
         r'    = u                             (the first ZeroOrderHold)
@@ -162,9 +161,9 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         Const("ad", law["Ad"], "integrators' state matrix Ad", src),
         Const(
             "bd_ed",
-            np.hstack([law["Bd"], law["Ed"]]),
-            "[Bd, Ed]: integrators' input matrix on [y (7n); u - u_raw (n)] "
-            "(Ed: back-calculation anti-windup on every integrator state, "
+            np.hstack([law["Bd"], law["Ed"], -law["Ed"]]),
+            "[Bd, Ed, -Ed]: integrators' input matrix on [y (7n); u (n); u_raw "
+            "(n)] (Ed: back-calculation anti-windup on every integrator state, "
             f"T_t = {law['anti_windup_time_constant']:g} s)",
             src,
         ),
@@ -313,7 +312,6 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     temps += [
         Vector("u_raw", n, "unclipped voltage [V]"),
         Vector("u", n, "clipped voltage of this sample [V]"),
-        Vector("aw", n, "anti-windup signal u - u_raw [V]"),
         Vector("wn", p * n, "next integrator state"),
     ]
     ops.append(
@@ -324,26 +322,22 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     else:
         ops.append(Elementwise("u", "copy", "u_raw"))
     ops += [
-        Elementwise("aw", "sub", "u", "u_raw"),
-        Affine("wn", [("ad", ["w"]), ("bd_ed", [*y, "aw"])]),
+        Affine("wn", [("ad", ["w"]), ("bd_ed", [*y, "u", "u_raw"])]),
     ]
     if model_obs:
         # The observer's voltage: the one applied until the next sample (u for
-        # d = 0, r for d = 1) less its friction feedforward (held one sample
-        # for d = 1), as the DiscreteCompensator's next_voltage port.
-        applied = "r" if delay else "u"
-        if friction:
-            temps.append(Vector("vobs", n, "observer's voltage input [V]"))
+        # d = 0, r for d = 1) and, as a second input, its friction feedforward
+        # (held one sample for d = 1), as the DiscreteCompensator's
+        # next_voltage and next_friction ports.
+        obs_in = ["measured", "r" if delay else "u"]
+        if obs["B"].shape[1] == 3 * n:
             if delay:
                 states.append(
                     Vector("fh", n, "friction feedforward of the previous sample [V]")
                 )
-                ops.append(Elementwise("vobs", "sub", "r", "fh"))
                 init_ops.append(Elementwise("fh", "sub", "v", "v"))
-            else:
-                ops.append(Elementwise("vobs", "sub", "u", "fric"))
-            applied = "vobs"
-        ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", ["measured", applied])]))
+            obs_in.append("fh" if delay else "fric")
+        ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", obs_in)]))
     elif sensing is not None:
         ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", ["measured"])]))
     ops += [
@@ -352,7 +346,7 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     ]
     if sensing is not None:
         ops.append(Assign("xo", "xon"))
-    if model_obs and friction and delay:
+    if model_obs and delay and obs["B"].shape[1] == 3 * n:
         ops.append(Assign("fh", "fric"))
     if delay:
         ops.append(Assign("a", "r"))

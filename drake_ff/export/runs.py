@@ -145,7 +145,7 @@ def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
     if sensing is not None:
 
         def make_sensing():
-            return factories.encoder_sensing(cfg, nominal, design)
+            return factories.encoder_sensing(cfg, nominal, design)  # paper law's
 
     return Servo(
         cfg,
@@ -174,12 +174,13 @@ class CServo(Diagram):
         split = b.AddNamedSystem("counted_angle", Demultiplexer([n, 2 * n]))
         b.Connect(sensing.GetOutputPort("measured_state"), split.get_input_port())
         b.Connect(split.get_output_port(0), controller.GetInputPort("measured_state"))
-        if sensing.HasInputPort("applied_voltage"):
-            # The C law runs its own observer; this copy's (unused) gets 0 V.
-            zero = b.AddNamedSystem(
-                "unused_observer_voltage", ConstantVectorSource(np.zeros(n))
-            )
-            b.Connect(zero.get_output_port(), sensing.GetInputPort("applied_voltage"))
+        # The C law runs its own observer; this copy's (unused) gets 0 V.
+        for port in ("applied_voltage", "friction_voltage"):
+            if sensing.HasInputPort(port):
+                zero = b.AddNamedSystem(
+                    f"unused_{port}", ConstantVectorSource(np.zeros(n))
+                )
+                b.Connect(zero.get_output_port(), sensing.GetInputPort(port))
         b.ExportInput(sensing.GetInputPort("true_state"), "measured_state")
         b.ExportInput(controller.GetInputPort("desired_state"), "desired_state")
         b.ExportInput(controller.GetInputPort("desired_jerk"), "desired_jerk")

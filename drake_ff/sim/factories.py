@@ -380,11 +380,13 @@ def make_controller(
     return ctrl
 
 
-def encoder_sensing(cfg: LoopSpec, nominal: MotorSet, design=None):
+def encoder_sensing(cfg: LoopSpec, nominal: MotorSet, design=None, friction=None):
     """The EncoderSensing of ``deviations.sensing`` (None without the encoder).
 
     The "model" estimator runs on the design's motor models (``design``,
-    default :func:`design_for` of the specification).
+    default :func:`design_for` of the specification) and takes the friction
+    feedforward out of the voltage when the controller has one (``friction``;
+    default the paper law's, ``deviations.friction.feedforward``).
     """
     sens, rate = cfg.deviations.sensing, cfg.deviations.sampling.rate
     if not sens.encoder:
@@ -406,6 +408,9 @@ def encoder_sensing(cfg: LoopSpec, nominal: MotorSet, design=None):
         duration=cfg.simulation.duration,
         estimator=sens.estimator,
         models=models,
+        friction_input=bool(
+            cfg.deviations.friction.feedforward if friction is None else friction
+        ),
     )
 
 
@@ -430,7 +435,6 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
     dev = cfg.deviations
     period = 1.0 / dev.sampling.rate
     limit = voltage_limit(cfg, nominal)
-    encoder = encoder_sensing(cfg, nominal, design)
     name = controller_name(spec)
     if law is None and isinstance(spec, RobustFeedforward | FeedforwardOnly):
         feedback = isinstance(spec, RobustFeedforward)
@@ -448,12 +452,15 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
             anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
             friction=friction,
         )
-        ctrl = SampledServo(comp, encoder)
+        ctrl = SampledServo(
+            comp, encoder_sensing(cfg, nominal, design, friction=friction is not None)
+        )
     else:
         # friction.feedforward is a term of the paper's sampled law; the
         # baselines (compare runs them on the same specification) have none.
         if law is None:
             law = control_law(spec, design, nominal, cfg, model_plant=model_plant)
+        encoder = encoder_sensing(cfg, nominal, design, friction=False)
         ctrl = SampledController(
             law, period, delay=dev.sampling.delay, sensing=encoder, voltage_limit=limit
         )

@@ -203,6 +203,17 @@ def servo_spec(cfg, opts: ServoOptions):
     sample: on the realistic scenario without noise this keeps q within
     1.3e-7 rad of an error-controlled RK3 run with 0.1 ms steps, at a fifth of
     its steps (error control shrinks every step after a voltage step).
+    Measured again with the motor-model observer (processor time, load 4 on
+    2 cores; the max errors and peak currents against error-controlled RK3 at
+    accuracy 1e-9 and 0.1 ms steps, 1.38 million steps, 158 s): RK3 at h/2
+    523 ms, max errors within 2.5e-6 rad, peak currents within 0.06 A (a
+    count that flips at another instant moves the run by about that much);
+    radau3 at fixed 1 ms steps 910 ms (Newton iterations and Jacobians cost
+    more than the halved step count saves), implicit Euler at 1 ms 820 ms
+    (j1 peak 4.21 A against 4.10: first order); RK3 at 1 ms is unstable (the
+    warm wrist's electrical pole, -R/L = -3900 1/s, times 1 ms is outside
+    RK3's region, -2.51); RK2 at h/2 under-resolves the wrist's current
+    (peak 0.40 A against 0.49). Logging once per 2 ms or 10 ms saves 4-5 %.
     """
     from drake_ff.config import replace
 

@@ -511,17 +511,19 @@ class DiscreteCompensator(Diagram):
         output_ports:
         - voltage
         - next_voltage
+        - next_friction (with the friction feedforward)
 
     Ports as :class:`~drake_ff.systems.compensator.RobustFeedforwardCompensator`
     (``voltage`` [V] is the held, clipped voltage applied to the motors), and
     ``next_voltage`` [V]: read at a sample instant ``t_k`` (before Drake's
     update there), the voltage the motors will get on ``[t_k, t_{k+1})``
     (``u_k`` for d = 0, ``r_k = u_{k-1}`` for d = 1), what a motor-model
-    observer integrates its prediction with.
+    observer integrates its prediction with; ``next_friction`` [V] the
+    friction feedforward inside it (``f_k``, or ``f_{k-1}`` for d = 1).
 
-    Blocks: a discrete LinearSystem (the integrators ``w``: input ``[y;
-    u - u_raw]``, output ``w``), a MatrixGain forming ``u_raw = C w + D y +
-    F r`` from ``[w; y; r]``, a Saturation, a MatrixGain for ``u - u_raw``,
+    Blocks: a discrete LinearSystem (the integrators ``w``: input ``[y; u;
+    u_raw]`` with the matrix ``[Bd, Ed, -Ed]``, output ``w``), a MatrixGain
+    forming ``u_raw = C w + D y + F r`` from ``[w; y; r]``, a Saturation,
     and one ZeroOrderHold (state ``r``) or two in series (``r`` then ``a``)
     for d = 1. Drake computes every discrete update at ``t_k`` from the
     values before the update, which is exactly the order of the module's
@@ -580,15 +582,17 @@ class DiscreteCompensator(Diagram):
         b.ExportInput(inputs.get_input_port(1), "desired_state")
         b.ExportInput(inputs.get_input_port(2), "desired_jerk")
         y = inputs.get_output_port()
-        int_in = b.AddNamedSystem("integrator_inputs", Multiplexer([7 * n, n]))
+        # [y; u; u_raw]: the back-calculation Ed (u - u_raw) as two columns
+        # of the integrators' input matrix (no separate subtraction block).
+        int_in = b.AddNamedSystem("integrator_inputs", Multiplexer([7 * n, n, n]))
         b.Connect(y, int_in.get_input_port(0))
         integ = b.AddNamedSystem(
             "integrators",
             LinearSystem(
                 law["Ad"],
-                np.hstack([law["Bd"], law["Ed"]]),
+                np.hstack([law["Bd"], law["Ed"], -law["Ed"]]),
                 np.eye(p * n),
-                np.zeros((p * n, 8 * n)),
+                np.zeros((p * n, 9 * n)),
                 period,
             ),
         )
@@ -615,12 +619,8 @@ class DiscreteCompensator(Diagram):
             )
             b.Connect(raw.get_output_port(), sat.get_input_port())
             u = sat.get_output_port()
-        aw_in = b.AddNamedSystem("windup_inputs", Multiplexer([n, n]))
-        b.Connect(u, aw_in.get_input_port(0))
-        b.Connect(raw.get_output_port(), aw_in.get_input_port(1))
-        aw = b.AddNamedSystem("windup", MatrixGain(np.hstack([np.eye(n), -np.eye(n)])))
-        b.Connect(aw_in.get_output_port(), aw.get_input_port())
-        b.Connect(aw.get_output_port(), int_in.get_input_port(1))
+        b.Connect(u, int_in.get_input_port(1))
+        b.Connect(raw.get_output_port(), int_in.get_input_port(2))
         b.Connect(u, hold.get_input_port())
         out = hold.get_output_port()
         self._pipe = None
@@ -633,23 +633,16 @@ class DiscreteCompensator(Diagram):
         # Read at t_k (before the update): the voltage applied on [t_k,
         # t_{k+1}), u_k for d = 0, r_k = u_{k-1} for d = 1 (a model-based
         # observer's input).
-        nxt = hold.get_output_port() if delay else u
+        b.ExportOutput(hold.get_output_port() if delay else u, "next_voltage")
         if fric is not None:
-            # Minus the friction feedforward in it (held one sample for d = 1).
+            # The friction feedforward inside next_voltage (held one sample
+            # for d = 1): a friction-free model must not see it.
             if delay:
                 fhold = b.AddNamedSystem("friction_held", ZeroOrderHold(period, n))
                 b.Connect(fric, fhold.get_input_port())
                 fric = fhold.get_output_port()
                 self._friction_hold = fhold
-            both = b.AddNamedSystem("model_voltage_inputs", Multiplexer([n, n]))
-            b.Connect(nxt, both.get_input_port(0))
-            b.Connect(fric, both.get_input_port(1))
-            diff = b.AddNamedSystem(
-                "model_voltage", MatrixGain(np.hstack([np.eye(n), -np.eye(n)]))
-            )
-            b.Connect(both.get_output_port(), diff.get_input_port())
-            nxt = diff.get_output_port()
-        b.ExportOutput(nxt, "next_voltage")
+            b.ExportOutput(fric, "next_friction")
         b.BuildInto(self)
         self.set_name("discrete_compensator")
         self._integ, self._hold = integ, hold

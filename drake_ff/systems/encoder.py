@@ -295,6 +295,7 @@ class EncoderSensing(Diagram):
         input_ports:
         - true_state
         - applied_voltage (model estimator only)
+        - friction_voltage (model estimator with friction_input only)
         output_ports:
         - measured_state
 
@@ -304,6 +305,8 @@ class EncoderSensing(Diagram):
       ``t_k``, the voltage the motors get on ``[t_k, t_{k+1})`` (the held,
       clipped, delayed one; :class:`~drake_ff.systems.sampled_servo.SampledServo`
       connects it).
+    - ``friction_voltage`` [V] (n), with ``friction_input``: the friction
+      feedforward inside ``applied_voltage``, which the model does not see.
     - ``measured_state``: ``[q_meas; q'_hat; q''_hat]`` (3n), meaningful at the
       sample instants (a sampled controller reads it there).
 
@@ -318,6 +321,9 @@ class EncoderSensing(Diagram):
             model with the applied voltage and a load state).
         models: per joint :class:`~drake_ff.design.MotorModel` (the design's,
             ``[jd.model for jd in design]``), needed by "model".
+        friction_input: "model" only: a ``friction_voltage`` input to take
+            out of the applied voltage (the compensator's friction
+            feedforward).
     """
 
     def __init__(
@@ -331,6 +337,7 @@ class EncoderSensing(Diagram):
         duration: float = 2.0,
         estimator: str = "kinematic",
         models=None,
+        friction_input: bool = False,
     ):
         super().__init__()
         res = np.asarray(resolution, dtype=float).reshape(-1)
@@ -357,8 +364,18 @@ class EncoderSensing(Diagram):
             per_joint = [observer_matrices(period, bandwidth)] * n
         self.observer = per_joint[0]
         self.observer_per_joint = per_joint
+        if friction_input and estimator == "model":
+            # [q_meas, v, f]: the voltage less its friction feedforward part.
+            per_joint = [
+                o
+                | {
+                    "B": np.hstack([o["B"], -o["B"][:, 1:2]]),
+                    "D": np.hstack([o["D"], np.zeros((2, 1))]),
+                }
+                for o in per_joint
+            ]
         ns = per_joint[0]["A"].shape[0]  # states per joint: 3 or 4
-        ni = per_joint[0]["B"].shape[1]  # inputs per joint: q (, v)
+        ni = per_joint[0]["B"].shape[1]  # inputs per joint: q (, v (, f))
         # Joint-major state; inputs stacked by quantity [q_meas (n); v (n)];
         # output [q'_hat (n); q''_hat (n)] stacked by quantity.
         A = np.zeros((ns * n, ns * n))
@@ -403,9 +420,11 @@ class EncoderSensing(Diagram):
             # The state alone out of the LinearSystem (no feedthrough of the
             # voltage, which may depend on this sample's estimate for d = 0),
             # the estimates from a MatrixGain on [z_bar; q_meas].
-            obs_in = b.AddNamedSystem("observer_inputs", Multiplexer([n, n]))
+            obs_in = b.AddNamedSystem("observer_inputs", Multiplexer([n] * ni))
             b.Connect(counts, obs_in.get_input_port(0))
             b.ExportInput(obs_in.get_input_port(1), "applied_voltage")
+            if ni == 3:
+                b.ExportInput(obs_in.get_input_port(2), "friction_voltage")
             nz = ns * n
             obs = b.AddNamedSystem(
                 "observer",

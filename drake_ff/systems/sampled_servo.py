@@ -63,6 +63,16 @@ class SampledServo(Diagram):
                     compensator.GetOutputPort("next_voltage"),
                     sensing.GetInputPort("applied_voltage"),
                 )
+            if sensing.HasInputPort("friction_voltage"):
+                if not compensator.HasOutputPort("next_friction"):
+                    raise ValueError(
+                        "the sensing takes a friction feedforward the "
+                        "compensator does not have"
+                    )
+                b.Connect(
+                    compensator.GetOutputPort("next_friction"),
+                    sensing.GetInputPort("friction_voltage"),
+                )
             sensed = sensing.GetOutputPort("measured_state")
         else:
             n = len(compensator.design)
