@@ -11,7 +11,9 @@ Every part comes from its factory in :mod:`drake_ff.sim.factories`. The plant
 supplies the load torques physically: its actuators carry the rotors'
 reflected inertia ``G^2 Jm`` and its joints the damping ``G^2 Bm``, so the
 motors see exactly the arm's rigid-body torque as ``tau_l``. A separate
-LoadTorque system (bare-arm inverse dynamics) reports ``tau_l`` for the logs.
+block reports ``tau_l`` for the logs: the bare arm's inverse dynamics,
+LoadTorque's block added without its wrapper Diagram
+(:func:`~drake_ff.systems.load_torque.add_load_torque`).
 
 What a run costs (the paper scenario, radau3 at accuracy 5e-3 and max step
 4 ms: 510 steps, 6744 derivative evaluations, 5183 of them the Radau stages
@@ -31,12 +33,13 @@ outputs need (the ``[q; qdot; qddot]`` Multiplexer, the compensator's input
 Multiplexer, the velocity Demultiplexer for the back-emf, the motors'
 output Demultiplexer for an exact current, the offset AffineSystem and the
 jerk's Sine: about 3 us, the flat version against the floor). The
-logging-only blocks (LoadTorque, the log Multiplexer) are evaluated only
+logging-only blocks (the load torque, the log Multiplexer) are evaluated only
 when the logger publishes, once per step (about 27 us a step with the
 load torque's inverse dynamics, 14 ms of a run).
-Measured on the 2-core machine: drake_ff 180 ms against the floor's 141 ms
-(ratio 1.27; 1.35 before the trajectory lost its Multiplexer and
-Demultiplexer).
+Measured on the 2-core machine (thread processor time, under load): drake_ff
+178 ms against the floor's 146 ms (ratio 1.22; 1.35 before the trajectory
+lost its Multiplexer and Demultiplexer, 1.27 before the load torque's block
+lost its wrapper Diagram).
 """
 
 from __future__ import annotations
@@ -55,8 +58,8 @@ from drake_ff.errors import ConfigError, DesignError
 from drake_ff.robots.motors import MotorSet
 from drake_ff.sim import factories
 from drake_ff.sim.factories import design_for, nominal_motors
-from drake_ff.systems import LoadTorque
 from drake_ff.systems.controller import set_initial_state
+from drake_ff.systems.load_torque import add_load_torque
 
 #: Where the tracking error counts as "after the start transient" [s].
 AFTER_START = 0.1
@@ -97,6 +100,7 @@ class ClosedLoop:
     # The one VectorLogSink and, per signal name, its rows in the log.
     logger: object = None
     log_layout: dict = field(default_factory=dict)
+    # The load torque's InverseDynamics block (add_load_torque), or None.
     load_torque: object = None
 
     @property
@@ -228,7 +232,7 @@ def build_closed_loop(
             nominal ones scaled by ``deviations.mismatch`` (Python API, for a
             study that perturbs what the specification cannot express, e.g.
             the servo study's friction values).
-        with_load_torque: add the LoadTorque system and its logger.
+        with_load_torque: add the load torque's block and log its output.
         extend: optional ``f(builder, plant, scene_graph)`` called just before
             ``Build()``, to add visualizers or extra loggers.
     """
@@ -263,13 +267,13 @@ def build_closed_loop(
     load = None
     bare = factories.bare_plant(cfg, simulated) if with_load_torque else None
     if bare is not None:
-        load = builder.AddSystem(LoadTorque(bare))
-        builder.Connect(plant.get_state_output_port(), load.GetInputPort("state"))
-        builder.Connect(
+        load = add_load_torque(
+            builder,
+            bare,
+            plant.get_state_output_port(),
             plant.get_generalized_acceleration_output_port(),
-            load.GetInputPort("acceleration"),
         )
-        signals["load_torque"] = load.GetOutputPort("load_torque")
+        signals["load_torque"] = load.get_output_port_generalized_force()
     sink, layout = _add_logger(builder, signals, cfg.simulation.log_period)
     if extend is not None:
         extend(builder, plant, scene_graph)

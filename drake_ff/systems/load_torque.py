@@ -50,3 +50,30 @@ class LoadTorque(Diagram):
         b.BuildInto(self)
         self.set_name("load_torque")
         self.bare_plant = bare_plant
+
+
+def add_load_torque(builder, bare_plant, state, acceleration):
+    """Adds the load torque's block to ``builder`` flat: no wrapper Diagram.
+
+    The same Drake ``InverseDynamics`` of the bare arm as :class:`LoadTorque`,
+    named "load_torque", its inputs connected to ``state`` ([q; qdot], rad and
+    rad/s) and ``acceleration`` (qddot, rad/s^2). The closed loop uses this
+    form: a Diagram boundary costs every derivative evaluation (its context
+    is marked stale with every change of time and state), and this one cost
+    3 % of the paper run (thread processor time 177.7 -> 172.3 ms) for a
+    signal that is only logged.
+
+    Returns:
+        The block; its output ``get_output_port_generalized_force()`` is the
+        load torque [N m] per joint. It keeps ``bare_plant`` alive.
+    """
+    inv = builder.AddNamedSystem(
+        "load_torque",
+        InverseDynamics(
+            bare_plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics
+        ),
+    )
+    inv.bare_plant = bare_plant
+    builder.Connect(state, inv.get_input_port_estimated_state())
+    builder.Connect(acceleration, inv.get_input_port_desired_acceleration())
+    return inv
