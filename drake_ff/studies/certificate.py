@@ -799,6 +799,42 @@ def linearization_summary(cfg, design, data: dict | None = None) -> dict:
     }
 
 
+#: Certificates already computed in this process, by the pickled arguments
+#: (see :func:`certificate_for`); at most :data:`MEMO_SIZE` are kept.
+_MEMO: dict[bytes, dict] = {}
+MEMO_SIZE = 16
+
+
+def _files_of(spec) -> list:
+    """(path, size, mtime) of every file a specification names, so that a
+    file rewritten under the same name is a new memo key."""
+    import dataclasses
+    import os
+
+    found = []
+    if dataclasses.is_dataclass(spec) and not isinstance(spec, type):
+        for f in dataclasses.fields(spec):
+            value = getattr(spec, f.name)
+            if f.metadata.get("path") and value:
+                try:
+                    st = os.stat(value)
+                    found.append((str(value), st.st_size, st.st_mtime_ns))
+                except OSError:
+                    found.append((str(value), None, None))
+            else:
+                found.extend(_files_of(value))
+    return found
+
+
+def _memo_key(*args) -> bytes | None:
+    import pickle
+
+    try:
+        return pickle.dumps((args, _files_of(args[0])))
+    except Exception:  # noqa: BLE001 - an argument pickle cannot hold: no memo
+        return None
+
+
 def certificate_for(
     cfg,
     design,
@@ -811,6 +847,13 @@ def certificate_for(
 ) -> dict:
     """The certificate of ``design`` on ``cfg``: arm inertia, SISO cases, Drake.
 
+    The certificate is a pure function of its arguments and costs about 5 s
+    with the default grid (0.4 s for :func:`pre_run_check`'s); within one
+    process, a second call with equal arguments (by their pickled bytes, and
+    the same files under the configuration's paths) returns a copy of the
+    first result instead of recomputing it (the test suite certifies the
+    same few configurations many times).
+
     Args:
         cfg: the configuration (trajectory, plant, sample rate, payload).
         design: the design.
@@ -821,6 +864,33 @@ def certificate_for(
         along_trajectory: the linearization along the trajectory, if already
             computed (see :func:`linearization_summary`).
     """
+    import copy
+
+    key = _memo_key(
+        cfg, design, motors, linearize, inertia_points, sampled, along_trajectory
+    )
+    if key is not None and key in _MEMO:
+        return copy.deepcopy(_MEMO[key])
+    cert = _certificate(
+        cfg,
+        design,
+        motors,
+        linearize=linearize,
+        inertia_points=inertia_points,
+        sampled=sampled,
+        along_trajectory=along_trajectory,
+    )
+    if key is not None:
+        if len(_MEMO) >= MEMO_SIZE:
+            _MEMO.pop(next(iter(_MEMO)))
+        _MEMO[key] = copy.deepcopy(cert)
+    return cert
+
+
+def _certificate(
+    cfg, design, motors, *, linearize, inertia_points, sampled, along_trajectory
+) -> dict:
+    """:func:`certificate_for`, computed."""
     from drake_ff.sim.closed_loop import motors_for
     from drake_ff.sim.design_choice import arm_ranges, arm_report, has_arm
 
