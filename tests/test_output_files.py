@@ -121,12 +121,14 @@ def _check_folder(out, what):
 def test_sigkill_of_a_real_run_at_random_moments(tmp_path):
     """drake-ff simulate killed at random times: never a truncated results file."""
     rng = np.random.default_rng(7)
-    # One complete run gives the duration to spread the kills over; it is the
-    # second, so that a cold start (imports from disk) does not inflate it and
-    # leave every later run finished before its kill.
+    # One complete run gives the duration to spread the kills over; the
+    # modules are imported once before it, so that a cold start (imports from
+    # disk) does not inflate it and leave every later run finished before its
+    # kill.
     ref = tmp_path / "ref"
     command = [sys.executable, "-m", "drake_ff", "-q", "simulate", "--out", str(ref)]
-    subprocess.run(command, check=True, timeout=120)
+    warm = "import drake_ff.cli, drake_ff.sim.closed_loop, drake_ff.sim.runs, matplotlib"
+    subprocess.run([sys.executable, "-c", warm], check=True, timeout=120)
     start = time.perf_counter()
     subprocess.run(command, check=True, timeout=120)
     duration = time.perf_counter() - start

@@ -140,6 +140,9 @@ def test_saturation_never_exceeds_the_limit_and_antiwindup_helps(cfg):
 
 
 def test_noise_is_seeded(cfg):
+    # The claim is about the noise stream, not the run: 0.5 s of the paper
+    # run (500 noisy samples) instead of 2 s.
+    cfg = replace(cfg, **{"simulation.duration": 0.5})
     a = err(cfg, angle_noise_std=1e-4, noise_seed=3).max_error
     b = err(cfg, angle_noise_std=1e-4, noise_seed=3).max_error
     c = err(cfg, angle_noise_std=1e-4, noise_seed=4).max_error
