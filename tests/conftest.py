@@ -46,6 +46,16 @@ def default_design(motors):
     return design_all(motors)
 
 
+@pytest.fixture(scope="session")
+def default_run():
+    """``simulate(load_config())``: the default paper run, 2 s (read-only: do not
+    mutate). Simulated once for every test that checks a claim on it."""
+    from drake_ff.config import load_config
+    from drake_ff.sim.closed_loop import simulate
+
+    return simulate(load_config())
+
+
 def make_toolbox_puma560():
     """Corke's toolbox Puma560, made comparable with models/puma560.urdf.
 

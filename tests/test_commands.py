@@ -66,10 +66,18 @@ def test_design_json_fields_and_poles(capsys):
         assert j["outer_mismatch"] <= 1e-9 and j["inner_mismatch"] <= 1e-9
 
 
-def test_saved_design_reproduces_default_run(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def default_simulate(tmp_path_factory):
+    """The folder of ``drake-ff simulate --out DIR`` with the defaults (read-only)."""
+    out = tmp_path_factory.mktemp("default_simulate")
+    assert main(["simulate", "--out", str(out)]) == 0
+    return out
+
+
+def test_saved_design_reproduces_default_run(tmp_path, capsys, default_simulate):
     code, out, _ = run_cli(["design", "--json"], capsys)
     (tmp_path / "d.json").write_text(out)
-    assert run_cli(["simulate", "--out", str(tmp_path / "a")], capsys)[0] == 0
+    shutil.copytree(default_simulate, tmp_path / "a")
     args = [
         "simulate",
         "--design",
@@ -421,20 +429,22 @@ def test_comments_come_from_the_dataclass_source():
     assert f"# {comments['duration']}\n  duration: 2.0\n" in defaults_yaml()
 
 
-def test_print_defaults_then_simulate_reproduces_the_default_run(tmp_path, capsys):
+def test_print_defaults_then_simulate_reproduces_the_default_run(
+    tmp_path, capsys, default_run, default_simulate
+):
     f = tmp_path / "f.yaml"
     assert main(["config", "--print-defaults"]) == 0
     f.write_text(capsys.readouterr().out)
     from drake_ff.sim.closed_loop import simulate
 
     a = simulate(load_config(f)).arrays()
-    b = simulate(load_config()).arrays()
+    b = default_run.arrays()
     for name in b:
         assert np.array_equal(a[name], b[name]), f"{name} differs (library)"
     if not _have_simulate():
         pytest.skip("drake_ff/commands/simulate.py is missing: command not checked")
     assert main(["simulate", "--config", str(f), "--out", str(tmp_path / "d")]) == 0
-    assert main(["simulate", "--out", str(tmp_path / "ref")]) == 0
+    shutil.copytree(default_simulate, tmp_path / "ref")
     with (
         np.load(tmp_path / "d" / "results.npz") as got,
         np.load(tmp_path / "ref" / "results.npz") as ref,

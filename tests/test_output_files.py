@@ -127,7 +127,7 @@ def test_sigkill_of_a_real_run_at_random_moments(tmp_path):
     # kill.
     ref = tmp_path / "ref"
     command = [sys.executable, "-m", "drake_ff", "-q", "simulate", "--out", str(ref)]
-    warm = "import drake_ff.cli, drake_ff.sim.closed_loop, drake_ff.sim.runs, matplotlib"
+    warm = "import drake_ff.cli, drake_ff.sim.closed_loop, drake_ff.sim.runs"
     subprocess.run([sys.executable, "-c", warm], check=True, timeout=120)
     start = time.perf_counter()
     subprocess.run(command, check=True, timeout=120)

@@ -55,10 +55,9 @@ def motor_columns(motors, *names):
 
 
 @pytest.fixture(scope="module")
-def paper_run():
+def paper_run(default_run):
     """The default configuration: the paper scenario, 2 s, RK3 at 1e-2, held."""
-    cfg = Config()
-    return cfg, simulate(cfg)
+    return Config(), default_run
 
 
 # --- a. the paper scenario ------------------------------------------------------
@@ -635,7 +634,9 @@ def test_load_torque_equals_the_motor_equations(fine_run):
     )
 
 
-def test_tighter_accuracy_changes_results_below_their_reported_precision():
+def test_tighter_accuracy_changes_results_below_their_reported_precision(
+    default_run,
+):
     """The summaries report the tracking error to 3 significant digits (%.3e).
 
     10x tighter accuracy must move each joint's max tracking error by less
@@ -646,7 +647,7 @@ def test_tighter_accuracy_changes_results_below_their_reported_precision():
     """
     base = load_config()
     tight = replace(base, **{"simulation.accuracy": base.simulation.accuracy / 10})
-    r1, r2 = simulate(base), simulate(tight)
+    r1, r2 = default_run, simulate(tight)
     e1 = np.array(r1.summary()["max_abs_tracking_error"])
     e2 = np.array(r2.summary()["max_abs_tracking_error"])
     rel = np.abs(e1 - e2) / e2

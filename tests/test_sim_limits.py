@@ -74,16 +74,15 @@ def test_fast_trajectory_reports_speed_and_voltage():
     assert abs(speed.value) == pytest.approx(0.5 * np.pi / 0.1, rel=1e-6), speed
 
 
-def test_voltage_estimate_matches_the_run():
+def test_voltage_estimate_matches_the_run(default_run):
     """The pre-run estimate of the voltages is within 1 % of the simulated ones."""
     from drake_ff.robots.motors import load_motors
-    from drake_ff.sim.closed_loop import simulate
     from drake_ff.sim.limits import demanded_motor_signals
 
     cfg = load_config()
     _, v, _ = demanded_motor_signals(cfg, load_motors())
     est = np.max(np.abs(v), axis=0)
-    run = np.array(simulate(cfg).summary()["max_abs_voltage"])
+    run = np.array(default_run.summary()["max_abs_voltage"])
     assert np.allclose(est, run, rtol=1e-2), f"estimate {est} V vs run {run} V"
 
 

@@ -333,8 +333,8 @@ def test_p2_with_010_poles_is_refused_unless_overridden(motors):
     assert worst > 0, worst
 
 
-def test_default_paper_scenario_error_and_limits(motors):
-    res = simulate(load_config())
+def test_default_paper_scenario_error_and_limits(motors, default_run):
+    res = default_run
     err = np.max(np.abs(res.tracking_error), axis=0)
     assert np.all(err <= 3e-5), err
     assert np.all(np.max(np.abs(res.voltage), axis=0) <= motors.column("voltage_limit"))

@@ -44,13 +44,13 @@ def err(cfg, **fields):
     return run_case(with_robustness(cfg, **fields))
 
 
-def test_defaults_leave_the_run_unchanged(cfg, nominal):
+def test_defaults_leave_the_run_unchanged(cfg, nominal, default_run):
     assert Deviations().is_nominal(), "defaults must mean no deviation"
     loop = build_closed_loop(cfg)
     assert isinstance(loop.controller, RobustFeedforwardCompensator), loop.controller
     assert not loop.plant.HasBodyNamed("payload"), "no payload by default"
     assert loop.plant_motors == motors_for(cfg), "plant motors must be nominal"
-    plain = simulate(cfg)
+    plain = default_run
     got = max(plain.summary()["max_abs_tracking_error"])
     assert got == pytest.approx(nominal.max_error, rel=1e-12), (got, nominal.max_error)
 

@@ -52,7 +52,9 @@ def test_sampling_is_deterministic_and_within_the_distributions():
     c = sw.sample_parameters(cfg, 7, 4)
     assert a == b, "the same (seed, index) must give the same parameters"
     assert a != c, "different indices must give different parameters"
-    assert list(a) == sw.PARAMETER_COLUMNS, "columns in the drawing order"
+    assert list(a) == sw.parameter_columns(cfg.joint_count()), (
+        "columns in the drawing order"
+    )
     many = [sw.sample_parameters(cfg, 1, k) for k in range(300)]
     r = np.array([[p[f"resistance_factor_j{j}"] for j in range(1, 7)] for p in many])
     assert r.min() >= 0.9 and r.max() <= 1.1, f"R factors {r.min()}..{r.max()}"
@@ -298,8 +300,10 @@ def test_samples_csv_is_plain_csv_for_pandas_and_dictreader(tmp_path):
     sw.run_sweep(cfg, samples=3, seed=4, out=tmp_path, workers=1, plots=False)
     rows = rows_of(tmp_path)
     frame = pd.read_csv(tmp_path / sw.SAMPLES_FILE)
-    assert frame.shape == (3, len(sw.COLUMNS)), f"pandas reads {frame.shape}"
-    assert list(frame.columns) == sw.COLUMNS, list(frame.columns)[:3]
+    assert frame.shape == (3, len(sw.columns(cfg.joint_count()))), (
+        f"pandas reads {frame.shape}"
+    )
+    assert list(frame.columns) == sw.columns(cfg.joint_count()), list(frame.columns)[:3]
     assert frame["index"].tolist() == [0, 1, 2]
     np.testing.assert_array_equal(
         frame["max_error_rad"].to_numpy(), [rows[k]["max_error_rad"] for k in range(3)]
@@ -307,7 +311,7 @@ def test_samples_csv_is_plain_csv_for_pandas_and_dictreader(tmp_path):
     with open(tmp_path / sw.SAMPLES_FILE, newline="") as f:
         reader = csv.DictReader(f)
         dict_rows = list(reader)
-    assert reader.fieldnames == sw.COLUMNS, reader.fieldnames[:3]
+    assert reader.fieldnames == sw.columns(cfg.joint_count()), reader.fieldnames[:3]
     assert len(dict_rows) == 3
     assert [float(r["payload_mass_kg"]) for r in dict_rows] == [
         rows[k]["payload_mass_kg"] for k in range(3)
@@ -315,7 +319,7 @@ def test_samples_csv_is_plain_csv_for_pandas_and_dictreader(tmp_path):
     meta = json.loads((tmp_path / sw.META_FILE).read_text())
     assert meta["format"] == sw.FORMAT and meta["seed"] == 4, meta
     assert meta["config_sha256"] == sw.config_hash(cfg, 4)
-    assert meta["columns"] == sw.COLUMNS
+    assert meta["columns"] == sw.columns(cfg.joint_count())
     assert "drake" in meta["package_versions"], sorted(meta["package_versions"])
 
 
@@ -367,9 +371,33 @@ def test_a_010_samples_file_is_named_as_such(tmp_path):
     cfg = short_config(duration=0.2)
     (tmp_path / sw.SAMPLES_FILE).write_text(
         "# drake-ff sweep samples; format=1; seed=0; config_sha256=ab\n"
-        + ",".join(sw.COLUMNS)
+        + ",".join(sw.columns(cfg.joint_count()))
         + "\n"
     )
     with pytest.raises(ConfigError, match="0.1.0's layout") as e:
         sw.run_sweep(cfg, samples=1, seed=0, out=tmp_path, workers=1, plots=False)
     assert "--force" in str(e.value) and "sweep.json" in str(e.value), str(e.value)
+
+
+def test_columns_follow_the_models_joint_count(tmp_path):
+    """The samples file's per-joint columns come from the model, not a constant:
+    a 2-joint model's rows have j1, j2 columns only, and read back exactly."""
+    cfg = short_config()
+    n = cfg.joint_count()
+    assert sw.sample_parameters(cfg, 7, 3) == sw.sample_parameters(cfg, 7, 3, n)
+    two = sw.sample_parameters(cfg, 7, 3, 2)
+    assert list(two) == sw.parameter_columns(2), list(two)
+    names = sw.columns(2)
+    assert sw.joints_of(names) == 2 and sw.joints_of(sw.columns(n)) == n
+    assert [c for c in names if "_j3" in c] == [], names
+    per_joint = len(sw.columns(3)) - len(sw.columns(2))
+    assert len(sw.columns(n)) == len(names) + (n - 2) * per_joint
+    row = {c: 0.25 for c in names}
+    row.update(index=4, steps=17, status="ok", message="")
+    row.update(limit_joint="joint2", limit_quantity="speed")
+    path = tmp_path / sw.SAMPLES_FILE
+    path.write_text(",".join(names) + "\n" + sw.format_row(row))
+    rows, valid = sw.read_samples(path)
+    assert rows == {4: row} and valid == path.stat().st_size, rows
+    with pytest.raises(ConfigError, match="columns"):
+        sw.read_samples(path, n)

@@ -79,6 +79,9 @@ def parse_yaml(text: str, *, source: str = "<string>") -> object:
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(e, "problem", None) or str(e).splitlines()[0]
         raise ConfigError(f"{source}: malformed YAML{where}: {problem}") from None
+    except ConfigError as e:
+        # A tag on something other than a mapping (raised while constructing).
+        raise ConfigError(f"{source}: {e}") from None
 
 
 def nearest(name: str, choices) -> str:

@@ -34,13 +34,25 @@ Files in the output folder:
 
 Each sample is an ordinary specification (:func:`sample_spec`: the
 configuration with the sample's factors on its ``deviations``), built by the
-same factories as every run. Rebuilding the diagram per sample costs about
-45 ms (measured, 2 s paper run about 340 ms); the link-mass part of that,
-rewriting the URDF's inertias before parsing, about 7 ms. Setting the links'
-spatial inertias in a reused plant's context instead takes about 0.1 ms, but
-the motor parameters the sweep also varies are matrices of C++ LinearSystems
-fixed at construction, so the diagram is rebuilt anyway; the URDF rewrite
-stays (about 2 % of a sample).
+same factories as every run. The per-joint columns are as many as the
+model's joints (the motor file's count, :func:`columns`); a file's own
+header says how many it holds (:func:`joints_of`).
+
+Link masses and the payload reach the sample's plant by rewriting the URDF's
+``<inertial>`` values before parsing (and a payload body welded at the
+flange), not as MultibodyPlant parameters in the context. Measured
+(examples/sweep.yaml, 2 s samples, 2 cores under load 4-5, best of 15): the
+URDF rewrite costs 0.72 ms and the plant built from the rewritten text about
+0.4-0.8 ms more than from the file; the diagram of a sample 69-82 ms; a whole
+2 s sample 760 ms (about 340 ms on a quiet machine). Setting the same seven
+masses with ``Body.SetMass`` in a reused plant's context takes 0.01 ms, and
+its dynamics agree with the rewritten plant's to rounding (mass matrix 2e-16,
+gravity 0, bias term 1.5e-15 relative, 50 random states), not bit for bit.
+But the sample's diagram is rebuilt anyway (the motor parameters the sweep
+also varies are fixed in the matrices of C++ LinearSystems at construction),
+so the context would save at most the 0.4-0.8 ms rewrite, about 0.1 % of a
+sample, and would change the last digits of every row of an existing
+samples file: the rewrite stays.
 
 The one exception to "every file is written atomically" is ``samples.csv``
 while a sweep runs: it is appended to row by row on purpose, and each row is
@@ -73,16 +85,12 @@ from drake_ff.output.files import (
     atomic_write_text,
     ensure_dir,
 )
-from drake_ff.robots import defaults as robot_defaults
 
 log = logging.getLogger("drake_ff")
 
 #: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
 #: the metadata in a comment line above the column names; 2 had no limit columns.
 FORMAT = 3
-#: Number of joints (and links): the default robot's. A samples file's
-#: columns are per joint, so a sweep needs a motor file with this many.
-N = robot_defaults.JOINT_COUNT
 #: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 SAMPLES_FILE, META_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
@@ -93,32 +101,57 @@ SAMPLES_FILE, META_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
 )
 
 
-def _joint_cols(prefix: str, suffix: str = "") -> list[str]:
-    return [f"{prefix}_j{j + 1}{suffix}" for j in range(N)]
+# --------------------------------------------------------------------------
+# The columns: per joint, as many as the model has (its motor file's count).
 
 
-#: Parameter columns, in the order the random numbers are drawn.
-PARAMETER_COLUMNS = (
-    [c for name in MOTOR_PARAMETERS for c in _joint_cols(f"{name}_factor")]
-    + [f"link_mass_factor_{k + 1}" for k in range(N)]
-    + ["payload_mass_kg"]
-    + _joint_cols("initial_offset", "_rad")
-)
-#: Result columns (SI units in the names).
-METRIC_COLUMNS = (
-    ["max_error_rad", "max_error_after_start_rad", "rms_error_rad"]
-    + _joint_cols("max_error_after_start", "_rad")
-    + ["max_voltage_V", "max_current_A"]
-    # The largest |signal| / motor-file limit over joints and quantities
-    # (voltage, current, joint speed; > 1: a limit was exceeded, by that factor).
-    + ["limit_ratio", "limit_joint", "limit_quantity"]
-    + ["steps", "status", "message"]
-)
+def _joint_cols(prefix: str, n: int, suffix: str = "") -> list[str]:
+    return [f"{prefix}_j{j + 1}{suffix}" for j in range(n)]
+
+
+def parameter_columns(n: int) -> list[str]:
+    """The parameter columns of an ``n``-joint model, in drawing order."""
+    return (
+        [c for name in MOTOR_PARAMETERS for c in _joint_cols(f"{name}_factor", n)]
+        + [f"link_mass_factor_{k + 1}" for k in range(n)]
+        + ["payload_mass_kg"]
+        + _joint_cols("initial_offset", n, "_rad")
+    )
+
+
+def metric_columns(n: int) -> list[str]:
+    """The result columns of an ``n``-joint model (SI units in the names)."""
+    return (
+        ["max_error_rad", "max_error_after_start_rad", "rms_error_rad"]
+        + _joint_cols("max_error_after_start", n, "_rad")
+        + ["max_voltage_V", "max_current_A"]
+        # The largest |signal| / motor-file limit over joints and quantities
+        # (voltage, current, joint speed; > 1: a limit was exceeded, by that
+        # factor).
+        + ["limit_ratio", "limit_joint", "limit_quantity"]
+        + ["steps", "status", "message"]
+    )
+
+
 #: Columns holding text (the others are numbers).
 TEXT_COLUMNS = ("status", "message", "limit_joint", "limit_quantity")
 #: Timing columns: the only ones that differ between identical runs.
 WALL_COLUMNS = ["wall_sim_s", "wall_sample_s"]
-COLUMNS = ["index", *PARAMETER_COLUMNS, *METRIC_COLUMNS, *WALL_COLUMNS]
+
+
+def columns(n: int) -> list[str]:
+    """Every column of samples.csv for an ``n``-joint model, in file order."""
+    return ["index", *parameter_columns(n), *metric_columns(n), *WALL_COLUMNS]
+
+
+def joints_of(names) -> int:
+    """The joint count a row or a header line was written for (the number
+    of its ``initial_offset_j*`` columns)."""
+    return sum(
+        1 for c in names if c.startswith("initial_offset_j") and c.endswith("_rad")
+    )
+
+
 #: Metrics summarised in summary.json and drawn in the histograms.
 SUMMARY_METRICS = (
     "max_error_rad",
@@ -148,32 +181,34 @@ def _deviation(rng: np.random.Generator, dist: Distribution, size: int) -> np.nd
     return dist.spread * z
 
 
-def sample_parameters(cfg: Config, seed: int, index: int) -> dict:
+def sample_parameters(cfg: Config, seed: int, index: int, n: int | None = None) -> dict:
     """The parameters of sample ``index`` of a sweep with ``seed``.
 
     Every distribution is drawn for every sample, in the order of
-    ``PARAMETER_COLUMNS``, even with zero spread, so that changing one spread
-    leaves the random numbers of the others unchanged.
+    :func:`parameter_columns`, even with zero spread, so that changing one
+    spread leaves the random numbers of the others unchanged. ``n`` is the
+    model's joint count (default: the configuration's motor file's).
 
     Returns:
         A dict of column name to value: relative factors [-], the payload
         [kg] and the initial offsets [rad].
     """
+    n = cfg.joint_count() if n is None else n
     sw = cfg.sweep
     rng = np.random.default_rng([int(seed), int(index)])
     out = {}
     for name in MOTOR_PARAMETERS:
         dist = getattr(sw, name)
-        dev = _deviation(rng, dist, N if sw.per_joint else 1)
-        factors = 1.0 + (dev if sw.per_joint else np.repeat(dev, N))
-        out.update(zip(_joint_cols(f"{name}_factor"), factors.tolist(), strict=True))
-    links = 1.0 + _deviation(rng, sw.link_mass, N)
+        dev = _deviation(rng, dist, n if sw.per_joint else 1)
+        factors = 1.0 + (dev if sw.per_joint else np.repeat(dev, n))
+        out.update(zip(_joint_cols(f"{name}_factor", n), factors.tolist(), strict=True))
+    links = 1.0 + _deviation(rng, sw.link_mass, n)
     out.update({f"link_mass_factor_{k + 1}": float(v) for k, v in enumerate(links)})
     lo, hi = sw.payload_mass
     out["payload_mass_kg"] = float(rng.uniform(lo, hi))
-    offsets = _deviation(rng, sw.initial_offset, N)
+    offsets = _deviation(rng, sw.initial_offset, n)
     out.update(
-        zip(_joint_cols("initial_offset", "_rad"), offsets.tolist(), strict=True)
+        zip(_joint_cols("initial_offset", n, "_rad"), offsets.tolist(), strict=True)
     )
     return out
 
@@ -203,11 +238,11 @@ def sample_spec(cfg: Config, params: dict) -> Config:
     ``simulation.initial_offset``: the sample is an ordinary specification,
     built by the same factories as every other run.
     """
-    n = len(_joint_cols(""))
+    n = joints_of(params)
     m = cfg.deviations.mismatch
     mismatch = {}
     for name in MOTOR_PARAMETERS:
-        factors = np.array([params[c] for c in _joint_cols(f"{name}_factor")])
+        factors = np.array([params[c] for c in _joint_cols(f"{name}_factor", n)])
         mismatch[f"{name}_scale"] = (m.per_joint(f"{name}_scale", n) * factors).tolist()
     dev = cfg.deviations
     payload = dev.payload
@@ -217,7 +252,7 @@ def sample_spec(cfg: Config, params: dict) -> Config:
         payload = dataclasses.replace(
             payload, mass=payload.mass + params["payload_mass_kg"]
         )
-    offsets = np.array([params[c] for c in _joint_cols("initial_offset", "_rad")])
+    offsets = np.array([params[c] for c in _joint_cols("initial_offset", n, "_rad")])
     base = cfg.simulation.initial_offset
     if base is not None:
         offsets = offsets + np.asarray(base, dtype=float)
@@ -248,7 +283,7 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
     cfg = config_from_data(cfg_data, source="sweep configuration")
     key = config_hash(cfg, seed)
     motors, design = _nominal(cfg, key)
-    params = sample_parameters(cfg, seed, index)
+    params = sample_parameters(cfg, seed, index, len(motors))
     row = {"index": int(index), **params}
     status, message, sim_s, res = "ok", "", math.nan, None
     simulated = motors
@@ -269,7 +304,7 @@ def run_sample(cfg_data: dict, seed: int, index: int) -> dict:
         res.steps = simulator.get_num_steps_taken()
     except (RuntimeError, ValueError, DrakeFFError) as e:
         status, message = "failed", f"{type(e).__name__}: {e}".splitlines()[0]
-    row.update(_metrics(res))
+    row.update(_metrics(res, len(motors)))
     row.update(_limit_excess(res, simulated))
     row.update({"status": status, "message": message})
     row["wall_sim_s"] = sim_s
@@ -299,14 +334,14 @@ def _limit_excess(res, motors) -> dict:
     return {"limit_ratio": best[0], "limit_joint": best[1], "limit_quantity": best[2]}
 
 
-def _metrics(res) -> dict:
+def _metrics(res, n: int) -> dict:
     nan = math.nan
     if res is None or res.t.size == 0:
-        out = {c: nan for c in METRIC_COLUMNS if c not in ("status", "message")}
+        out = {c: nan for c in metric_columns(n) if c not in ("status", "message")}
         out["steps"] = 0
         return out
     s = res.summary()
-    late = s["max_abs_tracking_error_after_start"] or [nan] * N
+    late = s["max_abs_tracking_error_after_start"] or [nan] * n
     out = {
         "max_error_rad": max(s["max_abs_tracking_error"]),
         "max_error_after_start_rad": max(late),
@@ -315,7 +350,7 @@ def _metrics(res) -> dict:
         "max_current_A": max(s["max_abs_current"]),
         "steps": int(res.steps),
     }
-    out.update(zip(_joint_cols("max_error_after_start", "_rad"), late, strict=True))
+    out.update(zip(_joint_cols("max_error_after_start", n, "_rad"), late, strict=True))
     return {k: (float(v) if k != "steps" else v) for k, v in out.items()}
 
 
@@ -360,7 +395,7 @@ def _sidecar(cfg: Config, identity: dict) -> dict:
     return {
         **identity,
         "samples_file": SAMPLES_FILE,
-        "columns": COLUMNS,
+        "columns": columns(cfg.joint_count()),
         "package_versions": package_versions(),
         "config": config_to_data(cfg),
     }
@@ -377,15 +412,16 @@ def _cell(value) -> str:
 
 
 def format_row(row: dict) -> str:
-    """One CSV line (with its newline) of a row dict, in COLUMNS order."""
+    """One CSV line (with its newline) of a row dict, in :func:`columns` order."""
     buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow([_cell(row[c]) for c in COLUMNS])
+    cells = [_cell(row[c]) for c in columns(joints_of(row))]
+    csv.writer(buf, lineterminator="\n").writerow(cells)
     return buf.getvalue()
 
 
-def _parse(fields: list[str]) -> dict:
+def _parse(fields: list[str], names: list[str]) -> dict:
     row = {}
-    for c, v in zip(COLUMNS, fields, strict=True):
+    for c, v in zip(names, fields, strict=True):
         if c in ("index", "steps"):
             row[c] = int(v)
         elif c in TEXT_COLUMNS:
@@ -395,11 +431,13 @@ def _parse(fields: list[str]) -> dict:
     return row
 
 
-def read_samples(path) -> tuple[dict, int]:
+def read_samples(path, n: int | None = None) -> tuple[dict, int]:
     """The complete rows of a samples file and the length of its valid prefix.
 
     Args:
         path: the samples.csv.
+        n: the joint count its columns must be for (default: the count its
+            first line names).
 
     Returns:
         ``(rows, valid_bytes)``: rows by index (the first occurrence wins), and
@@ -410,8 +448,9 @@ def read_samples(path) -> tuple[dict, int]:
     """
     data = Path(path).read_bytes()
     lines = data.split(b"\n")
-    expected = ",".join(COLUMNS)
-    if len(lines) < 2 or lines[0].decode(errors="replace") != expected:
+    header = lines[0].decode(errors="replace")
+    names = columns(joints_of(header.split(",")) if n is None else n)
+    if len(lines) < 2 or header != ",".join(names):
         raise ConfigError(
             f"'{path}' does not have this version's columns (its first line is "
             f"{lines[0][:60].decode(errors='replace')!r}...); allowed: a samples "
@@ -422,7 +461,7 @@ def read_samples(path) -> tuple[dict, int]:
     for raw in lines[1:-1]:
         try:
             (fields,) = list(csv.reader([raw.decode()]))
-            row = _parse(fields)
+            row = _parse(fields, names)
         except (ValueError, UnicodeDecodeError):
             break
         rows.setdefault(row["index"], row)
@@ -476,10 +515,10 @@ def _open_samples(out: Path, cfg: Config, identity: dict, force: bool) -> dict:
         # The sidecar first: a samples file never exists without the record of
         # what its rows belong to.
         atomic_write_json(out / META_FILE, _sidecar(cfg, identity))
-        atomic_write_text(path, ",".join(COLUMNS) + "\n")
+        atomic_write_text(path, ",".join(columns(cfg.joint_count())) + "\n")
         return {}
     _check_identity(out, identity)
-    rows, valid = read_samples(path)
+    rows, valid = read_samples(path, cfg.joint_count())
     if valid < path.stat().st_size:
         # Drop a row cut short by an interruption; it is computed again.
         os.truncate(path, valid)
@@ -619,11 +658,6 @@ def run_sweep(
             "configuration (e.g. !CsvFile of its samples)"
         )
     n = cfg.joint_count()
-    if n != N:
-        raise ConfigError(
-            f"the motor file has {n} joints; allowed for a sweep: {N} (the samples "
-            "file's columns are the default robot's)"
-        )
     out = ensure_dir(out)
     identity = sweep_identity(cfg, seed)
     rows = _open_samples(out, cfg, identity, force)
@@ -676,7 +710,7 @@ def run_sweep(
     ordered = [rows[k] for k in sorted(rows)]
     atomic_write_text(
         out / SAMPLES_FILE,
-        ",".join(COLUMNS) + "\n" + "".join(format_row(r) for r in ordered),
+        ",".join(columns(n)) + "\n" + "".join(format_row(r) for r in ordered),
     )
     summary = summarize(
         ordered,
@@ -803,8 +837,10 @@ def comparable(rows) -> list[tuple]:
     For determinism checks: the cells are the file's own text (floats by
     repr), so NaN of a failed sample compares equal to itself.
     """
-    items = rows.values() if isinstance(rows, dict) else rows
-    keep = [c for c in COLUMNS if not c.startswith("wall_")]
+    items = list(rows.values() if isinstance(rows, dict) else rows)
+    if not items:
+        return []
+    keep = [c for c in columns(joints_of(items[0])) if not c.startswith("wall_")]
     return [
         tuple(_cell(r[c]) for c in keep)
         for r in sorted(items, key=lambda r: r["index"])
