@@ -7,8 +7,10 @@ with one line naming the section. 0.1.0 accepted ``robustness:
 {resistance_scale: 1.3}`` in simulate, paper and animate, recorded it and
 simulated the nominal plant; these tests fail on that behaviour.
 
-Figures and reports are stubbed out (they do not change the numbers
-compared), so the 60 runs take well under a minute.
+Figures, reports and the report's robustness certificates are stubbed out
+(they do not change the numbers compared), and paper runs without the 0.1.0
+design beside it (--no-compare: its runs are not among the numbers compared),
+so the 60 runs take about a minute.
 """
 
 from __future__ import annotations
@@ -49,20 +51,24 @@ SECTIONS = {
 
 @pytest.fixture(autouse=True)
 def _no_figures(monkeypatch):
-    """Figures and reports cost seconds and change no number compared here."""
+    """Figures, reports and certificates cost seconds and change no number
+    compared here."""
     from drake_ff.output import compare_plots
     from drake_ff.studies import paper, sweep
 
-    monkeypatch.setattr(paper, "write_figures", lambda out, results, motors: {})
+    monkeypatch.setattr(paper, "write_figures", lambda *a, **k: {})
     monkeypatch.setattr(paper, "report_html", lambda *a, **k: "")
     monkeypatch.setattr(paper, "report_markdown", lambda *a, **k: "")
+    # The full robustness certificates of report.html (about 5 s each): no
+    # number compared here comes from them.
+    monkeypatch.setattr(paper, "_certificates", lambda *a, **k: {})
     monkeypatch.setattr(compare_plots, "plot_comparison", lambda *a, **k: None)
     monkeypatch.setattr(sweep, "_histograms", lambda *a, **k: False)
 
 
 def _argv(command: str, cfg, out) -> list[str]:
     extra = {
-        "paper": ["--no-realistic", "--no-animation"],
+        "paper": ["--no-realistic", "--no-animation", "--no-compare"],
         "sweep": ["--samples", "1", "--seed", "3", "--workers", "1"],
         "compare": ["--repeats", "3"],
     }.get(command, [])
