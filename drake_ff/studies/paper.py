@@ -28,8 +28,9 @@ SCENARIOS = ("no-load", "paper")
 PAPER_ERROR_BOUND = 0.0014
 
 #: The 0.1.0 design (preset paper-rotor-only of the design file): all outer
-#: poles of a joint at one point, gains on the rotor alone. :func:`reproduce` runs it beside the
-#: robust default, so that the report shows what the default changed.
+#: poles of a joint at one point, gains on the rotor alone. :func:`reproduce`
+#: runs it beside the robust default, so that the report shows what the
+#: default changed.
 PAPER_PRESET = "paper-rotor-only"
 
 
