@@ -228,3 +228,44 @@ def test_realistic_scenario_meets_the_paper_bound_with_the_default_design():
     assert np.all(np.array(r.summary["max_abs_voltage"]) <= vlim + 1e-9)
     ideal = simulate(cfg).summary()
     assert max(ideal["max_abs_tracking_error"]) <= 1e-4
+
+
+def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
+    """README "Real servo": with the realistic servo's observer in the sampled
+    loop the certificate's box is not stable everywhere, and joint 1's
+    nominal phase margin (1 kHz, one sample, discrete design) drops from
+    42.0 deg on the exact state to 15.6 deg with the model observer at
+    300 rad/s and 3.1 deg with the kinematic one at 1000 rad/s."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.studies.certificate import certificate_for
+    from drake_ff.studies.servo import estimator_certificate
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "examples" / "realistic.yaml")
+
+    def joint1(cert):
+        row = next(
+            r
+            for r in cert["joints"][0]["sampled"]
+            if r["method"] == "discrete" and r["delay_samples"] == 1
+        )
+        pm = row["nominal"]["worst"]["phase_margin_deg"]["value"]
+        return row["box"]["stable_everywhere"], pm
+
+    exact = certificate_for(cfg, design_for(cfg), linearize=False)
+    model = estimator_certificate(cfg)
+    kin = estimator_certificate(
+        replace(
+            cfg,
+            **{
+                "deviations.sensing.estimator": "kinematic",
+                "deviations.sensing.observer_bandwidth": 1000.0,
+            },
+        )
+    )
+    assert exact["settings"]["estimator"] == "exact"
+    assert model["settings"]["estimator"] == "model"
+    assert joint1(exact)[0] and joint1(exact)[1] == pytest.approx(42.0, abs=0.05)
+    assert not joint1(model)[0] and joint1(model)[1] == pytest.approx(15.6, abs=0.05)
+    assert not joint1(kin)[0] and joint1(kin)[1] == pytest.approx(3.1, abs=0.05)
