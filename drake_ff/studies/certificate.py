@@ -866,6 +866,11 @@ def certificate_for(
     """
     import copy
 
+    from drake_ff.sim.closed_loop import motors_for
+
+    # The default motors spelled out, so that a caller passing them and one
+    # leaving them out share a memo entry.
+    motors = motors_for(cfg) if motors is None else motors
     key = _memo_key(
         cfg, design, motors, linearize, inertia_points, sampled, along_trajectory
     )
