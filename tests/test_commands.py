@@ -144,7 +144,9 @@ def test_tampered_design_file_is_refused(tmp_path, capsys):
 
 
 def test_paper_command_report_and_figures(tmp_path, capsys):
-    assert run_cli(["paper", "--out", str(tmp_path)], capsys)[0] == 0
+    # The 0.1.0 design beside the default: tests/test_output_report.py.
+    argv = ["paper", "--out", str(tmp_path), "--no-compare"]
+    assert run_cli(argv, capsys)[0] == 0
     for fig in (
         "fig2_tracking_error_no_load.png",
         "fig3_load_torques.png",
@@ -284,7 +286,8 @@ def test_paper_command_leaf_systems_give_the_compiled_runs(tmp_path, capsys):
         "  log_period: 1.0e-3\n"
     )
     for kind in ("compiled", "leaf"):
-        argv = ["paper", "--config", str(cfg), "--no-realistic", "--systems", kind]
+        argv = ["paper", "--config", str(cfg), "--no-realistic", "--no-compare"]
+        argv += ["--systems", kind]
         code, _, err = run_cli([*argv, "--out", str(tmp_path / kind)], capsys)
         assert code == 0, f"{kind}: exit {code}: {err[-400:]}"
     for scenario in ("paper", "no-load"):

@@ -297,7 +297,9 @@ def test_summary_lines_stay_a_few_lines_and_count_the_unstable_cases(
     assert not any(line.startswith("  !") for line in good), good
     assert len(good) == 2 + 6 + 2, good  # header, targets; joints; Drake, verdict
     cfg = replace(load_config(), **{"controller.preset": "paper-rotor-only"})
-    c = cert.certificate_for(cfg, design_for(cfg, motors), motors, linearize=False)
+    c = cert.certificate_for(
+        cfg, design_for(cfg, motors), motors, linearize=False, sampled=False
+    )
     lines = cert.summary_lines(c)
     bad = [j for j in c["joints"] if not j["verdict"]["ok"]]
     problems = [line for line in lines if line.startswith("  ! ")]

@@ -242,10 +242,21 @@ def test_operation_counts_back_the_low_burden_claim(comparison):
 # --- compare --presets: the designs side by side ---------------------------------
 
 
-def test_presets_run_each_design_and_set_them_side_by_side(tmp_path, capsys):
+def test_presets_run_each_design_and_set_them_side_by_side(
+    tmp_path, capsys, monkeypatch
+):
     """Each column is that preset's own run, checked against a direct run."""
     from drake_ff.config import replace
     from drake_ff.sim.closed_loop import simulate
+    from drake_ff.studies import robustness
+
+    # Three of the standard cases: the side-by-side table is the same code
+    # for every case, and each case runs all four controllers per preset.
+    cases = robustness.standard_cases()
+    keep = ("nominal", "mismatch_resistance", "mismatch_rotor_inertia")
+    monkeypatch.setattr(
+        robustness, "standard_cases", lambda: {k: cases[k] for k in keep}
+    )
 
     cfg_file = tmp_path / "short.yaml"
     cfg_file.write_text("simulation:\n  duration: 0.2\n")
@@ -278,6 +289,7 @@ def test_presets_run_each_design_and_set_them_side_by_side(tmp_path, capsys):
         for case, per in side["cases"].items():
             entry = data["robustness_cases"][case]["controllers"]["robust_feedforward"]
             assert per[name] == (None if entry["diverged"] else entry["max_error_rad"])
+    assert list(side["cases"]) == list(keep)
     # The robust default is the better design on every mismatch case here.
     for case, per in side["cases"].items():
         if case.startswith("mismatch_"):
