@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_checks import assert_one_line_error, run_cli
 
-from drake_ff import cli
 from drake_ff import design as dm
 from drake_ff.config import config_from_data, load_config, replace
 from drake_ff.errors import ConfigError, DesignError, DrakeFFError
@@ -251,22 +251,6 @@ def _motor_data():
     return yaml.safe_load(model_file(MOTOR_FILE).read_text())
 
 
-def _run_cli(capsys, argv):
-    """cli.main in-process; returns (status, stderr lines)."""
-    status = cli.main(argv)
-    err = capsys.readouterr().err
-    return status, [line for line in err.splitlines() if line.strip()]
-
-
-def _assert_one_line_error(status, lines, expected, what):
-    assert status != 0, f"{what}: exit status {status}, expected non-zero"
-    assert not any("Traceback" in line for line in lines), f"{what}: traceback {lines}"
-    errors = [line for line in lines if line.startswith("error:")]
-    assert len(errors) == 1, f"{what}: expected one 'error:' line, got {lines}"
-    for s in expected:
-        assert s in errors[0], f"{what}: {s!r} missing from the message {errors[0]!r}"
-
-
 def _assert_nothing_written(out: Path, what: str):
     written = [p.name for p in out.rglob("*")] if out.exists() else []
     for name in ("results.npz", "results_partial.npz", "summary.json"):
@@ -279,10 +263,10 @@ def test_bad_config_file(case, tmp_path, capsys):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     out = tmp_path / "out"
-    status, lines = _run_cli(
+    status, lines = run_cli(
         capsys, ["simulate", "--config", str(path), "--out", str(out)]
     )
-    _assert_one_line_error(status, lines, expected, name)
+    assert_one_line_error(status, lines, expected, name)
     _assert_nothing_written(out, name)
 
 
@@ -296,10 +280,10 @@ def test_bad_motor_file(case, tmp_path, capsys):
     cfg = tmp_path / "cfg.yaml"
     cfg.write_text(f"motor_file: {motor_path}\n")
     out = tmp_path / "out"
-    status, lines = _run_cli(
+    status, lines = run_cli(
         capsys, ["simulate", "--config", str(cfg), "--out", str(out)]
     )
-    _assert_one_line_error(status, lines, ["joint1", *expected], name)
+    assert_one_line_error(status, lines, ["joint1", *expected], name)
     _assert_nothing_written(out, name)
 
 
@@ -341,10 +325,10 @@ def test_bad_motor_file_as_a_whole(case, tmp_path, capsys):
     cfg = tmp_path / "cfg.yaml"
     cfg.write_text(f"motor_file: {motor_path}\n")
     out = tmp_path / "out"
-    status, lines = _run_cli(
+    status, lines = run_cli(
         capsys, ["simulate", "--config", str(cfg), "--out", str(out)]
     )
-    _assert_one_line_error(status, lines, expected, kind)
+    assert_one_line_error(status, lines, expected, kind)
     _assert_nothing_written(out, kind)
 
 
@@ -391,10 +375,10 @@ def test_bad_design_file(case, tmp_path, capsys):
     kind, expected = case
     path = _design_file(tmp_path, kind)
     out = tmp_path / "out"
-    status, lines = _run_cli(
+    status, lines = run_cli(
         capsys, ["simulate", "--design", str(path), "--out", str(out)]
     )
-    _assert_one_line_error(status, lines, expected, kind)
+    assert_one_line_error(status, lines, expected, kind)
     _assert_nothing_written(out, kind)
 
 
@@ -465,8 +449,8 @@ OPTION_IDS = [
 def test_bad_command_line_option(which, tmp_path, capsys):
     cases = {c[0]: c for c in _option_cases(tmp_path)}
     name, argv, expected = cases[which]
-    status, lines = _run_cli(capsys, argv)
-    _assert_one_line_error(status, lines, expected, name)
+    status, lines = run_cli(capsys, argv)
+    assert_one_line_error(status, lines, expected, name)
     _assert_nothing_written(tmp_path / "o", name)
 
 
@@ -583,8 +567,8 @@ def test_bad_python_api_call(which):
 def test_strict_refuses_the_paper_trajectory(tmp_path, capsys):
     """The default trajectory takes joint 3 to 1 rad > 0.785: --strict refuses."""
     out = tmp_path / "out"
-    status, lines = _run_cli(capsys, ["simulate", "--strict", "--out", str(out)])
-    _assert_one_line_error(
+    status, lines = run_cli(capsys, ["simulate", "--strict", "--out", str(out)])
+    assert_one_line_error(
         status, lines, ["--strict", "joint3", "angle 1 rad", "0.7854"], "strict"
     )
     _assert_nothing_written(out, "strict")
@@ -621,7 +605,7 @@ def test_bad_input_in_a_real_process(case, tmp_path):
     assert proc.returncode == 2, (
         f"{name}: exit {proc.returncode}, stderr {proc.stderr!r}"
     )
-    _assert_one_line_error(proc.returncode, lines, expected, name)
+    assert_one_line_error(proc.returncode, lines, expected, name)
     _assert_nothing_written(out, name)
 
 

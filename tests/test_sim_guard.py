@@ -10,26 +10,10 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from cli_checks import assert_one_line_error, run_cli
 
-from drake_ff import cli
 from drake_ff import design as dm
 from drake_ff.config import load_config
-
-
-def _run_cli(capsys, argv):
-    """cli.main in-process; returns (status, stderr lines)."""
-    status = cli.main(argv)
-    err = capsys.readouterr().err
-    return status, [line for line in err.splitlines() if line.strip()]
-
-
-def _assert_one_line_error(status, lines, expected, what):
-    assert status != 0, f"{what}: exit status {status}, expected non-zero"
-    assert not any("Traceback" in line for line in lines), f"{what}: traceback {lines}"
-    errors = [line for line in lines if line.startswith("error:")]
-    assert len(errors) == 1, f"{what}: expected one 'error:' line, got {lines}"
-    for s in expected:
-        assert s in errors[0], f"{what}: {s!r} missing from the message {errors[0]!r}"
 
 
 def _unstable_design():
@@ -52,10 +36,10 @@ def test_unstable_design_file_stops_with_partial_results(tmp_path, capsys):
     out.mkdir()
     # A complete result of an earlier run must not survive beside the partial one.
     (out / "results.npz").write_bytes(b"stale")
-    status, lines = _run_cli(
+    status, lines = run_cli(
         capsys, ["simulate", "--design", str(path), "--out", str(out)]
     )
-    _assert_one_line_error(
+    assert_one_line_error(
         status,
         lines,
         ["divergence guard", "joint1", "t = ", "likely cause", "unstable", "partial"],
@@ -79,8 +63,8 @@ def test_paper_command_stops_on_an_unstable_design(tmp_path, capsys, monkeypatch
     design = _unstable_design()
     monkeypatch.setattr(cl, "design_for", lambda cfg, motors=None: design)
     out = tmp_path / "paper"
-    status, lines = _run_cli(capsys, ["paper", "--out", str(out)])
-    _assert_one_line_error(status, lines, ["no-load scenario", "joint1"], "paper")
+    status, lines = run_cli(capsys, ["paper", "--out", str(out)])
+    assert_one_line_error(status, lines, ["no-load scenario", "joint1"], "paper")
     written = sorted(p.name for p in out.rglob("*"))
     assert "results_partial.npz" in written, f"no partial results: {written}"
     for name in ("results.npz", "report.md", "claims.json"):

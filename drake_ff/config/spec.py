@@ -83,6 +83,27 @@ class RobotSpec:
     # the motors drive only their rotors, no arm and no gravity (Fig. 2).
     plant: str = "arm"
 
+    def load_motors(self):
+        """The MotorSet of ``motor_file`` (the shipped file when empty).
+
+        Raises:
+            ConfigError: the file is missing, unreadable or invalid; the
+                message names ``robot.motor_file`` when the file itself is the
+                problem.
+        """
+        from drake_ff.robots.motors import load_motors
+
+        path = self.motor_file
+        try:
+            return load_motors(path or None)
+        except ConfigError as e:
+            if path and "motor file" not in str(e):
+                raise ConfigError(
+                    f"robot.motor_file = {path!r}: {e}; allowed: the path of a "
+                    "readable motor YAML file, or '' for the robot's shipped one"
+                ) from None
+            raise
+
     def validate(self, where: str = "robot") -> None:
         if self.plant not in PLANT_KINDS:
             from drake_ff.config.loader import nearest
@@ -819,18 +840,7 @@ class LoopSpec:
 
     def joint_count(self) -> int:
         """The number of joints: the number of motors in the motor file."""
-        from drake_ff.robots.motors import load_motors
-
-        path = self.robot.motor_file
-        try:
-            return len(load_motors(path or None))
-        except ConfigError as e:
-            if path and "motor file" not in str(e):
-                raise ConfigError(
-                    f"robot.motor_file = {path!r}: {e}; allowed: the path of a "
-                    "readable motor YAML file, or '' for the robot's shipped one"
-                ) from None
-            raise
+        return len(self.robot.load_motors())
 
     def validate(self) -> None:
         """Raises ConfigError naming the field, value and what is allowed."""

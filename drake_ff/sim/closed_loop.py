@@ -211,7 +211,6 @@ def build_closed_loop(
     *,
     design: design_mod.Design | None = None,
     controller=None,
-    plant_motors: MotorSet | None = None,
     with_load_torque: bool = True,
     extend=None,
 ) -> ClosedLoop:
@@ -228,10 +227,6 @@ def build_closed_loop(
             motors, law=...)`` to give one the configuration's saturation,
             sampling and sensing). It keeps the contract of
             :mod:`drake_ff.systems.controller` (ports, ``set_initial_state``).
-        plant_motors: the simulated motors as they are, instead of the
-            nominal ones scaled by ``deviations.mismatch`` (Python API, for a
-            study that perturbs what the specification cannot express, e.g.
-            the servo study's friction values).
         with_load_torque: add the load torque's block and log its output.
         extend: optional ``f(builder, plant, scene_graph)`` called just before
             ``Build()``, to add visualizers or extra loggers.
@@ -245,9 +240,7 @@ def build_closed_loop(
         )
     # The design's motors are the nominal ones (a saved design carries its own).
     nominal = MotorSet(joints=[d.motor for d in design])
-    simulated = (
-        factories.plant_motors(cfg, nominal) if plant_motors is None else plant_motors
-    )
+    simulated = factories.plant_motors(cfg, nominal)
     n = len(simulated)
     builder = DiagramBuilder()
     plant, scene_graph = factories.add_plant(builder, cfg, simulated)

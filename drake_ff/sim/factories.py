@@ -44,7 +44,7 @@ from drake_ff.config import (
     controller_name,
 )
 from drake_ff.errors import ConfigError
-from drake_ff.robots.motors import MotorSet, load_motors
+from drake_ff.robots.motors import MotorSet
 
 #: Plant kinds of the robot builder, by ``robot.plant``.
 PLANT_BUILDER_KIND = {"arm": "actuated", "rotors_only": "rotors_only"}
@@ -61,16 +61,7 @@ def nominal_motors(cfg: LoopSpec) -> MotorSet:
         ConfigError: the file is missing, unreadable or invalid; the message
             names ``robot.motor_file`` when the file itself is the problem.
     """
-    path = cfg.robot.motor_file
-    try:
-        return load_motors(path or None)
-    except ConfigError as e:
-        if path and "motor file" not in str(e):
-            raise ConfigError(
-                f"robot.motor_file = {path!r}: {e}; allowed: the path of a "
-                "readable motor YAML file, or '' for the robot's shipped one"
-            ) from None
-        raise
+    return cfg.robot.load_motors()
 
 
 def pole_design_of(cfg: LoopSpec) -> PoleDesign:

@@ -54,22 +54,11 @@ def compare(cfg, *, repeats: int = 2000) -> tuple[dict, dict]:
         specs[name] = spec
         controller = control_law(spec, design, motors, cfg)
         timing = baselines.time_update(controller, len(design), repeats=repeats)
-        s = dict(case.summary)
-        if case.results is not None:
-            s["electrical_energy_j"] = electrical_energy(case.results)
-            runs[name] = case.results
-        entries.append(
-            {
-                "name": name,
-                "max_error_rad": case.max_error,
-                "meets_paper_bound": case.meets_bound,
-                "diverged": case.diverged,
-                "metrics": s,
-                "operations_per_update": baselines.operation_counts(name, design),
-                "update_time_s": timing,
-                "notes": case.notes,
-            }
-        )
+        entry = _case_entry(name, case, runs)
+        entry["operations_per_update"] = baselines.operation_counts(name, design)
+        entry["update_time_s"] = timing
+        entry["notes"] = entry.pop("notes")  # last, as compare.json always had it
+        entries.append(entry)
     ct, pd = specs["computed_torque"], specs["pd_voltage"]
     gains = {
         "computed_torque": {
@@ -114,26 +103,29 @@ def compare_realistic(cfg) -> dict:
         case = servo.run_servo_case(
             cfg, servo.REALISTIC, name, design=design, keep_results=True
         )
-        s = dict(case.summary)
-        if case.results is not None:
-            s["electrical_energy_j"] = electrical_energy(case.results)
-            runs[name] = case.results
-        entries.append(
-            {
-                "name": name,
-                "max_error_rad": case.max_error,
-                "meets_paper_bound": case.meets_bound,
-                "diverged": case.diverged,
-                "metrics": s,
-                "notes": case.notes,
-            }
-        )
+        entries.append(_case_entry(name, case, runs))
     return {
         "bound_rad": PAPER_BOUND,
         "scenario": "realistic",
         "servo": dataclasses.asdict(servo.REALISTIC),
         "controllers": entries,
     }, runs
+
+
+def _case_entry(name: str, case, runs: dict) -> dict:
+    """One controller's row of a comparison; its results go into ``runs``."""
+    metrics = dict(case.summary)
+    if case.results is not None:
+        metrics["electrical_energy_j"] = electrical_energy(case.results)
+        runs[name] = case.results
+    return {
+        "name": name,
+        "max_error_rad": case.max_error,
+        "meets_paper_bound": case.meets_bound,
+        "diverged": case.diverged,
+        "metrics": metrics,
+        "notes": case.notes,
+    }
 
 
 def servo_study(cfg, name: str) -> dict:

@@ -16,13 +16,16 @@ from pydrake.systems.primitives import (
     LinearSystem,
     MatrixGain,
     Multiplexer,
-    Saturation,
     ZeroOrderHold,
 )
 
 from drake_ff.design import Design, zoh_discretize
 from drake_ff.systems.compensator import compensator_matrices
-from drake_ff.systems.controller import desired_motion_entries, hold_sample
+from drake_ff.systems.controller import (
+    add_voltage_clip,
+    desired_motion_entries,
+    hold_sample,
+)
 from drake_ff.systems.sensing import add_sensing
 
 
@@ -123,18 +126,16 @@ class CompensatorVariant(Diagram):
             u = self._hold.get_output_port()
         b.ExportOutput(u, "unsaturated_voltage")
         if saturate:
-            lim = np.asarray(voltage_limit, dtype=float)
-            sat = b.AddNamedSystem("saturation", Saturation(-lim, lim))
-            b.Connect(u, sat.get_input_port())
+            clipped = add_voltage_clip(b, u, voltage_limit)
             aw_in = b.AddNamedSystem("windup_inputs", Multiplexer([n, n]))
-            b.Connect(sat.get_output_port(), aw_in.get_input_port(0))
+            b.Connect(clipped, aw_in.get_input_port(0))
             b.Connect(u, aw_in.get_input_port(1))
             aw = b.AddNamedSystem(
                 "windup", MatrixGain(np.hstack([np.eye(n), -np.eye(n)]))
             )
             b.Connect(aw_in.get_output_port(), aw.get_input_port())
             b.Connect(aw.get_output_port(), int_in.get_input_port(1))
-            b.ExportOutput(sat.get_output_port(), "voltage")
+            b.ExportOutput(clipped, "voltage")
         else:
             zero = b.AddNamedSystem("no_windup", MatrixGain(np.zeros((n, n))))
             b.Connect(u, zero.get_input_port())

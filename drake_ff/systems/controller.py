@@ -30,6 +30,21 @@ from __future__ import annotations
 
 import numpy as np
 
+
+def add_voltage_clip(builder, port, limit, name: str = "saturation"):
+    """Adds a symmetric clip ``[-limit, limit]`` [V] after ``port``.
+
+    Returns the clipped output port. Every controller wrapper that saturates
+    its voltage (sensed, sampled, anti-windup variant) clips through this.
+    """
+    from pydrake.systems.primitives import Saturation
+
+    lim = np.asarray(limit, dtype=float)
+    clip = builder.AddNamedSystem(name, Saturation(-lim, lim))
+    builder.Connect(port, clip.get_input_port())
+    return clip.get_output_port()
+
+
 #: The input ports every controller has, in the order of the law's input.
 CONTROLLER_INPUTS = ("measured_state", "desired_state", "desired_jerk")
 

@@ -114,6 +114,7 @@ from scipy.signal import cont2discrete
 from drake_ff.design import Design, JointDesign, real_poly
 from drake_ff.errors import DesignError
 from drake_ff.systems.compensator import compensator_matrices
+from drake_ff.systems.controller import add_voltage_clip
 
 #: Designs of the sampled law.
 METHODS = ("emulated", "discrete")
@@ -614,11 +615,7 @@ class DiscreteCompensator(Diagram):
         b.Connect(raw_in.get_output_port(), raw.get_input_port())
         u = raw.get_output_port()
         if np.all(np.isfinite(law["limit"])):
-            sat = b.AddNamedSystem(
-                "saturation", Saturation(-law["limit"], law["limit"])
-            )
-            b.Connect(raw.get_output_port(), sat.get_input_port())
-            u = sat.get_output_port()
+            u = add_voltage_clip(b, u, law["limit"])
         b.Connect(u, int_in.get_input_port(1))
         b.Connect(raw.get_output_port(), int_in.get_input_port(2))
         b.Connect(u, hold.get_input_port())

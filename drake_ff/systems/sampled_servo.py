@@ -16,6 +16,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import PassThrough
 
+from drake_ff.systems.controller import add_voltage_clip
 from drake_ff.systems.discrete_compensator import DiscreteCompensator
 
 
@@ -136,8 +137,7 @@ class SampledController(Diagram):
     def __init__(
         self, inner, period: float, *, delay: int = 0, sensing=None, voltage_limit=None
     ):
-        import numpy as np
-        from pydrake.systems.primitives import Saturation, ZeroOrderHold
+        from pydrake.systems.primitives import ZeroOrderHold
 
         super().__init__()
         if delay not in (0, 1):
@@ -172,18 +172,12 @@ class SampledController(Diagram):
             # takes there: the voltage applied on [t_k, t_{k+1}), either delay.
             nxt = u
             if voltage_limit is not None:
-                lim = np.asarray(voltage_limit, dtype=float)
-                clip = b.AddNamedSystem("next_saturation", Saturation(-lim, lim))
-                b.Connect(u, clip.get_input_port())
-                nxt = clip.get_output_port()
+                nxt = add_voltage_clip(b, u, voltage_limit, "next_saturation")
             b.Connect(nxt, sensing.GetInputPort("applied_voltage"))
         u = hold.get_output_port()
         self._voltage_hold, self._sensing = hold, sensing
         if voltage_limit is not None:
-            lim = np.asarray(voltage_limit, dtype=float)
-            sat = b.AddNamedSystem("saturation", Saturation(-lim, lim))
-            b.Connect(u, sat.get_input_port())
-            u = sat.get_output_port()
+            u = add_voltage_clip(b, u, voltage_limit)
         b.ExportOutput(u, "voltage")
         b.BuildInto(self)
         self.set_name(f"sampled_{inner.get_name()}")

@@ -23,13 +23,12 @@ from pydrake.systems.primitives import (
     MatrixGain,
     Multiplexer,
     PassThrough,
-    Saturation,
     TrajectorySource,
     ZeroOrderHold,
 )
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_ff.systems.controller import hold_sample
+from drake_ff.systems.controller import add_voltage_clip, hold_sample
 
 
 def differentiator_matrices(n: int, bandwidth: float):
@@ -166,10 +165,7 @@ class SensedController(Diagram):
             b.Connect(u, self._voltage_hold.get_input_port())
             u = self._voltage_hold.get_output_port()
         if voltage_limit is not None:
-            lim = np.asarray(voltage_limit, dtype=float)
-            sat = b.AddNamedSystem("saturation", Saturation(-lim, lim))
-            b.Connect(u, sat.get_input_port())
-            u = sat.get_output_port()
+            u = add_voltage_clip(b, u, voltage_limit)
         b.ExportOutput(u, "voltage")
         b.BuildInto(self)
         self.set_name(f"sensed_{inner.get_name()}")
