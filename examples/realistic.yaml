@@ -12,6 +12,11 @@ deviations:
     delay: 1
     # designed for the sampled, delayed plant (poles mapped z = exp(s h))
     method: discrete
+    # joint 1's sampled law with slower fast poles (-280, not the
+    # controller's -400; the delay pole follows): less noise and a smaller
+    # start transient in its current (drake_ff.studies.servo.REALISTIC)
+    outer_poles:
+      joint1: [-280.0, -280.0, -60.0, -60.0]
   sensing:
     # a 1000-line incremental encoder (x4 quadrature) on every motor shaft
     encoder: true

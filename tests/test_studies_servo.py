@@ -90,6 +90,7 @@ def test_servo_run_flags_voltage_divergence():
     opts = REALISTIC.replace(
         sample_rate=300.0,
         method="emulated",
+        sampled_outer_poles=(),
         voltage_saturation=False,
         encoder=False,
         friction=False,
@@ -176,9 +177,42 @@ def test_servo_sections_refuse_what_they_cannot_apply():
             "method",
         ),
         ({"deviations.friction.shape": "smooth"}, "shape"),
+        (
+            {
+                "deviations.sampling.rate": 1e3,
+                "deviations.sampling.outer_poles": {"joint1": [-300.0] * 4},
+            },
+            r"outer_poles set with method = 'emulated'",
+        ),
+        (
+            {
+                "deviations.sampling.rate": 1e3,
+                "deviations.sampling.method": "discrete",
+                "deviations.sampling.outer_poles": {"joint1": [-300, -300, 5, -60]},
+            },
+            r"outer_poles\.joint1 = \[-300, -300, 5, -60\]; allowed: .*negative",
+        ),
     ):
         with pytest.raises(ConfigError, match=match):
             replace(LoopSpec(), **changes)
+
+
+def test_sampled_poles_name_a_joint_and_count_p_plus_3():
+    from drake_ff.config import LoopSpec
+    from drake_ff.errors import ConfigError
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.systems.discrete_compensator import with_sampled_poles
+
+    design = design_for(LoopSpec())
+    names = [jd.name for jd in design]
+    with pytest.raises(ConfigError, match=r"names wrist; allowed: " + names[0]):
+        with_sampled_poles(design, {"wrist": [-1.0] * 4})
+    with pytest.raises(ConfigError, match=r"has 3 poles; allowed: p \+ 3 = 4"):
+        with_sampled_poles(design, {names[0]: [-1.0] * 3})
+    moved = with_sampled_poles(design, {names[0]: [-280, -280, [-60, 5], [-60, -5]]})
+    assert np.allclose(moved[0].outer_poles, [-280, -280, -60 + 5j, -60 - 5j])
+    assert moved[0].K is design[0].K and moved[1] is design[1]
+    assert with_sampled_poles(design, None) is design
 
 
 def test_continuous_variant_p2_anti_windup_on_every_state():
@@ -254,6 +288,9 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
         return row["box"]["stable_everywhere"], pm
 
     exact = certificate_for(cfg, design_for(cfg), linearize=False)
+    # The controller's poles on every joint (joint 1's sampled law at -400,
+    # not the realistic servo's -280): the figures above.
+    cfg = replace(cfg, **{"deviations.sampling.outer_poles": None})
     model = estimator_certificate(cfg)
     kin = estimator_certificate(
         replace(
@@ -269,3 +306,73 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
     assert joint1(exact)[0] and joint1(exact)[1] == pytest.approx(42.0, abs=0.05)
     assert not joint1(model)[0] and joint1(model)[1] == pytest.approx(15.6, abs=0.05)
     assert not joint1(kin)[0] and joint1(kin)[1] == pytest.approx(3.1, abs=0.05)
+
+
+def test_realistic_servo_keeps_joint_1_within_its_current_limit():
+    """README "Real servo": with joint 1's sampled law at [-280, -280, -60,
+    -60] (REALISTIC) the realistic scenario keeps every current within the
+    motor file's limits over five noise seeds (joint 1 3.98 A of 4), every
+    error within the paper's 0.0014 rad (6.8e-4 worst); with the
+    controller's poles on joint 1 (-400) the same servo draws 4.09 A at
+    seed 0 (4.28 A worst of five)."""
+    from drake_ff.config import LoopSpec
+    from drake_ff.robots.motors import load_motors
+    from drake_ff.studies.servo import REALISTIC, run_servo_case, seed_study
+
+    cfg = LoopSpec()
+    ilim = np.array(load_motors().column("current_limit"))
+    study = seed_study(cfg, REALISTIC)
+    assert study["diverged"] == 0
+    assert study["currents_within_limits"], study["worst_current_a"]
+    assert study["voltages_within_limits"], study["worst_voltage_v"]
+    worst_i = np.array(study["worst_current_a"])
+    assert 3.9 <= worst_i[0] <= 0.999 * ilim[0], worst_i
+    assert study["worst_error_rad"] <= 7e-4, study["worst_error_per_joint_rad"]
+    old = run_servo_case(cfg, REALISTIC.replace(sampled_outer_poles=()))
+    assert old.summary["max_abs_current"][0] > 1.02 * ilim[0]
+    assert old.max_error <= 3.2e-4
+
+
+def test_realistic_joint_1_law_against_python_control():
+    """Joint 1's sampled law on the realistic servo (exact state, 1 kHz, one
+    sample of delay): the certificate's nominal margins over the inertia grid
+    (PM 35.4 deg, upper gain margin 12.6 dB: the issue's 30 deg / 4 dB hold)
+    equal python-control's stability_margins of the loop built separately
+    (studies.servo.sampled_loop_gain) at every grid inertia; box stable."""
+    import control
+
+    from drake_ff.config import load_config
+    from drake_ff.design import Design
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.design_choice import arm_ranges
+    from drake_ff.studies.certificate import Settings, certify_joint
+    from drake_ff.studies.servo import sampled_loop_gain
+    from drake_ff.systems.discrete_compensator import (
+        discrete_law,
+        with_sampled_poles,
+    )
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "examples" / "realistic.yaml")
+    design = with_sampled_poles(design_for(cfg), cfg.deviations.sampling.outer_poles)
+    jd = design[0]
+    assert np.allclose(jd.outer_poles, [-280, -280, -60, -60])
+    s = Settings(methods=("discrete",), delays=(1,))
+    rng = arm_ranges(cfg, motors_for(cfg), s.payload_max)[0]
+    cert = certify_joint(jd, rng, s)
+    row = cert["sampled"][0]
+    assert row["box"]["stable_everywhere"]
+    worst = row["nominal"]["worst"]
+    pm = worst["phase_margin_deg"]["value"]
+    gm = worst["gain_margin_up_db"]["value"]
+    assert pm == pytest.approx(35.4, abs=0.05) and gm == pytest.approx(12.6, abs=0.05)
+    law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
+    pms, gms = [], []
+    for a in cert["arm_inertia_grid"]:
+        gm_c, pm_c, *_ = control.stability_margins(
+            sampled_loop_gain(law, jd.motor, extra_inertia=a), returnall=True
+        )
+        pms.append(min(pm_c))
+        gms.append(20 * np.log10(min(g for g in gm_c if g > 1.0)))
+    assert min(pms) == pytest.approx(pm, abs=0.05)
+    assert min(gms) == pytest.approx(gm, abs=0.05)

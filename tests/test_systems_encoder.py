@@ -173,9 +173,13 @@ def test_model_observer_cuts_the_realistic_current_ripple():
 
     cfg = LoopSpec()
     ilim = np.array(load_motors().column("current_limit"))
-    model = run_servo_case(cfg, REALISTIC)
+    # The controller's poles on every joint: the observers compared on the
+    # same law (the realistic servo's own joint 1 poles are tested in
+    # test_studies_servo).
+    opts = REALISTIC.replace(sampled_outer_poles=())
+    model = run_servo_case(cfg, opts)
     kin = run_servo_case(
-        cfg, REALISTIC.replace(estimator="kinematic", observer_bandwidth=1000.0)
+        cfg, opts.replace(estimator="kinematic", observer_bandwidth=1000.0)
     )
     assert not (model.diverged or kin.diverged)
     i_model = np.array(model.summary["max_abs_current"])

@@ -551,6 +551,14 @@ class Sampling:
     # integrators discretized exactly) or "discrete" (designed for the
     # sampled, delayed plant: poles mapped z = exp(s h)).
     method: str = "emulated"
+    # The discrete design's own outer poles [1/s] for the named joints
+    # ({joint1: [-280, -280, -60, -60]}: p + 3 poles each, numbers or [re,
+    # im]): the sampled loop of that joint is placed at exp(s h) of these
+    # instead of the controller's poles (the continuous design, the ideal
+    # runs and the joints not named keep the controller's); null = none.
+    # Only with method "discrete" (drake_ff.systems.discrete_compensator.
+    # with_sampled_poles).
+    outer_poles: dict[str, list] | None = None
 
     def validate(self, where: str = "deviations.sampling") -> None:
         if not self.rate >= 0:
@@ -569,6 +577,21 @@ class Sampling:
                 f"{where}.method = {self.method!r}; allowed: "
                 f"{', '.join(SAMPLED_METHODS)}"
             )
+        if self.outer_poles:
+            if self.method != "discrete" or self.rate == 0:
+                raise ConfigError(
+                    f"{where}.outer_poles set with method = {self.method!r}, "
+                    f"rate = {self.rate!r}; allowed: only for method = 'discrete' "
+                    "with a sample rate > 0"
+                )
+            for name, poles in self.outer_poles.items():
+                label = f"{where}.outer_poles.{name}"
+                (row,) = parse_poles([poles], label)
+                if not row or any(z.real >= 0 for z in row):
+                    raise ConfigError(
+                        f"{label} = {poles!r}; allowed: a list of poles with "
+                        "negative real parts [1/s]"
+                    )
 
 
 @dataclass

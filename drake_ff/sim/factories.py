@@ -418,7 +418,10 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
     of the paper's law). The noise model of ``deviations.sensing`` without
     the encoder (Gaussian noise, filtered differentiator) sits in front.
     """
-    from drake_ff.systems.discrete_compensator import DiscreteCompensator
+    from drake_ff.systems.discrete_compensator import (
+        DiscreteCompensator,
+        with_sampled_poles,
+    )
     from drake_ff.systems.friction import coulomb_torques
     from drake_ff.systems.sampled_servo import SampledController, SampledServo
     from drake_ff.systems.sensing import SensedController
@@ -433,11 +436,14 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
         if dev.friction.feedforward:
             up, down = coulomb_torques(nominal)
             friction = (up, down, dev.friction.velocity)
+        method = dev.sampling.method if feedback else "emulated"
         comp = DiscreteCompensator(
-            design,
+            with_sampled_poles(design, dev.sampling.outer_poles)
+            if method == "discrete"
+            else design,
             period,
             delay=dev.sampling.delay,
-            method=dev.sampling.method if feedback else "emulated",
+            method=method,
             feedback=feedback,
             voltage_limit=limit,
             anti_windup_time_constant=dev.saturation.anti_windup_time_constant,

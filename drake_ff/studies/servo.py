@@ -6,6 +6,27 @@ discretized by a zero-order hold and the sampled law of
 :mod:`drake_ff.systems.discrete_compensator` (its delay included), so the
 margins of the emulated and of the discrete design can be compared at a
 given sample rate (:func:`sampled_margins`).
+
+Joint 1's current
+-----------------
+On the realistic servo (:data:`REALISTIC`) joint 1 is the one whose current
+comes near its limit (4 A, the motor file's). The paper's trajectory starts
+from rest with an acceleration step (``theta_d''(0) = 4.9 rad/s^2`` on joint
+1); the feedforward, computed with the file's R, gives the warm motor (R +30
+%) 23 % less current than planned for the inertia and for the friction (2.0
+A of the 3.4 A the run needs), so joint 1 falls behind (3.1e-4 rad in 24 ms)
+and the feedback's catching up overshoots: with the controller's poles 3.72
+A with exact samples, 3.96 A with the model observer before noise, 4.09 A at
+seed 0 and 4.28 A worst of five seeds with the counts' noise. Joint 1's
+sampled law at :data:`JOINT1_SAMPLED_POLES` (fast poles -280 instead of
+-400, ``deviations.sampling.outer_poles``) catches up more gently and passes
+less noise (0.15 A rms of current per count of noise against 0.25 A, linear
+loop): 3.84-3.98 A over five seeds, its error 6.8e-4 rad instead of 3.2e-4
+(at the velocity reversal near t = 1.04 s). Measured neighbours (five seeds,
+worst current / error): -320 4.02 A / 3.4e-4 rad, -250 (delay pole -400) 4.07
+A / 5.2e-4, -280 with slow poles -42 4.00 A / 1.16e-3, -280 with the delay
+pole kept at -400 4.01 A / 3.5e-4. No current limit acts in the model: the
+demand is lower, not clamped.
 """
 
 from __future__ import annotations
@@ -123,6 +144,10 @@ class ServoOptions:
     delay: int = 1
     # "discrete" (designed for the sampled, delayed plant) or "emulated".
     method: str = "discrete"
+    # The discrete law's own outer poles for named joints, ``((name, (p + 3
+    # poles [1/s])), ...)`` (deviations.sampling.outer_poles); () = the
+    # controller's poles on every joint.
+    sampled_outer_poles: tuple = ()
     # Encoder counting and the observer on (False: the exact state sampled).
     encoder: bool = True
     # Encoder lines per motor revolution (x4 quadrature); 0 = the motor file's
@@ -186,10 +211,19 @@ class ServoOptions:
         return out
 
 
+#: Joint 1's sampled law on the realistic servo: the controller's slow poles
+#: (-60) with its fast ones at -280 instead of -400 (the delay pole follows,
+#: at the fastest), which keeps joint 1's current within its 4 A over five
+#: noise seeds (the module docstring's "Joint 1's current").
+JOINT1_SAMPLED_POLES = (-280.0, -280.0, -60.0, -60.0)
+
 #: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
-#: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %).
-REALISTIC = ServoOptions(encoder_lines=1000.0)
+#: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
+#: joint 1's sampled law at :data:`JOINT1_SAMPLED_POLES`.
+REALISTIC = ServoOptions(
+    encoder_lines=1000.0, sampled_outer_poles=(("joint1", JOINT1_SAMPLED_POLES),)
+)
 
 
 def servo_spec(cfg, opts: ServoOptions):
@@ -225,6 +259,11 @@ def servo_spec(cfg, opts: ServoOptions):
             "deviations.sampling.rate": opts.sample_rate,
             "deviations.sampling.delay": opts.delay,
             "deviations.sampling.method": opts.method,
+            "deviations.sampling.outer_poles": {
+                name: [float(z) for z in poles]
+                for name, poles in opts.sampled_outer_poles
+            }
+            or None,
             "deviations.sensing.encoder": opts.encoder,
             "deviations.sensing.encoder_lines": opts.encoder_lines,
             "deviations.sensing.encoder_noise_counts": opts.angle_noise_counts
@@ -566,17 +605,27 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     The default certificate assumes the sampled law reads the exact state;
     this one closes the loop through the observer (the angle exact,
     quantization and noise left out), with the observer's model the
-    design's while the plant varies over the box. Measured on the realistic
-    servo (examples/realistic.yaml, default design): neither observer keeps
-    the box stable; the motor-model one at 300 rad/s keeps joint 1 PM 15.6
-    deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s 3.1 deg
-    (joint 1 unstable at the nominal motor with a 2.5 kg payload).
+    design's while the plant varies over the box. The sampled law is the
+    servo's: ``deviations.sampling.outer_poles`` applied
+    (:func:`~drake_ff.systems.discrete_compensator.with_sampled_poles`).
+    Measured on the realistic servo (examples/realistic.yaml, default
+    design): neither observer keeps the box stable on any joint; with the
+    controller's poles the motor-model observer at 300 rad/s keeps joint 1 PM
+    15.6 deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s 3.1
+    deg (joint 1 unstable at the nominal motor with a 2.5 kg payload); with
+    joint 1's sampled law at -280 (the realistic default) 16.1 deg / 2.9 dB.
+    Observers designed for the loop recover the margin only with the noise:
+    a Kalman filter with a large fictitious input noise (loop-transfer
+    recovery) makes joint 1's box stable at 2.5 A rms of current noise per
+    count (README "Real servo").
     """
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges
     from drake_ff.studies.certificate import certify, settings_for
+    from drake_ff.systems.discrete_compensator import with_sampled_poles
 
     design = design_for(cfg) if design is None else design
+    design = with_sampled_poles(design, cfg.deviations.sampling.outer_poles)
     s = settings_for(cfg, inertia_points=inertia_points)
     sens = cfg.deviations.sensing
     if sens.encoder:

@@ -241,6 +241,57 @@ def discrete_joint_gains(
     }
 
 
+def with_sampled_poles(
+    design: Design, outer_poles=None, where: str = "deviations.sampling.outer_poles"
+) -> Design:
+    """The design with its discrete law's poles replaced for the named joints.
+
+    The discrete design (``method="discrete"``) places each joint's sampled
+    loop from ``outer_poles`` (and p, the disturbance model and the motor
+    model); the continuous gains ``K``, ``k0``, ``mu`` are not used by it.
+    This returns a copy whose named joints carry other outer poles, so that a
+    servo can run its sampled law at its own poles while the continuous
+    design (the ideal runs, the emulated law, the held start) is unchanged.
+
+    Args:
+        design: the verified continuous design.
+        outer_poles: ``{joint name: p + 3 poles [1/s]}`` (numbers or complex;
+            conjugate pairs complete), or None / empty (the design itself).
+        where: the configuration field named in errors.
+
+    Raises:
+        ConfigError: an unknown joint name or a pole count other than p + 3.
+    """
+    import dataclasses
+
+    from drake_ff.errors import ConfigError
+
+    if not outer_poles:
+        return design
+    names = [jd.name for jd in design]
+    unknown = sorted(set(outer_poles) - set(names))
+    if unknown:
+        raise ConfigError(
+            f"{where} names {', '.join(unknown)}; allowed: {', '.join(names)}"
+        )
+    joints = []
+    for jd in design:
+        poles = outer_poles.get(jd.name)
+        if poles is not None:
+            row = np.asarray(
+                [complex(*z) if isinstance(z, list | tuple) else z for z in poles],
+                dtype=complex,
+            )
+            if row.size != jd.p + 3:
+                raise ConfigError(
+                    f"{where}.{jd.name} has {row.size} poles; allowed: p + 3 = "
+                    f"{jd.p + 3}"
+                )
+            jd = dataclasses.replace(jd, outer_poles=row)
+        joints.append(jd)
+    return dataclasses.replace(design, joints=joints)
+
+
 def discrete_law(
     design: Design,
     period: float,

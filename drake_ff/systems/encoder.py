@@ -76,10 +76,13 @@ inertia away from the design's and the start of the motion are load
 changes, so the tracking error grows as ``w_o`` falls (3.1e-4 rad at 300,
 4.8e-4 at 150) and so does the start's current transient
 (joint 1 without noise: 3.96 A at 300 against 3.72 A with exact samples).
-300 rad/s is the best joint-1 peak current found (5 seeds: 4.28 A; the
-kinematic observer 5.91 A); no setting tried kept joint 1 within 4 A
-(README "Real servo"). The observer also needs the voltage, so a law
-without a voltage output (none here) could not use it.
+300 rad/s is the best joint-1 peak current found with the controller's
+poles (5 seeds: 4.28 A; the kinematic observer 5.91 A); no observer setting
+kept joint 1 within 4 A (the load state's pole apart from the motion
+states', 150-1000 against 200-450 rad/s: 4.09-4.49 A at seed 0); joint 1's
+sampled law at slower fast poles does (3.98 A, 5 seeds:
+drake_ff.studies.servo, "Joint 1's current"). The observer also needs the
+voltage, so a law without a voltage output (none here) could not use it.
 
 The plant's back-emf keeps using the true velocity (the sensing stage only
 feeds the controller).
