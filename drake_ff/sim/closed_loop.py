@@ -30,11 +30,16 @@ systems as Diagrams (about 2 us: their contexts and exported ports; the
 same blocks in one flat diagram measured 21.1 us against 23.4 us) and the
 blocks that the controller contract's ports and the trajectory's two
 outputs need (the ``[q; qdot; qddot]`` Multiplexer, the compensator's input
-Multiplexer, the velocity Demultiplexer for the back-emf, the motors'
-output Demultiplexer for an exact current, the offset AffineSystem and the
-jerk's Sine: about 3 us, the flat version against the floor). The
-logging-only blocks (the load torque, the log Multiplexer) are evaluated only
-when the logger publishes, once per step (about 27 us a step with the
+Multiplexer, the motors' output Demultiplexer for an exact current, the
+offset AffineSystem and the jerk's Sine). The motors' three blocks and the
+Coulomb ramp's (realistic servo) are added flat to the loop's builder
+(:func:`~drake_ff.systems.dc_motors.add_dc_motors`,
+:func:`~drake_ff.systems.friction.add_coulomb_friction`), the motors taking
+the plant's whole state, so no Demultiplexer splits off ``qdot``: same
+arithmetic (bit-identical runs), paper run 174 -> 166 ms wall, realistic
+servo 469 -> 424 ms processor time (load 1-2). The logging-only blocks
+(the load torque, the log Multiplexer) are evaluated only when the logger
+publishes, once per step (about 27 us a step with the
 load torque's inverse dynamics, 14 ms of a run).
 Measured on the 2-core machine (thread processor time, under load): drake_ff
 178 ms against the floor's 146 ms (ratio 1.22; 1.35 before the trajectory
@@ -59,6 +64,7 @@ from drake_ff.robots.motors import MotorSet
 from drake_ff.sim import factories
 from drake_ff.sim.factories import design_for, nominal_motors
 from drake_ff.systems.controller import set_initial_state
+from drake_ff.systems.dc_motors import add_dc_motors
 from drake_ff.systems.load_torque import add_load_torque
 
 #: Where the tracking error counts as "after the start transient" [s].
@@ -90,7 +96,9 @@ class ClosedLoop:
     diagram: object
     plant: object
     scene_graph: object
-    # DCMotors or DCMotorsLeaf (simulation.systems); both have set_current.
+    # The compiled motors' blocks (systems.dc_motors.DCMotorBlocks, added flat)
+    # or a DCMotorsLeaf (simulation.systems: leaf); both have DCMotors' port
+    # names, GetMyContextFromRoot and set_current.
     motors: object
     compensator: object
     trajectory: object
@@ -167,11 +175,21 @@ class ClosedLoop:
 
 
 def _connect_loop(builder, plant, motors, traj, ctrl, n: int) -> None:
-    """Wires plant, motors, trajectory and controller (and its current input)."""
-    split = builder.AddNamedSystem("split_state", Demultiplexer([n, n]))
+    """Wires plant, motors, trajectory and controller (and its current input).
+
+    The compiled motors (:func:`~drake_ff.systems.dc_motors.add_dc_motors`)
+    take the plant's whole state; the leaf kind takes ``qdot`` through a
+    Demultiplexer.
+    """
+    if motors.HasInputPort("joint_state"):
+        builder.Connect(
+            plant.get_state_output_port(), motors.GetInputPort("joint_state")
+        )
+    else:
+        split = builder.AddNamedSystem("split_state", Demultiplexer([n, n]))
+        builder.Connect(plant.get_state_output_port(), split.get_input_port())
+        builder.Connect(split.get_output_port(1), motors.GetInputPort("joint_velocity"))
     measured = builder.AddNamedSystem("measured_state", Multiplexer([2 * n, n]))
-    builder.Connect(plant.get_state_output_port(), split.get_input_port())
-    builder.Connect(split.get_output_port(1), motors.GetInputPort("joint_velocity"))
     builder.Connect(plant.get_state_output_port(), measured.get_input_port(0))
     builder.Connect(
         plant.get_generalized_acceleration_output_port(), measured.get_input_port(1)
@@ -244,7 +262,10 @@ def build_closed_loop(
     n = len(simulated)
     builder = DiagramBuilder()
     plant, scene_graph = factories.add_plant(builder, cfg, simulated)
-    motors = builder.AddSystem(factories.make_motors(cfg, simulated))
+    if factories.leaf_systems(cfg):
+        motors = builder.AddSystem(factories.make_motors(cfg, simulated))
+    else:
+        motors = add_dc_motors(builder, simulated)
     traj = builder.AddSystem(factories.make_trajectory(cfg, n))
     if controller is None:
         controller = factories.make_controller(cfg, design, nominal)

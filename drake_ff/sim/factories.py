@@ -140,17 +140,19 @@ def add_plant(builder, cfg: LoopSpec, motors: MotorSet):
     plant.set_name("plant")
     f = cfg.deviations.friction
     if f.coulomb:
-        from drake_ff.systems.friction import CoulombFriction, coulomb_friction_system
+        from drake_ff.systems.friction import (
+            add_coulomb_friction,
+            coulomb_friction_system,
+        )
 
-        fr = builder.AddSystem(
-            CoulombFriction(motors, f.velocity)
-            if f.shape == "ramp"
-            else coulomb_friction_system(motors, f.velocity)
-        )
-        builder.Connect(plant.get_state_output_port(), fr.get_input_port())
-        builder.Connect(
-            fr.get_output_port(), plant.get_applied_generalized_force_input_port()
-        )
+        if f.shape == "ramp":
+            # The ramp's blocks flat in the loop (no wrapper Diagram).
+            state, torque = add_coulomb_friction(builder, motors, f.velocity)
+        else:
+            fr = builder.AddSystem(coulomb_friction_system(motors, f.velocity))
+            state, torque = fr.get_input_port(), fr.get_output_port()
+        builder.Connect(plant.get_state_output_port(), state)
+        builder.Connect(torque, plant.get_applied_generalized_force_input_port())
     return plant, scene_graph
 
 

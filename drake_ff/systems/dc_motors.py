@@ -93,6 +93,98 @@ class DCMotors(Diagram):
         ctx.SetContinuousState(np.asarray(current, dtype=float))
 
 
+def loop_motor_state_space(motors: MotorSet):
+    """(A, B, C, D) of the motors on the plant's state: input ``[q; qdot; v]``.
+
+    The same circuits as :func:`motor_state_space` (state ``i``, output
+    ``[tau; i]``), with the input columns of the plant's state output
+    ``[q; qdot]`` followed by the voltage, so that the closed loop needs no
+    Demultiplexer to take ``qdot`` out of the plant's state (the benchmark's
+    native floor takes its motors' input the same way).
+    """
+    R, L, Kb, Km, G = motor_arrays(motors)
+    n = len(motors)
+    A = np.diag(-R / L)
+    B = np.hstack([np.zeros((n, n)), np.diag(-Kb * G / L), np.diag(1.0 / L)])
+    C = np.vstack([np.diag(G * Km), np.eye(n)])
+    D = np.zeros((2 * n, 3 * n))
+    return A, B, C, D
+
+
+class DCMotorBlocks:
+    """The motors of :class:`DCMotors` added flat to a loop's DiagramBuilder.
+
+    :func:`add_dc_motors` adds the three C++ blocks (the input Multiplexer
+    ``[q; qdot; v]``, the circuits' LinearSystem, the output Demultiplexer
+    ``[tau; i]``) to the closed loop's own builder, without DCMotors'
+    wrapper Diagram: every derivative evaluation of the loop then crosses one
+    Diagram boundary and one Demultiplexer fewer (measured on the paper run:
+    2.2 us of a 25 us evaluation; same arithmetic, the circuits' rows are
+    those of the benchmark's floor). This handle gives the loop what it used
+    of DCMotors, by the same names:
+
+    - ``GetInputPort("joint_state")`` (the plant's ``[q; qdot]``, 2n) and
+      ``GetInputPort("voltage")`` [V];
+    - ``GetOutputPort("joint_torque")`` [N m] and ``GetOutputPort("current")``
+      [A], both of the output Demultiplexer, whose context
+      ``GetMyContextFromRoot(root)`` returns;
+    - ``set_current(root_context, current)``; ``get_name()`` is the circuits'
+      name ("dc_motors"), the system holding the currents as its state.
+    """
+
+    _OUTPUTS = ("joint_torque", "current")
+    _INPUTS = ("joint_state", "voltage")
+
+    def __init__(self, inputs, circuits, outputs, num_joints: int):
+        self._inputs, self._circuits, self._outputs = inputs, circuits, outputs
+        self.num_joints = num_joints
+
+    def get_name(self) -> str:
+        return self._circuits.get_name()
+
+    def HasInputPort(self, name: str) -> bool:
+        return name in self._INPUTS
+
+    def HasOutputPort(self, name: str) -> bool:
+        return name in self._OUTPUTS
+
+    def GetInputPort(self, name: str):
+        if name not in self._INPUTS:
+            raise KeyError(f"motors have no input '{name}'; allowed: {self._INPUTS}")
+        return self._inputs.get_input_port(self._INPUTS.index(name))
+
+    def GetOutputPort(self, name: str):
+        if name not in self._OUTPUTS:
+            raise KeyError(f"motors have no output '{name}'; allowed: {self._OUTPUTS}")
+        return self._outputs.get_output_port(self._OUTPUTS.index(name))
+
+    def GetMyContextFromRoot(self, root_context):
+        """The output Demultiplexer's context (where both outputs evaluate)."""
+        return self._outputs.GetMyContextFromRoot(root_context)
+
+    def set_current(self, diagram_context, current) -> None:
+        """Sets the armature currents [A] in a (root) diagram context."""
+        ctx = self._circuits.GetMyMutableContextFromRoot(diagram_context)
+        ctx.SetContinuousState(np.asarray(current, dtype=float))
+
+
+def add_dc_motors(builder, motors: MotorSet) -> DCMotorBlocks:
+    """Adds the motors' three blocks to ``builder``; returns their handle.
+
+    The equations and ports of :class:`DCMotors`, except that the back-emf
+    input is the plant's whole state ``[q; qdot]`` (``joint_state``, 2n).
+    """
+    n = len(motors)
+    inputs = builder.AddNamedSystem("dc_motors_inputs", Multiplexer([2 * n, n]))
+    circuits = builder.AddNamedSystem(
+        "dc_motors", LinearSystem(*loop_motor_state_space(motors))
+    )
+    outputs = builder.AddNamedSystem("dc_motors_outputs", Demultiplexer([n, n]))
+    builder.Connect(inputs.get_output_port(), circuits.get_input_port())
+    builder.Connect(circuits.get_output_port(), outputs.get_input_port())
+    return DCMotorBlocks(inputs, circuits, outputs, n)
+
+
 @TemplateSystem.define("DCMotorsLeaf_")
 def DCMotorsLeaf_(T):
     class Impl(LeafSystem_[T]):

@@ -52,28 +52,51 @@ class CoulombFriction(Diagram):
 
     def __init__(self, motors: MotorSet, ramp_velocity: float):
         super().__init__()
-        if not ramp_velocity > 0:
-            raise ValueError(f"ramp_velocity = {ramp_velocity!r}; allowed: > 0 [rad/s]")
-        n = len(motors)
-        up, down = coulomb_torques(motors)
-        pick = np.zeros((2 * n, 2 * n))
-        for j in range(n):
-            pick[j, n + j] = pick[n + j, n + j] = 1.0 / ramp_velocity
         b = DiagramBuilder()
-        scaled = b.AddNamedSystem("speed_ratio", MatrixGain(pick))
-        lower = np.concatenate([np.zeros(n), -np.ones(n)])
-        upper = np.concatenate([np.ones(n), np.zeros(n)])
-        ramp = b.AddNamedSystem("ramp", Saturation(lower, upper))
-        torque = b.AddNamedSystem(
-            "torque", MatrixGain(-np.hstack([np.diag(up), np.diag(down)]))
-        )
-        b.Connect(scaled.get_output_port(), ramp.get_input_port())
-        b.Connect(ramp.get_output_port(), torque.get_input_port())
-        b.ExportInput(scaled.get_input_port(), "state")
-        b.ExportOutput(torque.get_output_port(), "friction_torque")
+        state, torque = _add_ramp_blocks(b, motors, ramp_velocity, prefix="")
+        b.ExportInput(state, "state")
+        b.ExportOutput(torque, "friction_torque")
         b.BuildInto(self)
         self.set_name("coulomb_friction")
-        self.up, self.down, self.ramp_velocity = up, down, ramp_velocity
+        self.up, self.down = coulomb_torques(motors)
+        self.ramp_velocity = ramp_velocity
+
+
+def _add_ramp_blocks(builder, motors: MotorSet, ramp_velocity: float, prefix: str):
+    """The ramp's three C++ blocks; returns ``(state input, torque output)``.
+
+    ``[qdot / v_s; qdot / v_s]`` (MatrixGain), clipped to ``[0, 1]`` and
+    ``[-1, 0]`` (Saturation), weighted by ``-T_up`` and ``-T_down`` and
+    summed (MatrixGain).
+    """
+    if not ramp_velocity > 0:
+        raise ValueError(f"ramp_velocity = {ramp_velocity!r}; allowed: > 0 [rad/s]")
+    n = len(motors)
+    up, down = coulomb_torques(motors)
+    pick = np.zeros((2 * n, 2 * n))
+    for j in range(n):
+        pick[j, n + j] = pick[n + j, n + j] = 1.0 / ramp_velocity
+    scaled = builder.AddNamedSystem(f"{prefix}speed_ratio", MatrixGain(pick))
+    lower = np.concatenate([np.zeros(n), -np.ones(n)])
+    upper = np.concatenate([np.ones(n), np.zeros(n)])
+    ramp = builder.AddNamedSystem(f"{prefix}ramp", Saturation(lower, upper))
+    torque = builder.AddNamedSystem(
+        f"{prefix}torque", MatrixGain(-np.hstack([np.diag(up), np.diag(down)]))
+    )
+    builder.Connect(scaled.get_output_port(), ramp.get_input_port())
+    builder.Connect(ramp.get_output_port(), torque.get_input_port())
+    return scaled.get_input_port(), torque.get_output_port()
+
+
+def add_coulomb_friction(builder, motors: MotorSet, ramp_velocity: float):
+    """Adds :class:`CoulombFriction`'s blocks flat to ``builder`` (the loop's).
+
+    No wrapper Diagram, so a derivative evaluation of the loop crosses no
+    extra Diagram boundary (measured on the realistic servo: 0.7 us of a
+    33 us evaluation). Returns ``(state input, friction torque output)``
+    ports, to connect to the plant's state and applied generalized force.
+    """
+    return _add_ramp_blocks(builder, motors, ramp_velocity, prefix="coulomb_friction_")
 
 
 def coulomb_friction_system(motors: MotorSet, smoothing_velocity: float):
