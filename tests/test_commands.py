@@ -519,7 +519,11 @@ def test_diagram_svg_shows_the_loop(tmp_path):
     assert main(["diagram", "--out", str(out)]) == 0
     svg = out.read_text()
     assert svg.lstrip().startswith("<?xml") and "<svg" in svg, svg[:200]
-    for block in ("RobustFeedforwardCompensator", "DCMotors", "TrajectoryGenerator"):
+    for block in ("RobustFeedforwardCompensator", "TrajectoryGenerator"):
+        assert svg.count(block) == 1, f"{block} appears {svg.count(block)} times"
+    # The motors' blocks join the loop flat (systems.dc_motors.add_dc_motors):
+    # their circuits are the one LinearSystem named dc_motors.
+    for block in ("name=dc_motors<", "name=dc_motors_inputs<", "LinearSystem"):
         assert svg.count(block) == 1, f"{block} appears {svg.count(block)} times"
 
 
