@@ -12,11 +12,18 @@ deviations:
     delay: 1
     # designed for the sampled, delayed plant (poles mapped z = exp(s h))
     method: discrete
-    # joint 1's sampled law with slower fast poles (-280, not the
-    # controller's -400; the delay pole follows): less noise and a smaller
-    # start transient in its current (drake_ff.studies.servo.REALISTIC)
+    # the sampled laws' own poles [1/s] (the continuous design keeps the
+    # controller's; the delay pole follows, at the fastest): joint 1's fast
+    # poles -280, not -400 (less noise and a smaller start transient in its
+    # current), joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's
+    # (box-stable with the observer in the loop); drake_ff.studies.servo
     outer_poles:
       joint1: [-280.0, -280.0, -60.0, -60.0]
+      joint2: [-280.0, -280.0, -42.0, -42.0]
+      joint3: [-280.0, -280.0, -56.0, -56.0]
+      joint4: [-1500.0, -150.0, -40.0, -40.0]
+      joint5: [-1500.0, -150.0, -40.0, -40.0]
+      joint6: [-1500.0, -150.0, -40.0, -40.0]
   sensing:
     # a 1000-line incremental encoder (x4 quadrature) on every motor shaft
     encoder: true

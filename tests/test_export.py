@@ -86,6 +86,12 @@ def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False, kinematic=False)
         assert "limit_scale: 1.0" in text
         text = text.replace("limit_scale: 1.0", f"limit_scale: {limit_scale}")
     if poles:
+        # The 0.1.0 design's own sampled laws: without the realistic servo's
+        # per-joint sampled poles.
+        text, count = re.subn(
+            r"\n    outer_poles:\n(      \w+: \[[^\n]*\]\n)+", "\n", text
+        )
+        assert count == 1
         text += POLES_010
     path = tmp_path / "realistic.yaml"
     path.write_text(text)

@@ -308,13 +308,14 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
     assert not joint1(kin)[0] and joint1(kin)[1] == pytest.approx(3.1, abs=0.05)
 
 
-def test_realistic_servo_keeps_joint_1_within_its_current_limit():
-    """README "Real servo": with joint 1's sampled law at [-280, -280, -60,
-    -60] (REALISTIC) the realistic scenario keeps every current within the
+def test_realistic_servo_keeps_every_current_within_its_limit():
+    """README "Real servo": with the servo's own sampled poles (REALISTIC:
+    joint 1's fast poles at -280, joints 2-3 at 0.7 x, the wrist at 0.5 x the
+    controller's) the realistic scenario keeps every current within the
     motor file's limits over five noise seeds (joint 1 3.98 A of 4), every
-    error within the paper's 0.0014 rad (6.8e-4 worst); with the
-    controller's poles on joint 1 (-400) the same servo draws 4.09 A at
-    seed 0 (4.28 A worst of five)."""
+    error within the paper's 0.0014 rad (8.3e-4 worst, joint 3); with the
+    controller's poles on every joint the same servo draws 4.09 A on joint 1
+    at seed 0 (4.28 A worst of five)."""
     from drake_ff.config import LoopSpec
     from drake_ff.robots.motors import load_motors
     from drake_ff.studies.servo import REALISTIC, run_servo_case, seed_study
@@ -327,10 +328,107 @@ def test_realistic_servo_keeps_joint_1_within_its_current_limit():
     assert study["voltages_within_limits"], study["worst_voltage_v"]
     worst_i = np.array(study["worst_current_a"])
     assert 3.9 <= worst_i[0] <= 0.999 * ilim[0], worst_i
-    assert study["worst_error_rad"] <= 7e-4, study["worst_error_per_joint_rad"]
+    assert study["worst_error_rad"] <= 8.5e-4, study["worst_error_per_joint_rad"]
     old = run_servo_case(cfg, REALISTIC.replace(sampled_outer_poles=()))
     assert old.summary["max_abs_current"][0] > 1.02 * ilim[0]
     assert old.max_error <= 3.2e-4
+
+
+def _observer_loop_by_python_control(law, obs, motor, arm):
+    """-K(z) P(z) at the plant input, built with python-control alone: the
+    ZOH plant from control.c2d, the controller (law, observer, one sample of
+    delay) as its own state space from the angle to the applied voltage."""
+    import control
+
+    from drake_ff.studies.certificate import joint_plant
+
+    A, B, _ = joint_plant(motor, arm)
+    plant = control.c2d(control.ss(A, B, [[1.0, 0.0, 0.0]], [[0.0]]), 1e-3, "zoh")
+    # Controller state [w (p), r (1), z (4)], input q, output r (applied).
+    p = law["p"]
+    Dq, Dv, Da = law["D"][0, 0], law["D"][0, 1], law["D"][0, 2]
+    Bq, Bv, Ba = law["Bd"][:, 0], law["Bd"][:, 1], law["Bd"][:, 2]
+    oc, od = obs["C"], obs["D"][:, 0]
+    n = p + 1 + 4
+    Ak, Bk = np.zeros((n, n)), np.zeros((n, 1))
+    # y = [q; oc z + od q]: the law's three inputs as rows on [state; q]
+    Y = np.zeros((3, n + 1))
+    Y[0, n] = 1.0
+    Y[1:, p + 1 : n] = oc
+    Y[1:, n] = od
+    u = np.zeros(n + 1)
+    u[:p] = law["C"][0]
+    u[p] = law["F"][0, 0]
+    u += np.array([Dq, Dv, Da]) @ Y
+    w = np.hstack([law["Ad"], np.zeros((p, n + 1 - p))])
+    w += np.column_stack([Bq, Bv, Ba]) @ Y
+    z = np.zeros((4, n + 1))
+    z[:, p + 1 : n] = obs["A"]
+    z[:, n] = obs["B"][:, 0]
+    z[:, p] += obs["B"][:, 1]  # the observer integrates the applied r
+    M = np.vstack([w, u, z])
+    Ak, Bk = M[:, :n], M[:, n : n + 1]
+    Ck = np.zeros((1, n))
+    Ck[0, p] = 1.0
+    ctrl = control.ss(Ak, Bk, Ck, [[0.0]], 1e-3)
+    return -control.series(plant, ctrl)
+
+
+def test_realistic_certificate_with_the_observer_in_the_loop():
+    """README "Real servo": the realistic servo's sampled laws with its model
+    observer (300 rad/s) in the loop: joints 2-6 box-stable, nominal PM >=
+    30 deg and gain margins >= 4 dB (joint 3 the tightest, 31.0 deg); joint 1
+    not (box unstable, 16.1 deg / 2.9 dB). One joint's nominal figures at its
+    design inertia agree with python-control's margins of the loop built
+    without the certificate's code."""
+    import control
+
+    from drake_ff.config import load_config
+    from drake_ff.design import Design
+    from drake_ff.sim.closed_loop import design_for
+    from drake_ff.studies.certificate import LoopResponse, loop_figures, sampled_loop
+    from drake_ff.studies.servo import estimator_certificate
+    from drake_ff.systems.discrete_compensator import discrete_law, with_sampled_poles
+    from drake_ff.systems.encoder import model_observer_matrices
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "examples" / "realistic.yaml")
+    cert = estimator_certificate(cfg)
+    rows = {}
+    for j in cert["joints"]:
+        (row,) = [
+            r
+            for r in j["sampled"]
+            if r["method"] == "discrete" and r["delay_samples"] == 1
+        ]
+        w = row["nominal"]["worst"]
+        rows[j["name"]] = (
+            row["box"]["stable_everywhere"],
+            w["phase_margin_deg"]["value"],
+            w["gain_margin_up_db"]["value"],
+            w["gain_margin_down_db"]["value"],
+        )
+    names = list(rows)
+    assert not rows[names[0]][0]
+    assert rows[names[0]][1] == pytest.approx(16.1, abs=0.05)
+    assert rows[names[0]][2] == pytest.approx(2.9, abs=0.05)
+    for name in names[1:]:
+        stable, pm, up, down = rows[name]
+        assert stable and pm >= 30.0 and up >= 4.0 and down >= 4.0, (name, rows)
+    assert rows[names[2]][1] == pytest.approx(31.0, abs=0.05)
+    # One joint by python-control, at its design inertia.
+    design = with_sampled_poles(design_for(cfg), cfg.deviations.sampling.outer_poles)
+    jd = design[1]
+    arm = jd.design_inertia - jd.motor.gear_ratio**2 * jd.motor.rotor_inertia
+    law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
+    obs = model_observer_matrices(jd.model, 1e-3, 300.0)
+    mine = loop_figures(LoopResponse(*sampled_loop(law, jd.motor, arm, obs), 1e-3))
+    gm, pm, *_ = control.stability_margins(
+        _observer_loop_by_python_control(law, obs, jd.motor, arm), returnall=True
+    )
+    assert min(pm) == pytest.approx(mine["phase_margin_deg"], abs=0.05)
+    up = 20 * np.log10(min(g for g in gm if g > 1.0))
+    assert up == pytest.approx(mine["gain_margin_up_db"], abs=0.05)
 
 
 def test_realistic_joint_1_law_against_python_control():

@@ -18,15 +18,19 @@ A of the 3.4 A the run needs), so joint 1 falls behind (3.1e-4 rad in 24 ms)
 and the feedback's catching up overshoots: with the controller's poles 3.72
 A with exact samples, 3.96 A with the model observer before noise, 4.09 A at
 seed 0 and 4.28 A worst of five seeds with the counts' noise. Joint 1's
-sampled law at :data:`JOINT1_SAMPLED_POLES` (fast poles -280 instead of
+sampled law at its :data:`SAMPLED_POLES` (fast poles -280 instead of
 -400, ``deviations.sampling.outer_poles``) catches up more gently and passes
 less noise (0.15 A rms of current per count of noise against 0.25 A, linear
-loop): 3.84-3.98 A over five seeds, its error 6.8e-4 rad instead of 3.2e-4
-(at the velocity reversal near t = 1.04 s). Measured neighbours (five seeds,
-worst current / error): -320 4.02 A / 3.4e-4 rad, -250 (delay pole -400) 4.07
-A / 5.2e-4, -280 with slow poles -42 4.00 A / 1.16e-3, -280 with the delay
-pole kept at -400 4.01 A / 3.5e-4. No current limit acts in the model: the
-demand is lower, not clamped.
+loop): 3.85-3.98 A over five seeds, its error 6.6e-4 rad instead of 3.2e-4
+(at the velocity reversal near t = 1.04 s). The cost beyond the error: with
+the plant's friction at 0.5x the file's (the feedforward pushing twice too
+hard) joint 1 reaches 1.57e-3 rad against 5.9e-4 at -400. Measured
+neighbours (five seeds, worst current / error): -320 4.02 A / 3.4e-4 rad,
+-250 (delay pole -400) 4.07 A / 5.2e-4, -280 with slow poles -42 4.00 A /
+1.16e-3, -280 with the delay pole kept at -400 4.01 A / 3.5e-4; over fast
+poles -260 to -300, slow -55 to -70 and two delay poles the worst current
+stays within 3.96-4.12 A. No current limit acts in the model: the demand is
+lower, not clamped.
 """
 
 from __future__ import annotations
@@ -66,6 +70,39 @@ def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
     Bl[:3] = Gam
     Cl = -(np.eye(ns)[ns - 1 : ns] if d else u_row)
     return control.ss(M, Bl, Cl, np.zeros((1, 1)), h)
+
+
+def current_noise_rms(
+    law: dict, motor, resolution: float, *, extra_inertia: float = 0.0, observer=None
+) -> float:
+    """The current's rms [A] from one count of white angle noise, linear loop.
+
+    One joint's sampled loop (:func:`drake_ff.studies.certificate.sampled_loop`,
+    the law at ``law``, an observer or the exact state) closed, driven by
+    white noise of std ``resolution * sqrt(1 + 1/12)`` [rad] (one count of
+    noise plus the count's own quantization, taken as white) on the angle
+    the law and the observer read; the steady-state rms of the motor
+    current (the plant's third state) from the discrete Lyapunov equation.
+    Infinite for an unstable loop.
+    """
+    import scipy.linalg as sla
+
+    from drake_ff.studies.certificate import joint_plant, sampled_loop
+    from drake_ff.studies.certificate import zoh as zoh_fast
+
+    A, B, C = sampled_loop(law, motor, extra_inertia, observer)
+    Acl = A + B @ C
+    if np.max(np.abs(np.linalg.eigvals(Acl))) >= 1.0:
+        return float("inf")
+    # Column 0 of the closed loop is what the angle does: through the plant's
+    # own dynamics (Phi's first column) and through the measurement read by
+    # the law and the observer; the noise enters by the second part only.
+    Phi, _ = zoh_fast(*joint_plant(motor, extra_inertia)[:2], law["period"])
+    b = Acl[:, 0].copy()
+    b[:3] -= Phi[:, 0]
+    sigma = float(resolution) * np.sqrt(1.0 + 1.0 / 12.0)
+    P = sla.solve_discrete_lyapunov(Acl, np.outer(b, b) * sigma**2)
+    return float(np.sqrt(P[2, 2]))
 
 
 def _margins_of(L) -> dict:
@@ -211,19 +248,26 @@ class ServoOptions:
         return out
 
 
-#: Joint 1's sampled law on the realistic servo: the controller's slow poles
-#: (-60) with its fast ones at -280 instead of -400 (the delay pole follows,
-#: at the fastest), which keeps joint 1's current within its 4 A over five
-#: noise seeds (the module docstring's "Joint 1's current").
-JOINT1_SAMPLED_POLES = (-280.0, -280.0, -60.0, -60.0)
+#: The realistic servo's sampled laws, per joint (``deviations.sampling.
+#: outer_poles``; the continuous design keeps the controller's poles): joint
+#: 1's fast poles at -280 instead of -400 (its current within 4 A, the module
+#: docstring's "Joint 1's current"), joints 2-3 at 0.7 x and the wrist at 0.5
+#: x the controller's poles (box-stable with the observer in the loop,
+#: :func:`estimator_certificate`).
+SAMPLED_POLES = (
+    ("joint1", (-280.0, -280.0, -60.0, -60.0)),
+    ("joint2", (-280.0, -280.0, -42.0, -42.0)),
+    ("joint3", (-280.0, -280.0, -56.0, -56.0)),
+    ("joint4", (-1500.0, -150.0, -40.0, -40.0)),
+    ("joint5", (-1500.0, -150.0, -40.0, -40.0)),
+    ("joint6", (-1500.0, -150.0, -40.0, -40.0)),
+)
 
 #: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
-#: joint 1's sampled law at :data:`JOINT1_SAMPLED_POLES`.
-REALISTIC = ServoOptions(
-    encoder_lines=1000.0, sampled_outer_poles=(("joint1", JOINT1_SAMPLED_POLES),)
-)
+#: the sampled laws at :data:`SAMPLED_POLES`.
+REALISTIC = ServoOptions(encoder_lines=1000.0, sampled_outer_poles=SAMPLED_POLES)
 
 
 def servo_spec(cfg, opts: ServoOptions):
@@ -612,12 +656,16 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     design): neither observer keeps the box stable on any joint; with the
     controller's poles the motor-model observer at 300 rad/s keeps joint 1 PM
     15.6 deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s 3.1
-    deg (joint 1 unstable at the nominal motor with a 2.5 kg payload); with
-    joint 1's sampled law at -280 (the realistic default) 16.1 deg / 2.9 dB.
-    Observers designed for the loop recover the margin only with the noise:
-    a Kalman filter with a large fictitious input noise (loop-transfer
-    recovery) makes joint 1's box stable at 2.5 A rms of current noise per
-    count (README "Real servo").
+    deg (joint 1 unstable at the nominal motor with a 2.5 kg payload). With
+    the realistic servo's own sampled laws (:data:`SAMPLED_POLES`) joints 2-6
+    are box-stable with nominal PM 31.0-44.0 deg and upper gain margins
+    8.1-9.3 dB (joint 3 the tightest), joint 1 is not (16.1 deg / 2.9 dB).
+    Observers designed for the loop recover joint 1's margin only with the
+    noise: a Kalman filter with a large fictitious input noise (loop-transfer
+    recovery, :func:`drake_ff.systems.encoder.kalman_observer_matrices`)
+    makes its box stable at 2.5 A rms of current noise per count with the
+    controller's poles, 1.1 A at -280; moderate input noise with slower laws
+    stalls joint 1 at the velocity reversal (README "Real servo").
     """
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges

@@ -231,6 +231,69 @@ def model_observer_matrices(model, period: float, bandwidth: float) -> dict:
     }
 
 
+def kalman_observer_matrices(
+    model,
+    period: float,
+    *,
+    input_noise: float,
+    load_noise: float,
+    measurement_noise: float,
+) -> dict:
+    """The motor-model observer with steady-state Kalman gains (same layout).
+
+    The model and the state ``[q, q', q'', v_d]`` of
+    :func:`model_observer_matrices`; the current-form gain is the
+    steady-state Kalman filter's for white noise of variance
+    ``input_noise`` [V^2] on the voltage (through the ZOH input column),
+    ``load_noise`` [V^2] per sample on the load state's random walk and
+    ``measurement_noise`` [rad^2] on the counted angle. A large
+    ``input_noise`` is loop-transfer recovery at the plant input: the loop
+    through the observer approaches the exact-state loop (README "Real
+    servo": on joint 1 the certificate's box becomes stable at 1e6 V^2, with
+    2.5 A rms of current from one count of noise).
+    """
+    import scipy.linalg as sla
+
+    from drake_ff.systems.discrete_compensator import zoh
+
+    if not (period > 0 and input_noise >= 0 and load_noise > 0):
+        raise ConfigError(
+            f"Kalman observer period = {period!r}, input_noise = {input_noise!r}, "
+            f"load_noise = {load_noise!r}; allowed: period > 0 [s], noises >= 0 "
+            "and > 0 [V^2]"
+        )
+    if not measurement_noise > 0:
+        raise ConfigError(
+            f"Kalman observer measurement_noise = {measurement_noise!r}; "
+            "allowed: > 0 [rad^2]"
+        )
+    ns = 4
+    Ac = np.zeros((ns, ns))
+    Ac[:3, :3] = model.A
+    Ac[:3, 3:4] = model.B
+    Bc = np.zeros((ns, 1))
+    Bc[:3] = model.B
+    Phi, Gam = zoh(Ac, Bc, period)
+    Co = np.zeros((1, ns))
+    Co[0, 0] = 1.0
+    G = np.zeros((ns, 2))
+    G[:3, 0] = Gam[:3, 0]
+    G[3, 1] = 1.0
+    W = G @ np.diag([input_noise, load_noise]) @ G.T
+    P = sla.solve_discrete_are(Phi.T, Co.T, W, np.array([[measurement_noise]]))
+    L = P @ Co.T / float((Co @ P @ Co.T)[0, 0] + measurement_noise)  # current form
+    M = np.eye(ns) - L @ Co
+    return {
+        "Phi": Phi,
+        "Gam": Gam,
+        "L": L,
+        "A": Phi @ M,
+        "B": np.hstack([Phi @ L, Gam]),
+        "C": M[1:3],
+        "D": np.hstack([L[1:3], np.zeros((2, 1))]),
+    }
+
+
 def observer_noise_gains(period: float, bandwidth: float, steps: int = 4000):
     """l1 norms of the observer's error responses (worst-case gains).
 
