@@ -190,3 +190,70 @@ def test_model_observer_cuts_the_realistic_current_ripple():
     assert np.all(i_model < i_kin), (i_model, i_kin)
     assert np.all(i_model[3:] <= 0.6 * i_kin[3:]), (i_model, i_kin)  # the wrist
     assert max(model.summary["max_abs_tracking_error"]) <= 0.0014
+
+
+def test_kalman_observer_recovers_the_loop_only_with_the_noise():
+    """README "Real servo": on joint 1 (the controller's poles, 1 kHz, one
+    sample of delay) a Kalman observer with 1e6 V^2 of fictitious input
+    noise (loop-transfer recovery) makes the certificate's box stable, with
+    nominal PM 39.0 deg / upper GM 7.6 dB, but one count of angle noise gives
+    2.5 A rms of current against 0.25 A with the default observer (300 rad/s,
+    box unstable) and 0.057 A on the exact state."""
+    from drake_ff.config import load_config
+    from drake_ff.design import Design
+    from drake_ff.errors import ConfigError
+    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.design_choice import arm_ranges
+    from drake_ff.studies import certificate as cert
+    from drake_ff.studies.servo import current_noise_rms
+    from drake_ff.systems.discrete_compensator import discrete_law
+    from drake_ff.systems.encoder import (
+        encoder_resolutions,
+        kalman_observer_matrices,
+        model_observer_matrices,
+    )
+
+    cfg = load_config()
+    jd = design_for(cfg)[0]
+    m = jd.motor
+    res = encoder_resolutions(motors_for(cfg), 4000.0)[0]
+    law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
+    ltr = kalman_observer_matrices(
+        jd.model,
+        1e-3,
+        input_noise=1e6,
+        load_noise=1.0,
+        measurement_noise=res**2 * (1 + 1 / 12),
+    )
+    luen = model_observer_matrices(jd.model, 1e-3, 300.0)
+    s = cert.Settings()
+    lo, hi = arm_ranges(cfg, motors_for(cfg), s.payload_max)[0]
+    own = jd.design_inertia - m.gear_ratio**2 * m.rotor_inertia
+    arms = cert.inertia_grid(lo, hi, s.inertia_points, [own])
+
+    def box(obs):
+        rho, nominal = 0.0, []
+        for a in arms:
+            for c in s.corners():
+                loop = cert.LoopResponse(
+                    *cert.sampled_loop(law, cert.vary_motor(m, c), a, obs), 1e-3
+                )
+                rho = max(rho, np.max(np.abs(loop.closed_loop_eigenvalues())))
+                if not c:
+                    nominal.append(cert.loop_figures(loop))
+        pm = min(f["phase_margin_deg"] for f in nominal)
+        return rho, pm, min(f["gain_margin_up_db"] for f in nominal)
+
+    rho, pm, up = box(ltr)
+    assert rho < 1.0 and pm == pytest.approx(39.0, abs=0.05)
+    assert up == pytest.approx(7.6, abs=0.05)
+    assert box(luen)[0] > 1.05
+    noise = [
+        current_noise_rms(law, m, res, extra_inertia=own, observer=o)
+        for o in (None, luen, ltr)
+    ]
+    assert noise == pytest.approx([0.057, 0.253, 2.55], abs=0.005)
+    with pytest.raises(ConfigError, match="measurement_noise = 0.0"):
+        kalman_observer_matrices(
+            jd.model, 1e-3, input_noise=1.0, load_noise=1.0, measurement_noise=0.0
+        )
