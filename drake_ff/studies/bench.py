@@ -1031,6 +1031,8 @@ def format_report(out: dict) -> str:
     ]
     if not ok["realtime_factor"]:
         lines.append(_realtime_note(out))
+    if "realistic_s" in out and _realistic_mark(out) != "ok":
+        lines.append(_realistic_note(out))
     if "leaf_s" in out:
         lines.append(
             f"  leaf systems    {out['leaf_s'] * 1e3:8.1f} ms  "
@@ -1095,6 +1097,19 @@ def format_report(out: dict) -> str:
                 + (f"{max(tee) * 100:.2f} %" if tee is not None else "-")
             )
     return "\n".join(lines)
+
+
+def _realistic_note(out: dict) -> str:
+    """Why the realistic servo misses its target: the time it needs, its steps."""
+    duration = out["settings"]["duration_s"]
+    need = duration / out["realistic_realtime_min"]
+    rs = out.get("realistic_settings", {})
+    return (
+        f"  {out['realistic_realtime_min']:g}x real time needs <= {need * 1e3:.0f} ms; "
+        f"the servo takes {out['realistic_steps']} fixed {rs.get('integrator', '?')} "
+        f"steps of {rs.get('max_step_s', float('nan')) * 1e3:g} ms (the warm wrist's "
+        "electrical pole bounds the explicit step; README 'Performance and sweeps')"
+    )
 
 
 def _realtime_note(out: dict) -> str:
