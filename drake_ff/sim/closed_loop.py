@@ -3,9 +3,9 @@
 ::
 
     trajectory --desired_state, desired_jerk--> controller --voltage-->
-    DCMotors --joint_torque--> MultibodyPlant (arm + rotor inertia, damping)
-        ^                            ^                         |
-        +-- [q; qdot; qddot] --------+------ qdot (back-emf) --+
+    DC motors --joint_torque--> MultibodyPlant (arm + rotor inertia, damping)
+        ^                             ^                              |
+        +-- [q; qdot; qddot] ---------+---- [q; qdot] (back-emf) ----+
 
 Every part comes from its factory in :mod:`drake_ff.sim.factories`. The plant
 supplies the load torques physically: its actuators carry the rotors'
@@ -18,33 +18,34 @@ LoadTorque's block added without its wrapper Diagram
 What a run costs (the paper scenario, radau3 at accuracy 5e-3 and max step
 4 ms: 510 steps, 6744 derivative evaluations, 5183 of them the Radau stages
 and 1561 the error estimate's; one Jacobian): the wall time is almost all
-derivative evaluations. One costs 20-23 us (idle to loaded), of which the
-MultibodyPlant's articulated-body forward dynamics is about 11 us and
-Drake's cache invalidation about a quarter (each evaluation sets the time
-and the state, which marks stale every cache entry downstream of them, so
-every block and every Diagram boundary on that path costs a little). The
-native floor of the benchmark (one flat diagram of the same C++ blocks,
+derivative evaluations. One costs about 19 us (the bench's profile, load
+1.5), of which the MultibodyPlant's articulated-body forward dynamics is
+about 11 us and Drake's cache invalidation most of the rest (each
+evaluation sets the time and the state, which marks stale every cache
+entry downstream of them, so every block and every Diagram boundary on
+that path costs a little: about 0.11 us per block for a time change, 0.23
+us for a block downstream of the plant's state, 0.6 us per Diagram level).
+The native floor of the benchmark (one flat diagram of the same C++ blocks,
 the trajectory's offset and jerk folded into the compensator's
-AffineSystem) costs 17-18 us; the remaining 4-5 us are the card's named
-systems as Diagrams (about 2 us: their contexts and exported ports; the
-same blocks in one flat diagram measured 21.1 us against 23.4 us) and the
-blocks that the controller contract's ports and the trajectory's two
-outputs need (the ``[q; qdot; qddot]`` Multiplexer, the compensator's input
-Multiplexer, the motors' output Demultiplexer for an exact current, the
-offset AffineSystem and the jerk's Sine). The motors' three blocks and the
-Coulomb ramp's (realistic servo) are added flat to the loop's builder
+AffineSystem) costs about 16.7 us; the remaining 2 us are the card's
+trajectory and compensator as named Diagrams and the blocks the controller
+contract's ports and the trajectory's two outputs need (the ``[q; qdot;
+qddot]`` Multiplexer, the compensator's input Multiplexer, the motors'
+output Demultiplexer for an exact current, the offset AffineSystem and the
+jerk's Sine). The motors' three blocks and the Coulomb ramp's (realistic
+servo) are added flat to the loop's builder
 (:func:`~drake_ff.systems.dc_motors.add_dc_motors`,
 :func:`~drake_ff.systems.friction.add_coulomb_friction`), the motors taking
 the plant's whole state, so no Demultiplexer splits off ``qdot``: same
 arithmetic (bit-identical runs), paper run 174 -> 166 ms wall, realistic
-servo 469 -> 424 ms processor time (load 1-2). The logging-only blocks
-(the load torque, the log Multiplexer) are evaluated only when the logger
-publishes, once per step (about 27 us a step with the
-load torque's inverse dynamics, 14 ms of a run).
-Measured on the 2-core machine (thread processor time, under load): drake_ff
-178 ms against the floor's 146 ms (ratio 1.22; 1.35 before the trajectory
-lost its Multiplexer and Demultiplexer, 1.27 before the load torque's block
-lost its wrapper Diagram).
+servo 469 -> 424 ms processor time (load 1-2). The logging-only blocks (the
+load torque, the log Multiplexer) are evaluated only when the logger
+publishes, once per step (about 27 us a step with the load torque's inverse
+dynamics, 14 ms of a run). ``drake-ff bench --runs 5`` (load 1.3-1.9):
+drake_ff 167 ms against the floor's 145 ms (ratio 1.15; 1.35 before the
+trajectory lost its Multiplexer and Demultiplexer, 1.27 before the load
+torque's block lost its wrapper Diagram, 1.22 before the motors joined the
+loop flat).
 """
 
 from __future__ import annotations
