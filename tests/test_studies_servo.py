@@ -287,10 +287,15 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
         pm = row["nominal"]["worst"]["phase_margin_deg"]["value"]
         return row["box"]["stable_everywhere"], pm
 
-    exact = certificate_for(cfg, design_for(cfg), linearize=False)
+    # The certificate checked before a realistic run certifies the law that
+    # runs: joint 1's discrete law at the servo's own poles (-280).
+    own = certificate_for(cfg, design_for(cfg), linearize=False)
+    assert own["ok"] and joint1(own)[0]
+    assert joint1(own)[1] == pytest.approx(35.4, abs=0.05)
     # The controller's poles on every joint (joint 1's sampled law at -400,
     # not the realistic servo's -280): the figures above.
     cfg = replace(cfg, **{"deviations.sampling.outer_poles": None})
+    exact = certificate_for(cfg, design_for(cfg), linearize=False)
     model = estimator_certificate(cfg)
     kin = estimator_certificate(
         replace(

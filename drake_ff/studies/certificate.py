@@ -90,6 +90,10 @@ class Settings:
             theta, theta', theta''), or the encoder's observer, "kinematic"
             or "model" (on the design's motor model), at
             ``observer_bandwidth`` [rad/s].
+        sampled_poles: ``{joint name: p + 3 poles [1/s]}``, the poles the
+            discrete design places for those joints instead of the
+            controller's (``deviations.sampling.outer_poles``: the sampled
+            law a servo runs); the emulated law keeps the continuous gains.
     """
 
     payload_max: float = 2.5
@@ -101,6 +105,7 @@ class Settings:
     targets: dict = field(default_factory=lambda: dict(TARGETS))
     estimator: str = "exact"
     observer_bandwidth: float = 1000.0
+    sampled_poles: dict = field(default_factory=dict)
 
     def corners(self) -> list[dict]:
         """The nominal point (``{}``) and every corner of the box."""
@@ -122,7 +127,20 @@ class Settings:
             "targets": dict(self.targets),
             "estimator": self.estimator,
             "observer_bandwidth_rad_s": self.observer_bandwidth,
+            "sampled_outer_poles": {
+                k: [[float(np.real(z)), float(np.imag(z))] for z in v]
+                for k, v in self.sampled_poles.items()
+            },
         }
+
+    def sampled_joint(self, d: JointDesign, method: str) -> JointDesign:
+        """The joint whose sampled law ``method`` is certified."""
+        if method != "discrete" or d.name not in self.sampled_poles:
+            return d
+        from drake_ff.systems.discrete_compensator import with_sampled_poles
+
+        poles = {d.name: self.sampled_poles[d.name]}
+        return with_sampled_poles(Design(joints=[d]), poles).joints[0]
 
     def observer(self, d: JointDesign):
         """One joint's observer matrices for the sampled loop, or None."""
@@ -529,7 +547,7 @@ def certify_joint(
         rows = []
         for method in s.methods:
             for dly in s.delays:
-                law = sampled_law(d, h, dly, method)
+                law = sampled_law(s.sampled_joint(d, method), h, dly, method)
                 # Margins at the nominal motor (every inertia); on the box's
                 # corners stability and damping only (what the targets ask).
                 nominal, box = [], []
@@ -748,12 +766,15 @@ def settings_for(cfg, *, inertia_points: int | None = None) -> Settings:
     and 1 sample of delay (the configured one is among them), on the exact
     state (``estimator="exact"``: the encoder's observer is not in this
     certificate; :func:`drake_ff.studies.servo.estimator_certificate` puts
-    it in); the payload range is 0 to the larger of 2.5 kg and the
-    configured payload.
+    it in), with the discrete law at ``deviations.sampling.outer_poles``
+    where the configuration gives a joint its own sampled poles (the law
+    that runs is the one certified); the payload range is 0 to the larger
+    of 2.5 kg and the configured payload.
     """
     rate = float(cfg.deviations.sampling.rate)
     payload = float(cfg.deviations.payload.mass)
     s = Settings(payload_max=max(2.5, payload), sample_rate_hz=rate or 1000.0)
+    s.sampled_poles = dict(cfg.deviations.sampling.outer_poles or {})
 
     if inertia_points is not None:
         s.inertia_points = inertia_points

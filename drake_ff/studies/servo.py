@@ -650,8 +650,8 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     this one closes the loop through the observer (the angle exact,
     quantization and noise left out), with the observer's model the
     design's while the plant varies over the box. The sampled law is the
-    servo's: ``deviations.sampling.outer_poles`` applied
-    (:func:`~drake_ff.systems.discrete_compensator.with_sampled_poles`).
+    servo's: ``deviations.sampling.outer_poles`` applied by the settings
+    (:func:`~drake_ff.studies.certificate.settings_for`).
     Measured on the realistic servo (examples/realistic.yaml, default
     design): neither observer keeps the box stable on any joint; with the
     controller's poles the motor-model observer at 300 rad/s keeps joint 1 PM
@@ -670,10 +670,8 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges
     from drake_ff.studies.certificate import certify, settings_for
-    from drake_ff.systems.discrete_compensator import with_sampled_poles
 
     design = design_for(cfg) if design is None else design
-    design = with_sampled_poles(design, cfg.deviations.sampling.outer_poles)
     s = settings_for(cfg, inertia_points=inertia_points)
     sens = cfg.deviations.sensing
     if sens.encoder:
