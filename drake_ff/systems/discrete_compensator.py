@@ -114,7 +114,6 @@ from scipy.signal import cont2discrete
 from drake_ff.design import Design, JointDesign, real_poly
 from drake_ff.errors import DesignError
 from drake_ff.systems.compensator import compensator_matrices
-from drake_ff.systems.controller import add_voltage_clip
 
 #: Designs of the sampled law.
 METHODS = ("emulated", "discrete")
@@ -466,31 +465,36 @@ def friction_voltage(law: dict, y) -> np.ndarray:
     )
 
 
-def _add_friction(b: DiagramBuilder, law: dict, y):
+def _add_friction(blocks: FlatBlocks, b: DiagramBuilder, law: dict):
     """Adds f(y_k) (module docstring) from C++ blocks; returns its output port.
 
-    ``[v/v_s; v/v_s]`` (a MatrixGain on y, the preview folded in), clipped to
-    ``[0, 1]`` and ``[-1, 0]`` (one Saturation: ``max(s, 0)`` and
-    ``min(s, 0)`` of the ramp ``s``), weighted by ``g T_up`` and ``g T_down``.
+    ``[v/v_s; v/v_s]`` (a MatrixGain on the desired part of y, ``[theta_d;
+    theta_d'; theta_d'']`` and the jerk through one Multiplexer, the preview
+    folded in), clipped to ``[0, 1]`` and ``[-1, 0]`` (one Saturation:
+    ``max(s, 0)`` and ``min(s, 0)`` of the ramp ``s``), weighted by
+    ``g T_up`` and ``g T_down``.
     """
     n, tau, vs = law["n"], law["preview_s"], law["friction_velocity"]
-    pick = np.zeros((2 * n, 7 * n))
+    pick = np.zeros((2 * n, 4 * n))  # on [theta_d (n); theta_d' (n); ...]
     for j in range(n):
         for r in (j, n + j):
-            pick[r, _xd(j, 1, n)] = 1.0 / vs
-            pick[r, _xd(j, 2, n)] = tau / vs
-            pick[r, _jerk(j, n)] = 0.5 * tau**2 / vs
-    ramp_in = b.AddNamedSystem("friction_ramp_input", MatrixGain(pick))
-    b.Connect(y, ramp_in.get_input_port())
+            pick[r, _xd(j, 1, n) - 3 * n] = 1.0 / vs
+            pick[r, _xd(j, 2, n) - 3 * n] = tau / vs
+            pick[r, _jerk(j, n) - 3 * n] = 0.5 * tau**2 / vs
+    desired = blocks.add(b, "friction_inputs", Multiplexer([3 * n, n]))
+    blocks.take("desired_state", desired.get_input_port(0))
+    blocks.take("desired_jerk", desired.get_input_port(1))
+    ramp_in = blocks.add(b, "friction_ramp_input", MatrixGain(pick))
+    b.Connect(desired.get_output_port(), ramp_in.get_input_port())
     lower = np.concatenate([np.zeros(n), -np.ones(n)])
     upper = np.concatenate([np.ones(n), np.zeros(n)])
-    ramp = b.AddNamedSystem("friction_ramp", Saturation(lower, upper))
+    ramp = blocks.add(b, "friction_ramp", Saturation(lower, upper))
     b.Connect(ramp_in.get_output_port(), ramp.get_input_port())
     g = law["friction_gain"]
     weights = np.hstack(
         [np.diag(g * law["friction_up"]), np.diag(g * law["friction_down"])]
     )
-    out = b.AddNamedSystem("friction_feedforward", MatrixGain(weights))
+    out = blocks.add(b, "friction_feedforward", MatrixGain(weights))
     b.Connect(ramp.get_output_port(), out.get_input_port())
     return out.get_output_port()
 
@@ -550,6 +554,221 @@ def holding_state(law: dict, voltage) -> np.ndarray:
     return w
 
 
+class FlatBlocks:
+    """Blocks added to a caller's DiagramBuilder, standing for one Diagram.
+
+    A Diagram nested in another costs every continuous derivative evaluation
+    of the loop its own context level (about 0.6 us on the realistic servo,
+    ~7 ms of its run): the sampled servo therefore adds its sensing and its
+    compensator flat into one builder, and this handle keeps what callers
+    used of the Diagram they replace, by the same names:
+    ``HasInputPort``/``HasOutputPort``, ``GetOutputPort(name)``,
+    ``GetSubsystemByName(name)`` (the named blocks) and ``get_name()``.
+    An input may feed several blocks; :meth:`connect_input` and
+    :meth:`export_input` wire all of them.
+    """
+
+    def __init__(self, name: str):
+        self._name = name
+        self._inputs: dict = {}
+        self._outputs: dict = {}
+        self._systems: dict = {}
+
+    def get_name(self) -> str:
+        return self._name
+
+    def add(self, builder: DiagramBuilder, name: str, system):
+        """``builder.AddNamedSystem`` that also records the block by name."""
+        self._systems[name] = builder.AddNamedSystem(name, system)
+        return self._systems[name]
+
+    def take(self, name: str, port) -> None:
+        """Declares that input ``name`` feeds the block input ``port``."""
+        self._inputs.setdefault(name, []).append(port)
+
+    def give(self, name: str, port) -> None:
+        """Declares the block output ``port`` as output ``name``."""
+        self._outputs[name] = port
+
+    def HasInputPort(self, name: str) -> bool:
+        return name in self._inputs
+
+    def HasOutputPort(self, name: str) -> bool:
+        return name in self._outputs
+
+    def input_names(self) -> list:
+        return list(self._inputs)
+
+    def output_names(self) -> list:
+        return list(self._outputs)
+
+    def GetOutputPort(self, name: str):
+        if name not in self._outputs:
+            raise KeyError(
+                f"{self._name} has no output '{name}'; allowed: {list(self._outputs)}"
+            )
+        return self._outputs[name]
+
+    def GetSubsystemByName(self, name: str):
+        if name not in self._systems:
+            raise KeyError(
+                f"{self._name} has no block '{name}'; allowed: {list(self._systems)}"
+            )
+        return self._systems[name]
+
+    def connect_input(self, builder: DiagramBuilder, name: str, source) -> None:
+        """Connects the output port ``source`` to every block input ``name`` feeds."""
+        for port in self._inputs[name]:
+            builder.Connect(source, port)
+
+    def export_input(self, builder: DiagramBuilder, name: str, as_name=None) -> None:
+        """Exports input ``name`` of the builder's Diagram (fanned out)."""
+        first, *rest = self._inputs[name]
+        index = builder.ExportInput(first, as_name or name)
+        for port in rest:
+            builder.ConnectInput(index, port)
+
+    def export_all(self, builder: DiagramBuilder) -> None:
+        """Exports every input and output under its own name."""
+        for name in self._inputs:
+            self.export_input(builder, name)
+        for name, port in self._outputs.items():
+            builder.ExportOutput(port, name)
+
+
+class DiscreteCompensatorBlocks(FlatBlocks):
+    """The blocks of a :class:`DiscreteCompensator` in a caller's builder.
+
+    :func:`add_discrete_compensator` makes it. Inputs ``measured_state``,
+    ``desired_state``, ``desired_jerk``; outputs ``voltage``,
+    ``next_voltage`` (and ``next_friction``); blocks by the Diagram's names
+    (``integrators``, ``computed_voltage``, ``applied_voltage``,
+    ``friction_held``, ``raw_voltage``, ...). Holds the law
+    (:meth:`discrete_law`) and sets the law's state in a root context.
+    """
+
+    def __init__(self, design: Design, law: dict):
+        super().__init__("discrete_compensator")
+        self._law = law
+        self.design = design
+        self.sample_period = float(law["period"])
+        self.delay = int(law["delay"])
+        self.num_states = law["p"] * law["n"]
+        self._integ = self._hold = self._pipe = self._friction_hold = None
+
+    def discrete_law(self) -> dict:
+        """The law's matrices and parameters (see :func:`discrete_law`)."""
+        return {
+            k: (v.copy() if isinstance(v, np.ndarray) else v)
+            for k, v in self._law.items()
+        }
+
+    def set_law_state(self, diagram_context, w, r, a=None) -> None:
+        """Sets ``w``, ``r`` (and ``a`` for d = 1) in a root context."""
+        ctx = self._integ.GetMyMutableContextFromRoot(diagram_context)
+        ctx.SetDiscreteState(np.asarray(w, dtype=float))
+        hctx = self._hold.GetMyMutableContextFromRoot(diagram_context)
+        hctx.SetDiscreteState(np.asarray(r, dtype=float))
+        if self._pipe is not None:
+            pctx = self._pipe.GetMyMutableContextFromRoot(diagram_context)
+            pctx.SetDiscreteState(np.asarray(r if a is None else a, dtype=float))
+
+    def set_state(self, diagram_context, w_continuous) -> None:
+        """Starts in balance from the continuous compensator's holding state.
+
+        ``w_continuous`` is what
+        :func:`drake_ff.systems.compensator.holding_state` gives (so the
+        closed loop's "held" start works unchanged): the voltage it outputs at
+        rest, ``k0 w_1`` per joint, is put in the pipe (``r``, ``a``) and the
+        integrators are set so that the sampled law outputs the same voltage.
+        """
+        wc = np.asarray(w_continuous, dtype=float)
+        n, p = self._law["n"], self._law["p"]
+        v = np.array([d.k0 * wc[p * j] for j, d in enumerate(self.design)])
+        if n and not len(wc):
+            v = np.zeros(n)
+        self.set_law_state(diagram_context, holding_state(self._law, v), v, v)
+
+
+def add_discrete_compensator(
+    b: DiagramBuilder, design: Design, law: dict
+) -> DiscreteCompensatorBlocks:
+    """Adds the compensator's blocks (:class:`DiscreteCompensator`) to ``b``.
+
+    ``law`` is :func:`discrete_law`'s for ``design``. The sampled inputs
+    ``y_k`` are not gathered by a Multiplexer of their own: each block that
+    reads them (the integrators' and the law's input Multiplexers, the
+    friction ramp's) takes ``measured_state``, ``desired_state`` and
+    ``desired_jerk`` directly (the same numbers, one block fewer).
+    """
+    blocks = DiscreteCompensatorBlocks(design, law)
+    n, p, period = law["n"], law["p"], law["period"]
+    # [y; u; u_raw]: the back-calculation Ed (u - u_raw) as two columns
+    # of the integrators' input matrix (no separate subtraction block).
+    int_in = blocks.add(b, "integrator_inputs", Multiplexer([3 * n, 3 * n, n, n, n]))
+    for k, name in enumerate(("measured_state", "desired_state", "desired_jerk")):
+        blocks.take(name, int_in.get_input_port(k))
+    integ = blocks.add(
+        b,
+        "integrators",
+        LinearSystem(
+            law["Ad"],
+            np.hstack([law["Bd"], law["Ed"], -law["Ed"]]),
+            np.eye(p * n),
+            np.zeros((p * n, 9 * n)),
+            period,
+        ),
+    )
+    b.Connect(int_in.get_output_port(), integ.get_input_port())
+    hold = blocks.add(b, "computed_voltage", ZeroOrderHold(period, n))
+    with_friction = bool(np.any(law["friction_gain"]))
+    sizes = [p * n, 3 * n, 3 * n, n, n] + ([n] if with_friction else [])
+    raw_in = blocks.add(b, "law_inputs", Multiplexer(sizes))
+    b.Connect(integ.get_output_port(), raw_in.get_input_port(0))
+    for k, name in enumerate(("measured_state", "desired_state", "desired_jerk")):
+        blocks.take(name, raw_in.get_input_port(1 + k))
+    b.Connect(hold.get_output_port(), raw_in.get_input_port(4))
+    gains = [law["C"], law["D"], law["F"]]
+    fric = None
+    if with_friction:
+        fric = _add_friction(blocks, b, law)
+        b.Connect(fric, raw_in.get_input_port(5))
+        gains.append(np.eye(n))
+    raw = blocks.add(b, "raw_voltage", MatrixGain(np.hstack(gains)))
+    b.Connect(raw_in.get_output_port(), raw.get_input_port())
+    u = raw.get_output_port()
+    if np.all(np.isfinite(law["limit"])):
+        lim = np.asarray(law["limit"], dtype=float)
+        clip = blocks.add(b, "saturation", Saturation(-lim, lim))
+        b.Connect(u, clip.get_input_port())
+        u = clip.get_output_port()
+    b.Connect(u, int_in.get_input_port(3))
+    b.Connect(raw.get_output_port(), int_in.get_input_port(4))
+    b.Connect(u, hold.get_input_port())
+    out = hold.get_output_port()
+    pipe = friction_hold = None
+    if law["delay"]:
+        pipe = blocks.add(b, "applied_voltage", ZeroOrderHold(period, n))
+        b.Connect(hold.get_output_port(), pipe.get_input_port())
+        out = pipe.get_output_port()
+    blocks.give("voltage", out)
+    # Read at t_k (before the update): the voltage applied on [t_k,
+    # t_{k+1}), u_k for d = 0, r_k = u_{k-1} for d = 1 (a model-based
+    # observer's input).
+    blocks.give("next_voltage", hold.get_output_port() if law["delay"] else u)
+    if fric is not None:
+        # The friction feedforward inside next_voltage (held one sample
+        # for d = 1): a friction-free model must not see it.
+        if law["delay"]:
+            friction_hold = blocks.add(b, "friction_held", ZeroOrderHold(period, n))
+            b.Connect(fric, friction_hold.get_input_port())
+            fric = friction_hold.get_output_port()
+        blocks.give("next_friction", fric)
+    blocks._integ, blocks._hold = integ, hold
+    blocks._pipe, blocks._friction_hold = pipe, friction_hold
+    return blocks
+
+
 class DiscreteCompensator(Diagram):
     """The sampled compensator at period h, built from Drake's C++ blocks.
 
@@ -573,14 +792,15 @@ class DiscreteCompensator(Diagram):
     observer integrates its prediction with; ``next_friction`` [V] the
     friction feedforward inside it (``f_k``, or ``f_{k-1}`` for d = 1).
 
-    Blocks: a discrete LinearSystem (the integrators ``w``: input ``[y; u;
-    u_raw]`` with the matrix ``[Bd, Ed, -Ed]``, output ``w``), a MatrixGain
-    forming ``u_raw = C w + D y + F r`` from ``[w; y; r]``, a Saturation,
-    and one ZeroOrderHold (state ``r``) or two in series (``r`` then ``a``)
-    for d = 1. Drake computes every discrete update at ``t_k`` from the
-    values before the update, which is exactly the order of the module's
-    difference equations; ``u_raw`` and ``u`` are evaluated only at the
-    sample instants that use them.
+    Blocks (:func:`add_discrete_compensator`; the sampled servo adds the
+    same blocks flat into its own builder): a discrete LinearSystem (the
+    integrators ``w``: input ``[y; u; u_raw]`` with the matrix ``[Bd, Ed,
+    -Ed]``, output ``w``), a MatrixGain forming ``u_raw = C w + D y + F r``
+    from ``[w; y; r]``, a Saturation, and one ZeroOrderHold (state ``r``) or
+    two in series (``r`` then ``a``) for d = 1. Drake computes every
+    discrete update at ``t_k`` from the values before the update, which is
+    exactly the order of the module's difference equations; ``u_raw`` and
+    ``u`` are evaluated only at the sample instants that use them.
 
     Args:
         design: the verified continuous design.
@@ -627,91 +847,23 @@ class DiscreteCompensator(Diagram):
         )
         self._law = law
         self.design, self.sample_period, self.delay = design, float(period), delay
-        n, p = law["n"], law["p"]
         b = DiagramBuilder()
-        inputs = b.AddNamedSystem("inputs", Multiplexer([3 * n, 3 * n, n]))
-        b.ExportInput(inputs.get_input_port(0), "measured_state")
-        b.ExportInput(inputs.get_input_port(1), "desired_state")
-        b.ExportInput(inputs.get_input_port(2), "desired_jerk")
-        y = inputs.get_output_port()
-        # [y; u; u_raw]: the back-calculation Ed (u - u_raw) as two columns
-        # of the integrators' input matrix (no separate subtraction block).
-        int_in = b.AddNamedSystem("integrator_inputs", Multiplexer([7 * n, n, n]))
-        b.Connect(y, int_in.get_input_port(0))
-        integ = b.AddNamedSystem(
-            "integrators",
-            LinearSystem(
-                law["Ad"],
-                np.hstack([law["Bd"], law["Ed"], -law["Ed"]]),
-                np.eye(p * n),
-                np.zeros((p * n, 9 * n)),
-                period,
-            ),
-        )
-        b.Connect(int_in.get_output_port(), integ.get_input_port())
-        hold = b.AddNamedSystem("computed_voltage", ZeroOrderHold(period, n))
-        with_friction = bool(np.any(law["friction_gain"]))
-        sizes = [p * n, 7 * n, n] + ([n] if with_friction else [])
-        raw_in = b.AddNamedSystem("law_inputs", Multiplexer(sizes))
-        b.Connect(integ.get_output_port(), raw_in.get_input_port(0))
-        b.Connect(y, raw_in.get_input_port(1))
-        b.Connect(hold.get_output_port(), raw_in.get_input_port(2))
-        gains = [law["C"], law["D"], law["F"]]
-        fric = None
-        if with_friction:
-            fric = _add_friction(b, law, y)
-            b.Connect(fric, raw_in.get_input_port(3))
-            gains.append(np.eye(n))
-        raw = b.AddNamedSystem("raw_voltage", MatrixGain(np.hstack(gains)))
-        b.Connect(raw_in.get_output_port(), raw.get_input_port())
-        u = raw.get_output_port()
-        if np.all(np.isfinite(law["limit"])):
-            u = add_voltage_clip(b, u, law["limit"])
-        b.Connect(u, int_in.get_input_port(1))
-        b.Connect(raw.get_output_port(), int_in.get_input_port(2))
-        b.Connect(u, hold.get_input_port())
-        out = hold.get_output_port()
-        self._pipe = None
-        self._friction_hold = None
-        if delay:
-            self._pipe = b.AddNamedSystem("applied_voltage", ZeroOrderHold(period, n))
-            b.Connect(hold.get_output_port(), self._pipe.get_input_port())
-            out = self._pipe.get_output_port()
-        b.ExportOutput(out, "voltage")
-        # Read at t_k (before the update): the voltage applied on [t_k,
-        # t_{k+1}), u_k for d = 0, r_k = u_{k-1} for d = 1 (a model-based
-        # observer's input).
-        b.ExportOutput(hold.get_output_port() if delay else u, "next_voltage")
-        if fric is not None:
-            # The friction feedforward inside next_voltage (held one sample
-            # for d = 1): a friction-free model must not see it.
-            if delay:
-                fhold = b.AddNamedSystem("friction_held", ZeroOrderHold(period, n))
-                b.Connect(fric, fhold.get_input_port())
-                fric = fhold.get_output_port()
-                self._friction_hold = fhold
-            b.ExportOutput(fric, "next_friction")
+        blocks = add_discrete_compensator(b, design, law)
+        blocks.export_all(b)
         b.BuildInto(self)
         self.set_name("discrete_compensator")
-        self._integ, self._hold = integ, hold
-        self.num_states = p * n
+        self._blocks = blocks
+        self._integ, self._hold = blocks._integ, blocks._hold
+        self._pipe, self._friction_hold = blocks._pipe, blocks._friction_hold
+        self.num_states = blocks.num_states
 
     def discrete_law(self) -> dict:
         """The law's matrices and parameters (see :func:`discrete_law`)."""
-        return {
-            k: (v.copy() if isinstance(v, np.ndarray) else v)
-            for k, v in self._law.items()
-        }
+        return self._blocks.discrete_law()
 
     def set_law_state(self, diagram_context, w, r, a=None) -> None:
         """Sets ``w``, ``r`` (and ``a`` for d = 1) in a root context."""
-        ctx = self._integ.GetMyMutableContextFromRoot(diagram_context)
-        ctx.SetDiscreteState(np.asarray(w, dtype=float))
-        hctx = self._hold.GetMyMutableContextFromRoot(diagram_context)
-        hctx.SetDiscreteState(np.asarray(r, dtype=float))
-        if self._pipe is not None:
-            pctx = self._pipe.GetMyMutableContextFromRoot(diagram_context)
-            pctx.SetDiscreteState(np.asarray(r if a is None else a, dtype=float))
+        self._blocks.set_law_state(diagram_context, w, r, a)
 
     def set_initial_state(self, root_context, voltage) -> None:
         """The held start (the contract of drake_ff.systems.controller)."""
@@ -720,17 +872,6 @@ class DiscreteCompensator(Diagram):
         hold_by_design(self, self.design, root_context, voltage)
 
     def set_state(self, diagram_context, w_continuous) -> None:
-        """Starts in balance from the continuous compensator's holding state.
-
-        ``w_continuous`` is what
-        :func:`drake_ff.systems.compensator.holding_state` gives (so the
-        closed loop's "held" start works unchanged): the voltage it outputs at
-        rest, ``k0 w_1`` per joint, is put in the pipe (``r``, ``a``) and the
-        integrators are set so that the sampled law outputs the same voltage.
-        """
-        wc = np.asarray(w_continuous, dtype=float)
-        n, p = self._law["n"], self._law["p"]
-        v = np.array([d.k0 * wc[p * j] for j, d in enumerate(self.design)])
-        if n and not len(wc):
-            v = np.zeros(n)
-        self.set_law_state(diagram_context, holding_state(self._law, v), v, v)
+        """Starts in balance from the continuous compensator's holding state
+        (:meth:`DiscreteCompensatorBlocks.set_state`)."""
+        self._blocks.set_state(diagram_context, w_continuous)

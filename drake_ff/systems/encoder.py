@@ -93,6 +93,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
+    Adder,
     LinearSystem,
     MatrixGain,
     Multiplexer,
@@ -102,7 +103,7 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_ff.errors import ConfigError
-from drake_ff.systems.discrete_compensator import _injection
+from drake_ff.systems.discrete_compensator import FlatBlocks, _injection
 
 #: Default observer bandwidth w_o [rad/s].
 OBSERVER_BANDWIDTH = 1000.0
@@ -330,26 +331,165 @@ def observer_noise_gains(period: float, bandwidth: float, steps: int = 4000):
     }
 
 
-def _add_counter(b: DiagramBuilder, resolution: np.ndarray, n: int, inputs):
+def _add_counter(blocks, b: DiagramBuilder, resolution: np.ndarray, n: int, noise):
     """Adds the count ``res round((q + noise) / res)``; returns its output port.
 
-    From C++ blocks: ``x = q + noise`` (a MatrixGain on ``[q; q'; q''; noise]``),
-    ``WrapToSystem`` into ``[-res/2, res/2)``, and ``x - wrap(x)``, which is
-    the nearest multiple of ``res`` (halves rounded up).
+    From C++ blocks: ``x = [q + noise; q'; q'']`` (an Adder of the true state
+    and the noise source's ``[noise; 0; 0]``), ``WrapToSystem`` of the
+    angles into ``[-res/2, res/2)`` (the rates pass unwrapped), and ``x -
+    wrap(x)`` on the angles, which is the nearest multiple of ``res``
+    (halves rounded up).
     """
     eye, zero = np.eye(n), np.zeros((n, n))
-    add = b.AddNamedSystem("shaft_angle", MatrixGain(np.hstack([eye, zero, zero, eye])))
-    b.Connect(inputs, add.get_input_port())
-    wrap = b.AddNamedSystem("count_remainder", WrapToSystem(n))
+    add = blocks.add(b, "shaft_angle", Adder(2, 3 * n))
+    blocks.take("true_state", add.get_input_port(0))
+    b.Connect(noise, add.get_input_port(1))
+    wrap = blocks.add(b, "count_remainder", WrapToSystem(3 * n))
     for j in range(n):
         wrap.set_interval(j, -0.5 * float(resolution[j]), 0.5 * float(resolution[j]))
     b.Connect(add.get_output_port(), wrap.get_input_port())
-    both = b.AddNamedSystem("count_inputs", Multiplexer([n, n]))
+    both = blocks.add(b, "count_inputs", Multiplexer([3 * n, 3 * n]))
     b.Connect(add.get_output_port(), both.get_input_port(0))
     b.Connect(wrap.get_output_port(), both.get_input_port(1))
-    count = b.AddNamedSystem("encoder_counts", MatrixGain(np.hstack([eye, -eye])))
+    count = blocks.add(
+        b, "encoder_counts", MatrixGain(np.hstack([eye, zero, zero, -eye, zero, zero]))
+    )
     b.Connect(both.get_output_port(), count.get_input_port())
     return count.get_output_port()
+
+
+class EncoderSensingBlocks(FlatBlocks):
+    """The blocks of an :class:`EncoderSensing` in a caller's builder.
+
+    :func:`add_encoder_sensing` makes it from an EncoderSensing's parts (the
+    sampled servo adds its sensing flat). Inputs ``true_state`` (and
+    ``applied_voltage``, ``friction_voltage``), output ``measured_state``,
+    the ``observer`` block by name; the EncoderSensing attributes callers
+    read (``observer_law``, ``states_per_joint``, ``num_joints``,
+    ``resolution``, ``period``, ``bandwidth``, ``estimator``, ``observer``,
+    ``observer_per_joint``) and :meth:`set_state`.
+    """
+
+    def __init__(self, parts: dict):
+        super().__init__("encoder_sensing")
+        for key in _PUBLIC_PARTS:
+            setattr(self, key, parts[key])
+        self._obs = None
+
+    def set_state(self, diagram_context, q0, voltage=None) -> None:
+        """Starts the observer at rest at ``q0`` [rad] (its prediction z_bar).
+
+        For the model estimator, ``voltage`` [V] (per joint, default 0) is the
+        voltage applied at the start: at rest the load's voltage equivalent
+        is then ``v_d = -voltage`` (what holds the arm, from the model's
+        balance ``b (v + v_d) = 0``).
+        """
+        q0 = np.asarray(q0, dtype=float).reshape(-1)
+        ns = self.states_per_joint
+        x = np.zeros(ns * self.num_joints)
+        x[0::ns] = q0
+        if ns >= 4 and voltage is not None:
+            x[3::ns] = -np.asarray(voltage, dtype=float).reshape(-1)
+        self._obs.GetMyMutableContextFromRoot(diagram_context).SetDiscreteState(x)
+
+
+#: The attributes an EncoderSensing and its flat blocks share.
+_PUBLIC_PARTS = (
+    "resolution",
+    "period",
+    "bandwidth",
+    "estimator",
+    "observer",
+    "observer_per_joint",
+    "observer_law",
+    "states_per_joint",
+    "num_joints",
+)
+
+
+def add_encoder_sensing(
+    b: DiagramBuilder, parts: dict, *, direct: bool = False
+) -> EncoderSensingBlocks:
+    """Adds an EncoderSensing's blocks (its ``parts``) to ``b``; returns them.
+
+    The observer's LinearSystem gives ``measured_state = [q_meas; q'_hat;
+    q''_hat]`` itself (its output matrices carry the count through, ``C =
+    [0; C_o]``, ``D = [I; D_o]``), so no Multiplexer joins the count and the
+    estimates. The motor-model observer does so only with ``direct``: its
+    input then includes the voltage, and the LinearSystem's feedthrough is
+    port-wide, which closes an algebraic loop unless the voltage it reads
+    is held (a one-sample delay: the sampled servo passes ``direct`` for d =
+    1); without ``direct`` it outputs its state and a MatrixGain on ``[z_bar;
+    q_meas]`` forms ``measured_state``. Same numbers either way: every
+    output row adds the same products in the same order.
+    """
+    blocks = EncoderSensingBlocks(parts)
+    n, period = parts["num_joints"], parts["period"]
+    A, B, C, D = (parts["observer_law"][k] for k in "ABCD")
+    ns, ni = parts["states_per_joint"], parts["inputs_per_joint"]
+    noise = blocks.add(
+        b,
+        "angle_noise",
+        TrajectorySource(
+            PiecewisePolynomial.ZeroOrderHold(parts["noise_breaks"], parts["noise"])
+        ),
+    )
+    counts = _add_counter(blocks, b, parts["resolution"], n, noise.get_output_port())
+    nz = ns * n
+    pass_count = np.hstack([np.eye(n), np.zeros((n, (ni - 1) * n))])
+    if ni == 1 or direct:
+        if ni == 1:
+            obs_in = counts
+        else:
+            inputs = blocks.add(b, "observer_inputs", Multiplexer([n] * ni))
+            b.Connect(counts, inputs.get_input_port(0))
+            blocks.take("applied_voltage", inputs.get_input_port(1))
+            if ni == 3:
+                blocks.take("friction_voltage", inputs.get_input_port(2))
+            obs_in = inputs.get_output_port()
+        obs = blocks.add(
+            b,
+            "observer",
+            LinearSystem(
+                A,
+                B,
+                np.vstack([np.zeros((n, nz)), C]),
+                np.vstack([pass_count, D]),
+                period,
+            ),
+        )
+        b.Connect(obs_in, obs.get_input_port())
+        measured = obs.get_output_port()
+    else:
+        # The state alone out of the LinearSystem (no feedthrough of the
+        # voltage, which may depend on this sample's estimate for d = 0),
+        # the measured state from a MatrixGain on [z_bar; q_meas].
+        inputs = blocks.add(b, "observer_inputs", Multiplexer([n] * ni))
+        b.Connect(counts, inputs.get_input_port(0))
+        blocks.take("applied_voltage", inputs.get_input_port(1))
+        if ni == 3:
+            blocks.take("friction_voltage", inputs.get_input_port(2))
+        obs = blocks.add(
+            b,
+            "observer",
+            LinearSystem(A, B, np.eye(nz), np.zeros((nz, ni * n)), period),
+        )
+        b.Connect(inputs.get_output_port(), obs.get_input_port())
+        est_in = blocks.add(b, "estimate_inputs", Multiplexer([nz, n]))
+        b.Connect(obs.get_output_port(), est_in.get_input_port(0))
+        b.Connect(counts, est_in.get_input_port(1))
+        gain = np.vstack(
+            [
+                np.hstack([np.zeros((n, nz)), np.eye(n)]),
+                np.hstack([C, D[:, :n]]),
+            ]
+        )
+        est = blocks.add(b, "estimates", MatrixGain(gain))
+        b.Connect(est_in.get_output_port(), est.get_input_port())
+        measured = est.get_output_port()
+    blocks.give("measured_state", measured)
+    blocks._obs = obs
+    return blocks
 
 
 class EncoderSensing(Diagram):
@@ -375,6 +515,9 @@ class EncoderSensing(Diagram):
       feedforward inside ``applied_voltage``, which the model does not see.
     - ``measured_state``: ``[q_meas; q'_hat; q''_hat]`` (3n), meaningful at the
       sample instants (a sampled controller reads it there).
+
+    The blocks are :func:`add_encoder_sensing`'s (the sampled servo adds the
+    same blocks flat into its own builder, from this object's parts).
 
     Args:
         resolution: joint-angle step per joint [rad] (:func:`encoder_resolutions`).
@@ -406,121 +549,124 @@ class EncoderSensing(Diagram):
         friction_input: bool = False,
     ):
         super().__init__()
-        res = np.asarray(resolution, dtype=float).reshape(-1)
-        n = res.size
-        if not np.all(res > 0):
-            raise ConfigError(f"encoder resolution = {res.tolist()}; allowed: > 0")
-        std = np.broadcast_to(np.asarray(noise_std, dtype=float), (n,))
-        if not np.all(std >= 0):
-            raise ConfigError(f"angle noise std = {std.tolist()}; allowed: >= 0 [rad]")
-        if estimator not in ESTIMATORS:
-            raise ConfigError(
-                f"estimator = {estimator!r}; allowed: {', '.join(ESTIMATORS)}"
-            )
-        if estimator == "model" and (models is None or len(models) != n):
-            raise ConfigError(
-                f"estimator = 'model' needs one motor model per joint ({n}); "
-                f"got {None if models is None else len(models)}"
-            )
-        self.resolution, self.period, self.bandwidth = res, float(period), bandwidth
-        self.estimator = estimator
-        if estimator == "model":
-            per_joint = [model_observer_matrices(m, period, bandwidth) for m in models]
-        else:
-            per_joint = [observer_matrices(period, bandwidth)] * n
-        self.observer = per_joint[0]
-        self.observer_per_joint = per_joint
-        if friction_input and estimator == "model":
-            # [q_meas, v, f]: the voltage less its friction feedforward part.
-            per_joint = [
-                o
-                | {
-                    "B": np.hstack([o["B"], -o["B"][:, 1:2]]),
-                    "D": np.hstack([o["D"], np.zeros((2, 1))]),
-                }
-                for o in per_joint
-            ]
-        ns = per_joint[0]["A"].shape[0]  # states per joint: 3 or 4
-        ni = per_joint[0]["B"].shape[1]  # inputs per joint: q (, v (, f))
-        # Joint-major state; inputs stacked by quantity [q_meas (n); v (n)];
-        # output [q'_hat (n); q''_hat (n)] stacked by quantity.
-        A = np.zeros((ns * n, ns * n))
-        B = np.zeros((ns * n, ni * n))
-        C = np.zeros((2 * n, ns * n))
-        D = np.zeros((2 * n, ni * n))
-        for j, o in enumerate(per_joint):
-            s = slice(ns * j, ns * j + ns)
-            A[s, s] = o["A"]
-            for c in range(ni):
-                B[s, c * n + j] = o["B"][:, c]
-                for r in range(2):
-                    D[r * n + j, c * n + j] = o["D"][r, c]
-            for r in range(2):
-                C[r * n + j, s] = o["C"][r]
-        self.states_per_joint = ns
-        b = DiagramBuilder()
-        count = int(np.ceil(duration / period)) + 3
-        rng = np.random.default_rng(seed)
-        samples = rng.standard_normal((n, count)) * std[:, None]
-        # Constant pieces centred on the sample instants: the value read at
-        # t_k is sample k, away from any break.
-        breaks = (np.arange(count) - 0.5) * period
-        noise = b.AddNamedSystem(
-            "angle_noise",
-            TrajectorySource(PiecewisePolynomial.ZeroOrderHold(breaks, samples)),
+        parts = encoder_parts(
+            resolution,
+            period,
+            bandwidth=bandwidth,
+            noise_std=noise_std,
+            seed=seed,
+            duration=duration,
+            estimator=estimator,
+            models=models,
+            friction_input=friction_input,
         )
-        mux = b.AddNamedSystem("encoder_inputs", Multiplexer([3 * n, n]))
-        b.Connect(noise.get_output_port(), mux.get_input_port(1))
-        b.ExportInput(mux.get_input_port(0), "true_state")
-        counts = _add_counter(b, res, n, mux.get_output_port())
-        #: The whole observer, numpy: z_bar' = A z_bar + B [q_meas; v],
-        #: [q'_hat; q''_hat] = C z_bar + D [q_meas; v].
-        self.observer_law = {"A": A, "B": B, "C": C, "D": D}
-        out = b.AddNamedSystem("measured", Multiplexer([n, 2 * n]))
-        b.Connect(counts, out.get_input_port(0))
-        if ni == 1:
-            obs = b.AddNamedSystem("observer", LinearSystem(A, B, C, D, period))
-            b.Connect(counts, obs.get_input_port())
-            b.Connect(obs.get_output_port(), out.get_input_port(1))
-        else:
-            # The state alone out of the LinearSystem (no feedthrough of the
-            # voltage, which may depend on this sample's estimate for d = 0),
-            # the estimates from a MatrixGain on [z_bar; q_meas].
-            obs_in = b.AddNamedSystem("observer_inputs", Multiplexer([n] * ni))
-            b.Connect(counts, obs_in.get_input_port(0))
-            b.ExportInput(obs_in.get_input_port(1), "applied_voltage")
-            if ni == 3:
-                b.ExportInput(obs_in.get_input_port(2), "friction_voltage")
-            nz = ns * n
-            obs = b.AddNamedSystem(
-                "observer",
-                LinearSystem(A, B, np.eye(nz), np.zeros((nz, ni * n)), period),
-            )
-            b.Connect(obs_in.get_output_port(), obs.get_input_port())
-            est_in = b.AddNamedSystem("estimate_inputs", Multiplexer([nz, n]))
-            b.Connect(obs.get_output_port(), est_in.get_input_port(0))
-            b.Connect(counts, est_in.get_input_port(1))
-            est = b.AddNamedSystem("estimates", MatrixGain(np.hstack([C, D[:, :n]])))
-            b.Connect(est_in.get_output_port(), est.get_input_port())
-            b.Connect(est.get_output_port(), out.get_input_port(1))
-        b.ExportOutput(out.get_output_port(), "measured_state")
+        #: What :func:`add_encoder_sensing` builds the blocks from.
+        self.parts = parts
+        for key in _PUBLIC_PARTS:
+            setattr(self, key, parts[key])
+        b = DiagramBuilder()
+        blocks = add_encoder_sensing(b, parts)
+        blocks.export_all(b)
         b.BuildInto(self)
         self.set_name("encoder_sensing")
-        self._obs = obs
-        self.num_joints = n
+        self._blocks = blocks
+        self._obs = blocks._obs
 
     def set_state(self, diagram_context, q0, voltage=None) -> None:
-        """Starts the observer at rest at ``q0`` [rad] (its prediction z_bar).
+        """Starts the observer at rest at ``q0`` [rad]
+        (:meth:`EncoderSensingBlocks.set_state`)."""
+        self._blocks.set_state(diagram_context, q0, voltage)
 
-        For the model estimator, ``voltage`` [V] (per joint, default 0) is the
-        voltage applied at the start: at rest the load's voltage equivalent
-        is then ``v_d = -voltage`` (what holds the arm, from the model's
-        balance ``b (v + v_d) = 0``).
-        """
-        q0 = np.asarray(q0, dtype=float).reshape(-1)
-        ns = self.states_per_joint
-        x = np.zeros(ns * self.num_joints)
-        x[0::ns] = q0
-        if ns >= 4 and voltage is not None:
-            x[3::ns] = -np.asarray(voltage, dtype=float).reshape(-1)
-        self._obs.GetMyMutableContextFromRoot(diagram_context).SetDiscreteState(x)
+
+def encoder_parts(
+    resolution,
+    period: float,
+    *,
+    bandwidth: float = OBSERVER_BANDWIDTH,
+    noise_std=0.0,
+    seed: int = 0,
+    duration: float = 2.0,
+    estimator: str = "kinematic",
+    models=None,
+    friction_input: bool = False,
+) -> dict:
+    """The numbers of an :class:`EncoderSensing` (its arguments), checked.
+
+    Returns a dict with the attributes of :data:`_PUBLIC_PARTS` and
+    ``inputs_per_joint``, the noise samples ``noise`` (3n x K, the angle rows
+    first, the rates' rows zero) and their ``noise_breaks`` [s].
+
+    Raises:
+        ConfigError: a resolution or noise std out of range, an unknown
+            estimator, or "model" without one motor model per joint.
+    """
+    res = np.asarray(resolution, dtype=float).reshape(-1)
+    n = res.size
+    if not np.all(res > 0):
+        raise ConfigError(f"encoder resolution = {res.tolist()}; allowed: > 0")
+    std = np.broadcast_to(np.asarray(noise_std, dtype=float), (n,))
+    if not np.all(std >= 0):
+        raise ConfigError(f"angle noise std = {std.tolist()}; allowed: >= 0 [rad]")
+    if estimator not in ESTIMATORS:
+        raise ConfigError(
+            f"estimator = {estimator!r}; allowed: {', '.join(ESTIMATORS)}"
+        )
+    if estimator == "model" and (models is None or len(models) != n):
+        raise ConfigError(
+            f"estimator = 'model' needs one motor model per joint ({n}); "
+            f"got {None if models is None else len(models)}"
+        )
+    if estimator == "model":
+        per_joint = [model_observer_matrices(m, period, bandwidth) for m in models]
+    else:
+        per_joint = [observer_matrices(period, bandwidth)] * n
+    first, unchanged = per_joint[0], per_joint
+    if friction_input and estimator == "model":
+        # [q_meas, v, f]: the voltage less its friction feedforward part.
+        per_joint = [
+            o
+            | {
+                "B": np.hstack([o["B"], -o["B"][:, 1:2]]),
+                "D": np.hstack([o["D"], np.zeros((2, 1))]),
+            }
+            for o in per_joint
+        ]
+    ns = per_joint[0]["A"].shape[0]  # states per joint: 3 or 4
+    ni = per_joint[0]["B"].shape[1]  # inputs per joint: q (, v (, f))
+    # Joint-major state; inputs stacked by quantity [q_meas (n); v (n)];
+    # output [q'_hat (n); q''_hat (n)] stacked by quantity.
+    A = np.zeros((ns * n, ns * n))
+    B = np.zeros((ns * n, ni * n))
+    C = np.zeros((2 * n, ns * n))
+    D = np.zeros((2 * n, ni * n))
+    for j, o in enumerate(per_joint):
+        s = slice(ns * j, ns * j + ns)
+        A[s, s] = o["A"]
+        for c in range(ni):
+            B[s, c * n + j] = o["B"][:, c]
+            for r in range(2):
+                D[r * n + j, c * n + j] = o["D"][r, c]
+        for r in range(2):
+            C[r * n + j, s] = o["C"][r]
+    count = int(np.ceil(duration / period)) + 3
+    rng = np.random.default_rng(seed)
+    samples = rng.standard_normal((n, count)) * std[:, None]
+    return {
+        "resolution": res,
+        "period": float(period),
+        "bandwidth": bandwidth,
+        "estimator": estimator,
+        "observer": first,
+        "observer_per_joint": unchanged,
+        # The whole observer, numpy: z_bar' = A z_bar + B [q_meas; v],
+        # [q'_hat; q''_hat] = C z_bar + D [q_meas; v].
+        "observer_law": {"A": A, "B": B, "C": C, "D": D},
+        "states_per_joint": ns,
+        "inputs_per_joint": ni,
+        "num_joints": n,
+        # The angle rows, then zeros for the rates (the Adder's other input).
+        "noise": np.vstack([samples, np.zeros((2 * n, count))]),
+        # Constant pieces centred on the sample instants: the value read at
+        # t_k is sample k, away from any break.
+        "noise_breaks": (np.arange(count) - 0.5) * period,
+    }

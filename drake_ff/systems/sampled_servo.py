@@ -37,62 +37,78 @@ class SampledServo(Diagram):
     ``sensed_state`` is what the compensator reads, ``[q; q'; q'']`` as
     measured (3n), meaningful at the sample instants.
 
+    The sensing's and the compensator's blocks are added flat into this
+    Diagram (:func:`~drake_ff.systems.encoder.add_encoder_sensing`,
+    :func:`~drake_ff.systems.discrete_compensator.add_discrete_compensator`),
+    not as two nested Diagrams: each nesting level costs every continuous
+    derivative evaluation of the loop about 0.6 us, although the servo only
+    computes at the samples (the realistic servo's 12000 evaluations: ~7 ms
+    per level). ``compensator`` and ``sensing`` are the handles of those
+    blocks (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensatorBlocks`,
+    :class:`~drake_ff.systems.encoder.EncoderSensingBlocks`), with the
+    accessors of the Diagrams passed in (their ports by name, the named
+    blocks, ``discrete_law()``, ``set_state``, ``observer_law``, ...).
+
     Args:
-        compensator: a DiscreteCompensator.
-        sensing: an EncoderSensing at the same period, or None (the
-            compensator then samples the true state).
+        compensator: a DiscreteCompensator (its law and design are used).
+        sensing: an EncoderSensing at the same period (its parts are used),
+            or None (the compensator then samples the true state).
     """
 
     def __init__(self, compensator: DiscreteCompensator, sensing=None):
+        from drake_ff.systems.discrete_compensator import add_discrete_compensator
+        from drake_ff.systems.encoder import add_encoder_sensing
+
         super().__init__()
-        b = DiagramBuilder()
-        b.AddSystem(compensator)
-        if sensing is not None:
-            if abs(sensing.period - compensator.sample_period) > 1e-15:
-                raise ValueError(
-                    f"sensing period {sensing.period} differs from the "
-                    f"compensator's {compensator.sample_period}"
-                )
-            b.AddSystem(sensing)
-            b.ExportInput(sensing.GetInputPort("true_state"), "measured_state")
-            b.Connect(
-                sensing.GetOutputPort("measured_state"),
-                compensator.GetInputPort("measured_state"),
+        if sensing is not None and (
+            abs(sensing.period - compensator.sample_period) > 1e-15
+        ):
+            raise ValueError(
+                f"sensing period {sensing.period} differs from the "
+                f"compensator's {compensator.sample_period}"
             )
+        b = DiagramBuilder()
+        comp = add_discrete_compensator(
+            b, compensator.design, compensator.discrete_law()
+        )
+        for name in ("desired_state", "desired_jerk"):
+            comp.export_input(b, name)
+        if sensing is not None:
+            # d = 1: the observer reads held voltages, so its LinearSystem
+            # may output the estimates itself (add_encoder_sensing).
+            sensing = add_encoder_sensing(
+                b, sensing.parts, direct=compensator.delay == 1
+            )
+            sensing.export_input(b, "true_state", "measured_state")
+            sensed = sensing.GetOutputPort("measured_state")
+            comp.connect_input(b, "measured_state", sensed)
             if sensing.HasInputPort("applied_voltage"):
-                b.Connect(
-                    compensator.GetOutputPort("next_voltage"),
-                    sensing.GetInputPort("applied_voltage"),
+                sensing.connect_input(
+                    b, "applied_voltage", comp.GetOutputPort("next_voltage")
                 )
             if sensing.HasInputPort("friction_voltage"):
-                if not compensator.HasOutputPort("next_friction"):
+                if not comp.HasOutputPort("next_friction"):
                     raise ValueError(
                         "the sensing takes a friction feedforward the "
                         "compensator does not have"
                     )
-                b.Connect(
-                    compensator.GetOutputPort("next_friction"),
-                    sensing.GetInputPort("friction_voltage"),
+                sensing.connect_input(
+                    b, "friction_voltage", comp.GetOutputPort("next_friction")
                 )
-            sensed = sensing.GetOutputPort("measured_state")
         else:
             n = len(compensator.design)
             split = b.AddNamedSystem("true_state", PassThrough(3 * n))
             b.ExportInput(split.get_input_port(), "measured_state")
-            b.Connect(
-                split.get_output_port(), compensator.GetInputPort("measured_state")
-            )
+            comp.connect_input(b, "measured_state", split.get_output_port())
             sensed = split.get_output_port()
-        b.ExportInput(compensator.GetInputPort("desired_state"), "desired_state")
-        b.ExportInput(compensator.GetInputPort("desired_jerk"), "desired_jerk")
-        b.ExportOutput(compensator.GetOutputPort("voltage"), "voltage")
+        b.ExportOutput(comp.GetOutputPort("voltage"), "voltage")
         b.ExportOutput(sensed, "sensed_state")
         b.BuildInto(self)
         self.set_name("sampled_servo")
-        self.compensator, self.sensing = compensator, sensing
-        self.design = compensator.design
-        self.sample_period = compensator.sample_period
-        self.num_states = compensator.num_states
+        self.compensator, self.sensing = comp, sensing
+        self.design = comp.design
+        self.sample_period = comp.sample_period
+        self.num_states = comp.num_states
 
     def discrete_law(self) -> dict:
         return self.compensator.discrete_law()
@@ -111,10 +127,7 @@ class SampledServo(Diagram):
             n = self.sensing.num_joints
             ctx = self.GetMyContextFromRoot(diagram_context)
             q0 = np.asarray(self.GetInputPort("measured_state").Eval(ctx))[:n]
-            comp = self.compensator
-            v = comp.GetOutputPort("voltage").Eval(
-                comp.GetMyContextFromRoot(diagram_context)
-            )
+            v = self.GetOutputPort("voltage").Eval(ctx)
             self.sensing.set_state(diagram_context, q0, v)
 
 
