@@ -72,7 +72,9 @@ class Servo:
         Read from the subsystems that hold each state vector of
         :func:`~drake_ff.export.bindings.discrete_compensator_law`: ``w`` the
         integrators, ``r`` the computed voltage's hold, ``a`` the applied
-        voltage's (delay 1), ``xo`` the observer.
+        voltage's (delay 1), ``xo`` the observer, ``fh`` the friction
+        feedforward's hold (or, in a servo that holds the feedforward's
+        values, what that source outputs now).
         """
         where = {
             "w": (self.compensator, "integrators"),
@@ -86,7 +88,10 @@ class Servo:
             owner, name = where[v.name]
             system = owner.GetSubsystemByName(name)
             ctx = system.GetMyContextFromRoot(root_context)
-            parts.append(np.array(ctx.get_discrete_state_vector().value()))
+            if ctx.num_discrete_state_groups():
+                parts.append(np.array(ctx.get_discrete_state_vector().value()))
+            else:  # a friction hold from its values (friction_schedule)
+                parts.append(np.array(system.get_output_port().Eval(ctx)))
         return np.concatenate(parts)
 
 

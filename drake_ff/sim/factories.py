@@ -451,8 +451,13 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
             anti_windup_time_constant=dev.saturation.anti_windup_time_constant,
             friction=friction,
         )
+        # The friction feedforward's values from the run's own trajectory
+        # (one TrajectorySource instead of the ramp's blocks; same numbers).
         ctrl = SampledServo(
-            comp, encoder_sensing(cfg, nominal, design, friction=friction is not None)
+            comp,
+            encoder_sensing(cfg, nominal, design, friction=friction is not None),
+            trajectory=make_trajectory(cfg, len(nominal)) if friction else None,
+            duration=cfg.simulation.duration,
         )
     else:
         # friction.feedforward is a term of the paper's sampled law; the

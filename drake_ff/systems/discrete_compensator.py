@@ -107,8 +107,10 @@ from pydrake.systems.primitives import (
     MatrixGain,
     Multiplexer,
     Saturation,
+    TrajectorySource,
     ZeroOrderHold,
 )
+from pydrake.trajectories import PiecewisePolynomial
 from scipy.signal import cont2discrete
 
 from drake_ff.design import Design, JointDesign, real_poly
@@ -499,6 +501,76 @@ def _add_friction(blocks: FlatBlocks, b: DiagramBuilder, law: dict):
     return out.get_output_port()
 
 
+def friction_schedule(law: dict, trajectory, duration: float) -> np.ndarray:
+    """The friction feedforward ``f(y_k)`` [V] at ``t_k = k h`` from a trajectory.
+
+    ``f`` reads only the desired part of ``y_k``, which a servo run knows
+    ahead: its trajectory system. The values are computed here, once, by the
+    same blocks as in the law (:func:`_add_friction`, fed by ``trajectory``
+    at ``t = k h``, the instants of Drake's periodic updates), so they are
+    the law's own numbers bit for bit; a servo given them
+    (:func:`add_discrete_compensator`'s ``friction_values``) holds them in one
+    TrajectorySource instead of four blocks evaluated at every sample (each
+    block costs every continuous derivative evaluation of the loop its
+    cache invalidation, ~5 ms of the realistic run per block).
+
+    Args:
+        law: :func:`discrete_law`'s, with its friction feedforward.
+        trajectory: a fresh trajectory system with the ``desired_state``
+            and ``desired_jerk`` outputs the servo will read (it is built
+            into a diagram here).
+        duration: how long the values are needed for [s] (three samples
+            more are computed; past them the last value holds).
+
+    Returns:
+        ``n x K`` values, column ``k`` for ``t_k``.
+    """
+    n, h = law["n"], law["period"]
+    b = DiagramBuilder()
+    traj = b.AddSystem(trajectory)
+    blocks = FlatBlocks("friction")
+    out = _add_friction(blocks, b, law)
+    for name in ("desired_state", "desired_jerk"):
+        blocks.connect_input(b, name, traj.GetOutputPort(name))
+    b.ExportOutput(out, "friction")
+    diagram = b.Build()
+    ctx = diagram.CreateDefaultContext()
+    port = diagram.get_output_port(0)
+    count = int(np.ceil(duration / h)) + 3
+    values = np.empty((n, count))
+    for k in range(count):
+        ctx.SetTime(k * h)
+        values[:, k] = port.Eval(ctx)
+    return values
+
+
+def _add_friction_values(blocks: FlatBlocks, b: DiagramBuilder, law, values, delay):
+    """The friction feedforward from :func:`friction_schedule`'s values.
+
+    Returns ``(f, f_held)``: ``f`` reads ``f_k`` at ``t_k`` and ``f_held``
+    (d = 1; else None) ``f_{k-1}`` (0 at the start, as the ZeroOrderHold it
+    stands for): constant pieces centred on the sample instants.
+    """
+    n, h = law["n"], law["period"]
+    values = np.asarray(values, dtype=float)
+    if values.ndim != 2 or values.shape[0] != n:
+        raise ValueError(
+            f"friction values of shape {values.shape}; allowed: {n} x K "
+            "(friction_schedule)"
+        )
+    breaks = (np.arange(values.shape[1]) - 0.5) * h
+
+    def source(name, v):
+        pp = PiecewisePolynomial.ZeroOrderHold(breaks, v)
+        return blocks.add(b, name, TrajectorySource(pp)).get_output_port()
+
+    f = source("friction_feedforward", values)
+    if not delay:
+        return f, None
+    shifted = np.hstack([np.zeros((n, 1)), values[:, :-1]])
+    return f, source("friction_held", shifted)
+
+
 def preview_matrix(n: int, tau: float) -> np.ndarray:
     """Maps y_k to the same inputs with the desired part advanced by ``tau`` [s].
 
@@ -691,7 +763,7 @@ class DiscreteCompensatorBlocks(FlatBlocks):
 
 
 def add_discrete_compensator(
-    b: DiagramBuilder, design: Design, law: dict
+    b: DiagramBuilder, design: Design, law: dict, *, friction_values=None
 ) -> DiscreteCompensatorBlocks:
     """Adds the compensator's blocks (:class:`DiscreteCompensator`) to ``b``.
 
@@ -700,6 +772,11 @@ def add_discrete_compensator(
     reads them (the integrators' and the law's input Multiplexers, the
     friction ramp's) takes ``measured_state``, ``desired_state`` and
     ``desired_jerk`` directly (the same numbers, one block fewer).
+
+    ``friction_values`` (n x K, :func:`friction_schedule`'s, for the
+    trajectory the servo runs): the friction feedforward and its hold are
+    then TrajectorySources of those values (``friction_feedforward``,
+    ``friction_held``), not the ramp's blocks and a ZeroOrderHold.
     """
     blocks = DiscreteCompensatorBlocks(design, law)
     n, p, period = law["n"], law["p"], law["period"]
@@ -730,8 +807,14 @@ def add_discrete_compensator(
     b.Connect(hold.get_output_port(), raw_in.get_input_port(4))
     gains = [law["C"], law["D"], law["F"]]
     fric = None
-    if with_friction:
+    fric_held = None
+    if with_friction and friction_values is not None:
+        fric, fric_held = _add_friction_values(
+            blocks, b, law, friction_values, law["delay"]
+        )
+    elif with_friction:
         fric = _add_friction(blocks, b, law)
+    if with_friction:
         b.Connect(fric, raw_in.get_input_port(5))
         gains.append(np.eye(n))
     raw = blocks.add(b, "raw_voltage", MatrixGain(np.hstack(gains)))
@@ -759,7 +842,9 @@ def add_discrete_compensator(
     if fric is not None:
         # The friction feedforward inside next_voltage (held one sample
         # for d = 1): a friction-free model must not see it.
-        if law["delay"]:
+        if fric_held is not None:
+            fric = fric_held
+        elif law["delay"]:
             friction_hold = blocks.add(b, "friction_held", ZeroOrderHold(period, n))
             b.Connect(fric, friction_hold.get_input_port())
             fric = friction_hold.get_output_port()

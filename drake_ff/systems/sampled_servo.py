@@ -53,10 +53,30 @@ class SampledServo(Diagram):
         compensator: a DiscreteCompensator (its law and design are used).
         sensing: an EncoderSensing at the same period (its parts are used),
             or None (the compensator then samples the true state).
+        trajectory: optional, a fresh copy of the trajectory system this
+            servo will be driven by (``desired_state``, ``desired_jerk``):
+            with a friction feedforward, its values at the sample instants
+            are then computed now from it
+            (:func:`~drake_ff.systems.discrete_compensator.friction_schedule`,
+            the same blocks, the same numbers) and held in one
+            TrajectorySource instead of four blocks (one more for d = 1, the
+            hold) that cost every derivative evaluation (~17 ms of the
+            realistic run). The servo must then run that trajectory.
+        duration: the run's length [s], with ``trajectory``.
     """
 
-    def __init__(self, compensator: DiscreteCompensator, sensing=None):
-        from drake_ff.systems.discrete_compensator import add_discrete_compensator
+    def __init__(
+        self,
+        compensator: DiscreteCompensator,
+        sensing=None,
+        *,
+        trajectory=None,
+        duration: float | None = None,
+    ):
+        from drake_ff.systems.discrete_compensator import (
+            add_discrete_compensator,
+            friction_schedule,
+        )
         from drake_ff.systems.encoder import add_encoder_sensing
 
         super().__init__()
@@ -67,9 +87,15 @@ class SampledServo(Diagram):
                 f"sensing period {sensing.period} differs from the "
                 f"compensator's {compensator.sample_period}"
             )
+        law = compensator.discrete_law()
+        values = None
+        if trajectory is not None and np.any(law["friction_gain"]):
+            if duration is None:
+                raise ValueError("a trajectory without its duration [s]")
+            values = friction_schedule(law, trajectory, duration)
         b = DiagramBuilder()
         comp = add_discrete_compensator(
-            b, compensator.design, compensator.discrete_law()
+            b, compensator.design, law, friction_values=values
         )
         for name in ("desired_state", "desired_jerk"):
             comp.export_input(b, name)
