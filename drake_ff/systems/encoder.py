@@ -183,6 +183,41 @@ def _place_output_injection(Phi, Co, z_poles) -> np.ndarray:
     return _ackermann(Phi.T, Co.reshape(n, 1), real_poly(list(z_poles))).T
 
 
+def _load_model(model, period: float):
+    """The motor model with a load state, ZOH at ``period``: ``(Phi, Gam, Co)``.
+
+    State ``[q, q', q'', v_d]`` (``v_d`` [V], the load's voltage equivalent,
+    constant between corrections: it enters where the voltage does); ``Co``
+    reads the angle.
+    """
+    from drake_ff.systems.discrete_compensator import zoh
+
+    ns = 4
+    Ac = np.zeros((ns, ns))
+    Ac[:3, :3] = model.A
+    Ac[:3, 3:4] = model.B  # the disturbance enters where the voltage does
+    Bc = np.zeros((ns, 1))
+    Bc[:3] = model.B
+    Phi, Gam = zoh(Ac, Bc, period)
+    Co = np.zeros((1, ns))
+    Co[0, 0] = 1.0
+    return Phi, Gam, Co
+
+
+def _current_form(Phi, Gam, Co, L) -> dict:
+    """The current-form observer of gain ``L`` in the module's layout."""
+    M = np.eye(Phi.shape[0]) - L @ Co  # z_hat = M z_bar + L q_meas
+    return {
+        "Phi": Phi,
+        "Gam": Gam,
+        "L": L,
+        "A": Phi @ M,
+        "B": np.hstack([Phi @ L, Gam]),
+        "C": M[1:3],
+        "D": np.hstack([L[1:3], np.zeros((2, 1))]),
+    }
+
+
 def model_observer_matrices(model, period: float, bandwidth: float) -> dict:
     """One joint's motor-model observer (module docstring), numpy arrays.
 
@@ -200,36 +235,17 @@ def model_observer_matrices(model, period: float, bandwidth: float) -> dict:
         prediction ``z_bar = [q, q', q'', v_d]`` (``v_d`` [V] the load's
         voltage equivalent); ``C, D`` give ``[q'_hat, q''_hat]``.
     """
-    from drake_ff.systems.discrete_compensator import zoh
 
     if not (period > 0 and bandwidth > 0):
         raise ConfigError(
             f"observer period = {period!r}, bandwidth = {bandwidth!r}; "
             "allowed: numbers > 0 [s], [rad/s]"
         )
-    ns = 4
-    Ac = np.zeros((ns, ns))
-    Ac[:3, :3] = model.A
-    Ac[:3, 3:4] = model.B  # the disturbance enters where the voltage does
-    Bc = np.zeros((ns, 1))
-    Bc[:3] = model.B
-    Phi, Gam = zoh(Ac, Bc, period)
-    Co = np.zeros((1, ns))
-    Co[0, 0] = 1.0
+    Phi, Gam, Co = _load_model(model, period)
     Lp = _place_output_injection(
         Phi, Co, model_observer_poles(model, period, bandwidth)
     )
-    L = np.linalg.solve(Phi, Lp)
-    M = np.eye(ns) - L @ Co  # z_hat = M z_bar + L q_meas
-    return {
-        "Phi": Phi,
-        "Gam": Gam,
-        "L": L,
-        "A": Phi @ M,
-        "B": np.hstack([Phi @ L, Gam]),
-        "C": M[1:3],
-        "D": np.hstack([L[1:3], np.zeros((2, 1))]),
-    }
+    return _current_form(Phi, Gam, Co, np.linalg.solve(Phi, Lp))
 
 
 def kalman_observer_matrices(
@@ -255,8 +271,6 @@ def kalman_observer_matrices(
     """
     import scipy.linalg as sla
 
-    from drake_ff.systems.discrete_compensator import zoh
-
     if not (period > 0 and input_noise >= 0 and load_noise > 0):
         raise ConfigError(
             f"Kalman observer period = {period!r}, input_noise = {input_noise!r}, "
@@ -268,31 +282,15 @@ def kalman_observer_matrices(
             f"Kalman observer measurement_noise = {measurement_noise!r}; "
             "allowed: > 0 [rad^2]"
         )
-    ns = 4
-    Ac = np.zeros((ns, ns))
-    Ac[:3, :3] = model.A
-    Ac[:3, 3:4] = model.B
-    Bc = np.zeros((ns, 1))
-    Bc[:3] = model.B
-    Phi, Gam = zoh(Ac, Bc, period)
-    Co = np.zeros((1, ns))
-    Co[0, 0] = 1.0
+    Phi, Gam, Co = _load_model(model, period)
+    ns = Phi.shape[0]
     G = np.zeros((ns, 2))
     G[:3, 0] = Gam[:3, 0]
     G[3, 1] = 1.0
     W = G @ np.diag([input_noise, load_noise]) @ G.T
     P = sla.solve_discrete_are(Phi.T, Co.T, W, np.array([[measurement_noise]]))
     L = P @ Co.T / float((Co @ P @ Co.T)[0, 0] + measurement_noise)  # current form
-    M = np.eye(ns) - L @ Co
-    return {
-        "Phi": Phi,
-        "Gam": Gam,
-        "L": L,
-        "A": Phi @ M,
-        "B": np.hstack([Phi @ L, Gam]),
-        "C": M[1:3],
-        "D": np.hstack([L[1:3], np.zeros((2, 1))]),
-    }
+    return _current_form(Phi, Gam, Co, L)
 
 
 def observer_noise_gains(period: float, bandwidth: float, steps: int = 4000):
