@@ -292,6 +292,10 @@ def servo_spec(cfg, opts: ServoOptions):
     warm wrist's electrical pole, -R/L = -3900 1/s, times 1 ms is outside
     RK3's region, -2.51); RK2 at h/2 under-resolves the wrist's current
     (peak 0.40 A against 0.49). Logging once per 2 ms or 10 ms saves 4-5 %.
+    Those timings are of the 23-block servo in nested Diagrams; with its
+    16 blocks flat (:class:`~drake_ff.systems.sampled_servo.SampledServo`)
+    RK3 at h/2 takes 363-375 ms wall in ``drake-ff bench`` (5.3-5.5x real
+    time, load 0.9-1.0; 367 ms processor time), same numbers bit for bit.
     """
     from drake_ff.config import replace
 

@@ -60,7 +60,7 @@ class SampledServo(Diagram):
             (:func:`~drake_ff.systems.discrete_compensator.friction_schedule`,
             the same blocks, the same numbers) and held in one
             TrajectorySource instead of four blocks (one more for d = 1, the
-            hold) that cost every derivative evaluation (~17 ms of the
+            hold) that cost every derivative evaluation (~18 ms of the
             realistic run). The servo must then run that trajectory.
         duration: the run's length [s], with ``trajectory``.
     """
