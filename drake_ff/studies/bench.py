@@ -1108,8 +1108,8 @@ def _realistic_note(out: dict) -> str:
         f"  {out['realistic_realtime_min']:g}x real time needs <= {need * 1e3:.0f} ms; "
         f"the servo takes {out['realistic_steps']} fixed {rs.get('integrator', '?')} "
         f"steps of {rs.get('max_step_s', float('nan')) * 1e3:g} ms "
-        "(the warm wrist's electrical pole bounds the explicit step; the "
-        "sampled side's blocks cost a quarter of each evaluation: README "
+        "(the warm wrist's electrical pole bounds the explicit step; every "
+        "block of the sampled side costs time at each evaluation: README "
         "'Performance and sweeps')"
     )
 
