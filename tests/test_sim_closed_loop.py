@@ -746,3 +746,56 @@ def test_the_leaf_compensator_gets_the_same_held_start(motors):
     np.testing.assert_allclose(leaf.q[0], CSV_START, atol=1e-15)
     diff = np.max(np.abs(np.interp(fast.t, leaf.t, leaf.q[:, 1]) - fast.q[:, 1]))
     assert diff < 1e-7, f"leaf and compiled differ by {diff:.3g} rad on joint 2"
+
+
+def test_fixed_explicit_steps_outside_the_electrical_mode_are_named(caplog):
+    """RK3 at fixed 0.5 ms steps on the realistic servo: fine on the warm
+    motor (wrist mode about -3880 1/s, h |lambda| = 1.94), but at the box
+    corner R +40 %, L -20 % the wrist's mode (about -5230 1/s) is beyond
+    RK3's real-axis bound 2.5127 (|1 + z + z^2/2 + z^3/6| = 1 there): the
+    warning names the joint, the mode and the largest step, the run at 0.5
+    ms blows up and the same run at 0.25 ms tracks."""
+    import logging
+    from pathlib import Path
+
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import (
+        EXPLICIT_REAL_BOUND,
+        explicit_step_problem,
+        fastest_electrical_modes,
+    )
+
+    b = EXPLICIT_REAL_BOUND["runge_kutta3"]
+    assert abs(1 - b + b**2 / 2 - b**3 / 6) == pytest.approx(1.0, abs=1e-12)
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "examples" / "realistic.yaml")
+    warm = build_closed_loop(cfg)
+    lam = fastest_electrical_modes(warm.plant_motors)
+    # The warm wrist: R/L = 1.3 x 3000 1/s, the back-emf coupling adding little.
+    assert lam[3:] == pytest.approx(3900.0, rel=0.01)
+    assert explicit_step_problem("runge_kutta3", 5e-4, False, warm.plant_motors) is None
+    corner = replace(
+        cfg,
+        **{
+            "deviations.mismatch.resistance_scale": 1.4,
+            "deviations.mismatch.inductance_scale": 0.8,
+            "simulation.duration": 0.3,
+        },
+    )
+    loop = build_closed_loop(corner)
+    text = explicit_step_problem("runge_kutta3", 5e-4, False, loop.plant_motors)
+    lam = fastest_electrical_modes(loop.plant_motors)
+    assert text is not None and "joint" in text and f"{lam.max():.4g}" in text
+    assert f"{b / lam.max():.3g}" in text
+    assert explicit_step_problem("runge_kutta3", 5e-4, True, loop.plant_motors) is None
+    assert explicit_step_problem("radau3", 5e-4, False, loop.plant_motors) is None
+    with caplog.at_level(logging.WARNING, logger="drake_ff"):
+        try:
+            bad = simulate(corner, loop=loop)
+            blown = not np.all(np.abs(bad.tracking_error) < 1e-2)
+        except RuntimeError:
+            blown = True
+    assert blown
+    assert any("stability region" in r.getMessage() for r in caplog.records)
+    ok = simulate(replace(corner, **{"simulation.max_step": 2.5e-4}))
+    assert np.abs(ok.tracking_error).max() < 1.4e-3

@@ -413,9 +413,84 @@ def simulator_for(diagram, cfg: Config) -> Simulator:
     return simulator
 
 
+#: Where the stability region of a fixed-step explicit scheme ends on the
+#: negative real axis (h |lambda| beyond it grows): the stability polynomials
+#: 1 + z (Euler), 1 + z + z^2/2 (any 2-stage second-order Runge-Kutta) and
+#: 1 + z + z^2/2 + z^3/6 (any 3-stage third-order one, RK3 and
+#: Bogacki-Shampine's propagated solution).
+EXPLICIT_REAL_BOUND = {
+    "explicit_euler": 2.0,
+    "runge_kutta2": 2.0,
+    "runge_kutta3": 2.5127453266183286,
+    "bogacki_shampine3": 2.5127453266183286,
+}
+
+
+def fastest_electrical_modes(motors: MotorSet) -> np.ndarray:
+    """Per joint the fastest eigenvalue magnitude of the motor alone [1/s].
+
+    The 2 x 2 of ``[theta', i]`` (armature inductance, resistance, back-emf,
+    rotor inertia and friction, no arm): about R/L; the arm's inertia only
+    slows the mechanical mode, so this bounds the plant's stiffest mode.
+    """
+    out = []
+    for m in motors:
+        J = m.gear_ratio**2 * m.rotor_inertia
+        G = m.gear_ratio
+        A = np.array(
+            [
+                [-(G**2) * m.viscous_friction / J, G * m.torque_constant / J],
+                [-m.back_emf_constant * G / m.inductance, -m.resistance / m.inductance],
+            ]
+        )
+        out.append(float(np.max(np.abs(np.linalg.eigvals(A).real))))
+    return np.array(out)
+
+
+def explicit_step_problem(scheme: str, step: float, error_control: bool, motors):
+    """Why fixed explicit steps of ``step`` [s] cannot follow the plant, or None.
+
+    With error control off, an explicit scheme takes the step it is given; a
+    step beyond the stability region of the plant's own electrical mode
+    makes the integration, not the loop, diverge (the realistic servo's box
+    corner R +40 %, L -20 %: the wrist's mode at about -5250 1/s against
+    RK3's 2.51 / 0.5 ms = 5025). The closed loop's own modes are not
+    checked here (a continuous controller adds faster ones).
+    """
+    bound = EXPLICIT_REAL_BOUND.get(scheme)
+    if error_control or bound is None or not step > 0:
+        return None
+    lam = fastest_electrical_modes(motors)
+    j = int(np.argmax(lam))
+    if lam[j] * step <= bound:
+        return None
+    return (
+        f"simulation.max_step = {step:g} s with {scheme} at fixed steps "
+        f"(simulation.error_control: false) is outside the scheme's stability "
+        f"region for {motors[j].name}'s electrical mode -{lam[j]:.4g} 1/s "
+        f"(h |lambda| = {lam[j] * step:.3g} > {bound:.3g}): the integration "
+        f"diverges, not the loop; allowed: max_step <= {bound / lam[j]:.3g} s, "
+        "error control, or an implicit scheme"
+    )
+
+
 def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
-    """A Simulator of the loop, its initial conditions set."""
-    simulator = simulator_for(loop.diagram, cfg or loop.config)
+    """A Simulator of the loop, its initial conditions set.
+
+    Fixed explicit steps outside the plant's electrical mode's stability
+    region (:func:`explicit_step_problem`) get a warning on the
+    ``drake_ff`` logger.
+    """
+    import logging
+
+    cfg = cfg or loop.config
+    scheme, step = integration_settings(loop.diagram, cfg)
+    problem = explicit_step_problem(
+        scheme, step, cfg.simulation.error_control, loop.plant_motors
+    )
+    if problem:
+        logging.getLogger("drake_ff").warning("%s", problem)
+    simulator = simulator_for(loop.diagram, cfg)
     loop.set_initial_conditions(simulator.get_mutable_context())
     return simulator
 
