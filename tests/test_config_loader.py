@@ -130,15 +130,20 @@ def test_random_documents_give_a_config_or_a_project_error(data):
         assert math.isfinite(result.simulation.accuracy), "accepted accuracy finite"
 
 
-@SETTINGS
-@given(st.sampled_from(LEAVES), documents)
-def test_default_with_one_leaf_replaced(path, value):
-    data = copy.deepcopy(DEFAULT)
+def _with_leaf(document, path, value):
+    """A deep copy of ``document`` with the leaf at ``path`` set to ``value``."""
+    data = copy.deepcopy(document)
     node = data
     for k in path[:-1]:
         node = node[k]
     node[path[-1]] = value
-    result = _load(data)
+    return data
+
+
+@SETTINGS
+@given(st.sampled_from(LEAVES), documents)
+def test_default_with_one_leaf_replaced(path, value):
+    result = _load(_with_leaf(DEFAULT, path, value))
     if isinstance(result, Config):
         assert len(result.trajectory.amplitude) == 6, "accepted amplitude has 6 entries"
         assert all(t > 0 for t in result.trajectory.period), "accepted periods > 0"
@@ -217,12 +222,7 @@ def test_random_motor_documents(data):
 @SETTINGS
 @given(st.sampled_from(MOTOR_LEAVES), documents)
 def test_motor_file_with_one_leaf_replaced(path, value):
-    data = copy.deepcopy(MOTOR_DEFAULT)
-    node = data
-    for k in path[:-1]:
-        node = node[k]
-    node[path[-1]] = value
-    result = _load_motors(data)
+    result = _load_motors(_with_leaf(MOTOR_DEFAULT, path, value))
     if isinstance(result, DrakeFFError):
         assert str(path[-1]) in str(result) or "joint" in str(result), (
             f"message names neither the field {path[-1]!r} nor a joint: {result}"

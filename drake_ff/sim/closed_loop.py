@@ -50,6 +50,7 @@ loop flat).
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -394,10 +395,19 @@ def integration_settings(diagram, cfg: Config) -> tuple[str, float]:
     return AUTO_SCHEMES[0], s.max_step
 
 
-def simulator_for(diagram, cfg: Config) -> Simulator:
-    """A Simulator of any diagram with the configuration's integrator settings."""
+def simulator_for(diagram, cfg: Config, motors: MotorSet | None = None) -> Simulator:
+    """A Simulator of any diagram with the configuration's integrator settings.
+
+    With the simulated ``motors``, fixed explicit steps outside their
+    electrical modes' stability region (:func:`explicit_step_problem`) get a
+    warning on the ``drake_ff`` logger.
+    """
     s = cfg.simulation
     scheme, max_step = integration_settings(diagram, cfg)
+    if motors is not None:
+        problem = explicit_step_problem(scheme, max_step, s.error_control, motors)
+        if problem:
+            logging.getLogger("drake_ff").warning("%s", problem)
     simulator = Simulator(diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
@@ -429,22 +439,17 @@ EXPLICIT_REAL_BOUND = {
 def fastest_electrical_modes(motors: MotorSet) -> np.ndarray:
     """Per joint the fastest eigenvalue magnitude of the motor alone [1/s].
 
-    The 2 x 2 of ``[theta', i]`` (armature inductance, resistance, back-emf,
-    rotor inertia and friction, no arm): about R/L; the arm's inertia only
-    slows the mechanical mode, so this bounds the plant's stiffest mode.
+    The roots of ``s^2 + a2 s + a1`` of the motor's eq. (31) model on its
+    rotor (:class:`~drake_ff.design.MotorModel`, no arm): about R/L; the
+    arm's inertia only slows the mechanical mode, so this bounds the
+    plant's stiffest mode.
     """
-    out = []
-    for m in motors:
-        J = m.gear_ratio**2 * m.rotor_inertia
-        G = m.gear_ratio
-        A = np.array(
-            [
-                [-(G**2) * m.viscous_friction / J, G * m.torque_constant / J],
-                [-m.back_emf_constant * G / m.inductance, -m.resistance / m.inductance],
-            ]
-        )
-        out.append(float(np.max(np.abs(np.linalg.eigvals(A).real))))
-    return np.array(out)
+    return np.array(
+        [
+            float(np.max(np.abs(np.linalg.eigvals(m.A).real)))
+            for m in map(design_mod.MotorModel.from_parameters, motors)
+        ]
+    )
 
 
 def explicit_step_problem(scheme: str, step: float, error_control: bool, motors):
@@ -475,22 +480,9 @@ def explicit_step_problem(scheme: str, step: float, error_control: bool, motors)
 
 
 def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
-    """A Simulator of the loop, its initial conditions set.
-
-    Fixed explicit steps outside the plant's electrical mode's stability
-    region (:func:`explicit_step_problem`) get a warning on the
-    ``drake_ff`` logger.
-    """
-    import logging
-
-    cfg = cfg or loop.config
-    scheme, step = integration_settings(loop.diagram, cfg)
-    problem = explicit_step_problem(
-        scheme, step, cfg.simulation.error_control, loop.plant_motors
-    )
-    if problem:
-        logging.getLogger("drake_ff").warning("%s", problem)
-    simulator = simulator_for(loop.diagram, cfg)
+    """A Simulator of the loop, its initial conditions set (the step check of
+    :func:`simulator_for` on the loop's simulated motors)."""
+    simulator = simulator_for(loop.diagram, cfg or loop.config, loop.plant_motors)
     loop.set_initial_conditions(simulator.get_mutable_context())
     return simulator
 

@@ -533,31 +533,11 @@ class EncoderSensing(Diagram):
             feedforward).
     """
 
-    def __init__(
-        self,
-        resolution,
-        period: float,
-        *,
-        bandwidth: float = OBSERVER_BANDWIDTH,
-        noise_std=0.0,
-        seed: int = 0,
-        duration: float = 2.0,
-        estimator: str = "kinematic",
-        models=None,
-        friction_input: bool = False,
-    ):
+    def __init__(self, resolution, period: float, **options):
         super().__init__()
-        parts = encoder_parts(
-            resolution,
-            period,
-            bandwidth=bandwidth,
-            noise_std=noise_std,
-            seed=seed,
-            duration=duration,
-            estimator=estimator,
-            models=models,
-            friction_input=friction_input,
-        )
+        # The keyword arguments and their defaults are encoder_parts' (one
+        # place), documented above.
+        parts = encoder_parts(resolution, period, **options)
         #: What :func:`add_encoder_sensing` builds the blocks from.
         self.parts = parts
         for key in _PUBLIC_PARTS:
