@@ -176,7 +176,7 @@ def test_drake_system_follows_the_difference_equations(
     w, r, a = np.zeros(p * n), np.zeros(n), np.zeros(n)
     clipped = 0
     for k in range(steps):
-        w, r, a, v = step_law(law, w, r, a, ys[k])
+        w, r, a, v = step_law(law, w, r, a, ys[k], ys[k - 1] if k else None)
         scale = max(1.0, float(np.max(np.abs(v))))
         assert np.max(np.abs(applied[k] - v)) <= 1e-12 * scale, k
         clipped += int(np.any(np.abs(v) == 3.0))
@@ -264,3 +264,70 @@ def test_p2_anti_windup_bounds_every_integrator(motors):
     assert cw_free >= 1e3 * cw_aw
     assert err_aw <= 0.1
     assert err_free >= 10 * err_aw
+
+
+@pytest.mark.parametrize("friction", [False, True])
+def test_on_its_trajectory_the_delayed_law_applies_the_feedforward(motors, friction):
+    """Zero error, one sample of delay: u_k is the inverse at mid-interval + f.
+
+    The reference is the motor's own voltage equation on the rotor (written
+    out here from the motor file: V = L i' + R i + Kb G theta', i = (J
+    theta'' + Bj theta') / (G Km)) at ``t_k + 1.5 h``, the middle of the
+    interval ``u_k`` is applied on, plus the Coulomb voltage R T_up / (|G|
+    Km) for positive speed. The pipe's feedback (F = 0.2-0.55 at these
+    poles) must act only on the feedback part of the voltage: a law that
+    feeds the feedforward back through F delivers the Coulomb voltage at
+    1 / (1 - F) of its value and lags u_ff by about one sample (0.04 V here).
+    """
+    h, n = 1e-3, N
+    design = design_all(motors)
+    T_up, T_down = np.linspace(0.2, 0.5, n), np.linspace(0.3, 0.1, n)
+    law = discrete_law(
+        design,
+        h,
+        delay=1,
+        method="discrete",
+        friction=(T_up, T_down, 0.01) if friction else None,
+    )
+    assert np.all(np.abs(np.diag(law["F"])) > 0.15)  # the pipe feeds back
+
+    c, a, om = 0.5, 0.02, 4 * np.pi  # theta_d = c t + a sin(om t): speed > 0
+
+    def derivs(t):
+        s, co = np.sin(om * t), np.cos(om * t)
+        return np.array(
+            [c * t + a * s, c + a * om * co, -a * om**2 * s, -a * om**3 * co]
+        )
+
+    def inverse(t, m):
+        th, v, acc, jerk = derivs(t)
+        G = m.gear_ratio
+        J, Bj = G**2 * m.rotor_inertia, G**2 * m.viscous_friction
+        i, di = (J * acc + Bj * v) / (G * m.torque_constant), (J * jerk + Bj * acc) / (
+            G * m.torque_constant
+        )
+        return m.inductance * di + m.resistance * i + m.back_emf_constant * G * v
+
+    def y_at(k):
+        d = derivs(k * h)
+        x = np.repeat(d[:3], n)  # measured = desired
+        return np.concatenate([x, x, np.full(n, d[3])])
+
+    w, r, a_ = np.zeros(n), np.zeros(n), np.zeros(n)
+    worst = 0.0
+    for k in range(300):
+        w, r, a_, _ = step_law(law, w, r, a_, y_at(k), y_at(k - 1) if k else None)
+        if k >= 100:  # the start's transient (F^k) is gone
+            want = np.array([inverse(k * h + 1.5 * h, jd.motor) for jd in design])
+            if friction:
+                want = want + np.array(
+                    [
+                        jd.motor.resistance * T_up[j]
+                        / (jd.motor.gear_ratio * jd.motor.torque_constant)
+                        for j, jd in enumerate(design)
+                    ]
+                )
+            worst = max(worst, float(np.max(np.abs(r - want))))
+    assert np.all(w == 0.0)  # no error, nothing integrated
+    # The preview's Taylor remainder (jerk held over 1.5 h) is ~2e-4 V here.
+    assert worst <= 1e-3

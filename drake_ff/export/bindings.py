@@ -115,7 +115,9 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
 
         e     = Co xo + Do q_meas             (observer output: q'_hat, q''_hat)
         f     = friction feedforward (y)       (when the law has it)
-        u_raw = [C, D, F, I] @ [w; y; r; f]   (one MatrixGain, row by row)
+        u_raw = [C, D, F, I, -F] @ [w; y; r; f; fh]  (one MatrixGain, row by
+                                              row; fh = f of the previous
+                                              sample, d = 1 with friction)
         u     = clip(u_raw, -V, V)            (Saturation; none if V is inf)
         w'    = Ad w + [Bd, Ed, -Ed] @ [y; u; u_raw]   (the integrators)
         xo'   = Ao xo + Bo q_meas             (the observer's LinearSystem)
@@ -155,7 +157,13 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     ]
     if delay:
         states.append(Vector("a", n, "voltage being applied, u_{k-2} [V]"))
-    gains = [law["C"], law["D"], law["F"]] + ([np.eye(n)] if friction else [])
+    # f_{k-1} (state fh) leaves the pipe's feedback with the friction (d = 1).
+    friction_pipe = friction and bool(delay)
+    gains = (
+        [law["C"], law["D"], law["F"]]
+        + ([np.eye(n)] if friction else [])
+        + ([-law["F"]] if friction_pipe else [])
+    )
     consts = [
         Const("sample_period", h, "sample period h [s]", "configuration"),
         Const("ad", law["Ad"], "integrators' state matrix Ad", src),
@@ -172,8 +180,10 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
             np.hstack(gains),
             "[C, D, F"
             + (", I" if friction else "")
+            + (", -F" if friction_pipe else "")
             + "]: u_raw = C w + D y + F r"
             + (" + f" if friction else "")
+            + (" - F fh" if friction_pipe else "")
             + " [V] (D holds the state feedback and the previewed "
             f"model-inverse feedforward, tau = {law.get('preview_s', 0.0):g} s)",
             src,
@@ -314,8 +324,21 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         Vector("u", n, "clipped voltage of this sample [V]"),
         Vector("wn", p * n, "next integrator state"),
     ]
+    if friction_pipe:
+        states.append(Vector("fh", n, "friction feedforward of the previous sample [V]"))
+        init_ops.append(Elementwise("fh", "sub", "v", "v"))
     ops.append(
-        Affine("u_raw", [("cdf", ["w", *y, "r"] + (["fric"] if friction else []))])
+        Affine(
+            "u_raw",
+            [
+                (
+                    "cdf",
+                    ["w", *y, "r"]
+                    + (["fric"] if friction else [])
+                    + (["fh"] if friction_pipe else []),
+                )
+            ],
+        )
     )
     if saturate:
         ops.append(Elementwise("u", "clip", "u_raw", "voltage_limit"))
@@ -331,11 +354,6 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         # next_voltage and next_friction ports.
         obs_in = ["measured", "r" if delay else "u"]
         if obs["B"].shape[1] == 3 * n:
-            if delay:
-                states.append(
-                    Vector("fh", n, "friction feedforward of the previous sample [V]")
-                )
-                init_ops.append(Elementwise("fh", "sub", "v", "v"))
             obs_in.append("fh" if delay else "fric")
         ops.append(Affine("xon", [("obs_a", ["xo"]), ("obs_b", obs_in)]))
     elif sensing is not None:
@@ -346,7 +364,7 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
     ]
     if sensing is not None:
         ops.append(Assign("xo", "xon"))
-    if model_obs and delay and obs["B"].shape[1] == 3 * n:
+    if friction_pipe:
         ops.append(Assign("fh", "fric"))
     if delay:
         ops.append(Assign("a", "r"))

@@ -25,7 +25,7 @@ State (what a C implementation keeps between samples):
 Difference equations (the update at ``t_k``, every right-hand side evaluated
 with the values *before* the update, in this order)::
 
-    u_raw_k = C w_k + D y_k + F r_k + f(y_k)              (n)
+    u_raw_k = C w_k + D y_k + F (r_k - f_{k-1}) + f_k     (n)
     u_k     = clip(u_raw_k, -V, +V)                       (per joint, V = limit)
     w_{k+1} = Ad w_k + Bd y_k + Ed (u_k - u_raw_k)        (back-calculation)
     a_{k+1} = r_k                                         (d = 1 only)
@@ -42,7 +42,8 @@ system's :meth:`DiscreteCompensator.discrete_law`) as plain numpy arrays;
 :func:`step_law` is the same equations written out in numpy, the reference an
 exported C version must match.
 
-``f`` is the optional Coulomb-friction feedforward (zero without it). Per
+``f_k = f(y_k)`` is the optional Coulomb-friction feedforward (zero without
+it; ``f_{k-1}`` the previous sample's, 0 at the start). Per
 joint ``f_j = g_j (T_up_j max(s_j, 0) + T_down_j min(s_j, 0))`` with the
 ramp ``s_j = clip(v_j / v_s, -1, 1)`` through zero speed, ``v_j`` the
 previewed desired velocity ``theta_d' + tau theta_d'' + tau^2/2 theta_d'''``
@@ -59,7 +60,8 @@ The held voltage ``u_k`` acts on ``[t_{k+d}, t_{k+d+1})``, on average ``(d +
 known ahead, so (``preview=True``, the default) the model-inverse feedforward
 part of ``D`` is evaluated at ``t_k + tau``, ``tau = (d + 1/2) h``, by the
 second-order Taylor map :func:`preview_matrix` folded into ``D``:
-``D = D_fb + D_ff T(tau)``. The feedback part keeps the sample at ``t_k``
+``D = D_fb + D_ff T(tau)`` (and, for the discrete design with d = 1, ``- F
+D_ff T(tau - h)``, below). The feedback part keeps the sample at ``t_k``
 (a feedback on a previewed reference would track ``theta_d(t + tau)``). Nothing
 changes in the difference equations: ``D`` already contains it.
 
@@ -84,9 +86,25 @@ balanced realization) so that the sampled closed loop has the poles
 ``z = exp(s h)`` of the p + 3 requested outer poles, and for d = 1 one more at
 ``exp(s_delay h)``. In the law above: ``w = xi``, ``C = -Fxi``, ``F = -Fu``,
 ``D`` carries ``-Fe`` and the model-inverse feedforward
-``u_ff = (theta_d''' + a2 theta_d'' + a1 theta_d') / b`` scaled by
-``1 + Fu`` (``u~_{k-1} = r_k - u_ff``, with ``u_ff`` at ``t_k`` standing in
-for its value at ``t_{k-1}``).
+``u_ff = (theta_d''' + a2 theta_d'' + a1 theta_d') / b``.
+
+The pipe's feedback ``-Fu u~_{k-1}`` acts on the *feedback part* of the
+voltage in the pipe, ``u~_{k-1} = r_k - ff_{k-1}``, where ``ff_{k-1}`` is
+every feedforward term the previous sample put into ``r_k``: the model
+inverse at ``t_{k-1} + tau`` and the friction feedforward ``f_{k-1}``. So
+``u_k = ff_k + F (r_k - ff_{k-1}) - Fe e_k - Fxi xi_k`` with ``F = -Fu``:
+``D`` holds ``u_ff`` at ``t_k + tau`` and ``-F u_ff`` at ``t_k + tau - h``
+(both Taylor maps of ``y_k``), and the friction term is ``f_k - F
+f_{k-1}``. With the plant on its desired trajectory the voltage is then
+exactly the feedforward of its own interval, ``ff_k`` (tested). Leaving
+``ff_{k-1}`` inside the pipe's feedback (the law before this was written
+down scaled ``u_ff`` by ``1 + Fu`` and left ``f`` unscaled) feeds the
+feedforward back through ``F``: ``f`` was delivered at ``f / (1 - F)`` in
+steady state, twice the file's Coulomb voltage on joint 1 at the realistic
+servo's poles (``F = 0.495``), which the integrator had to take back at the
+start and at every velocity reversal (with an exact motor model, 4.8 A
+against 3.6 A without the delay), and ``u_ff`` lagged by ``F h / (1 - F)``,
+about one sample.
 
 Anti-windup (both designs, every integrator state): ``Ed`` is the output
 injection that puts the eigenvalues of ``Ad - Ed C`` (per joint, restricted to
@@ -354,8 +372,7 @@ def discrete_law(
         )
     n, p = len(design), design.p
     F = np.zeros((n, n))
-    # The model-inverse feedforward u_ff = (jerk + a2 th_d'' + a1 th_d') / b,
-    # scaled by 1 + Fu for the discrete design.
+    # The model-inverse feedforward u_ff = (jerk + a2 th_d'' + a1 th_d') / b.
     Dff = np.zeros((n, 7 * n))
     if method == "emulated":
         A, B, C, D = compensator_matrices(design, feedback=feedback)
@@ -365,6 +382,7 @@ def discrete_law(
             Dff[j, _jerk(j, n)] = 1.0 / m.b
             Dff[j, _xd(j, 2, n)] = m.a2 / m.b
             Dff[j, _xd(j, 1, n)] = m.a1 / m.b
+        D = D - Dff  # put back below, previewed
     else:
         Ad = np.zeros((p * n, p * n))
         Bd = np.zeros((p * n, 7 * n))
@@ -381,14 +399,18 @@ def discrete_law(
                 D[j, _x(j, k, n)] -= g["Fe"][k]
                 D[j, _xd(j, k, n)] += g["Fe"][k]
             m = jd.model
-            ff = (1.0 + g["Fu"]) / m.b
-            Dff[j, _jerk(j, n)] = ff
-            Dff[j, _xd(j, 2, n)] = ff * m.a2
-            Dff[j, _xd(j, 1, n)] = ff * m.a1
+            Dff[j, _jerk(j, n)] = 1.0 / m.b
+            Dff[j, _xd(j, 2, n)] = m.a2 / m.b
+            Dff[j, _xd(j, 1, n)] = m.a1 / m.b
             F[j, j] = -g["Fu"]
-        D = D + Dff
     tau = (delay + 0.5) * period if preview else 0.0
-    D = D - Dff + Dff @ preview_matrix(n, tau)
+    # ff_k at t_k + tau, and the pipe's ff_{k-1} (at t_k + tau - h) taken out
+    # of F r_k (module docstring); F = 0 for the emulated law and for d = 0.
+    D = (
+        D
+        + Dff @ preview_matrix(n, tau)
+        - F @ Dff @ preview_matrix(n, tau - period)
+    )
     Ed = np.zeros((p * n, n))
     z_aw = float(np.exp(-period / anti_windup_time_constant))
     for j in range(n if anti_windup else 0):
@@ -586,13 +608,15 @@ def preview_matrix(n: int, tau: float) -> np.ndarray:
     return T
 
 
-def step_law(law: dict, w, r, a, y):
+def step_law(law: dict, w, r, a, y, y_prev=None):
     """One update of the difference equations in numpy (the export reference).
 
     Args:
         law: from :func:`discrete_law`.
         w, r, a: the state before the update (``a`` is ignored for d = 0).
         y: the sampled inputs y_k (7n).
+        y_prev: y_{k-1} (None at the start), whose friction feedforward
+            ``f_{k-1}`` is in the pipe (used only with friction and d = 1).
 
     Returns:
         ``(w_next, r_next, a_next, applied)`` with ``applied`` the voltage held
@@ -601,6 +625,8 @@ def step_law(law: dict, w, r, a, y):
     u_raw = law["C"] @ w + law["D"] @ y + law["F"] @ r
     if np.any(law["friction_gain"]):
         u_raw = u_raw + friction_voltage(law, y)
+        if y_prev is not None:
+            u_raw = u_raw - law["F"] @ friction_voltage(law, y_prev)
     u = np.clip(u_raw, -law["limit"], law["limit"])
     w_next = law["Ad"] @ w + law["Bd"] @ y + law["Ed"] @ (u - u_raw)
     if law["delay"]:
@@ -800,6 +826,8 @@ def add_discrete_compensator(
     hold = blocks.add(b, "computed_voltage", ZeroOrderHold(period, n))
     with_friction = bool(np.any(law["friction_gain"]))
     sizes = [p * n, 3 * n, 3 * n, n, n] + ([n] if with_friction else [])
+    if with_friction and law["delay"]:
+        sizes.append(n)
     raw_in = blocks.add(b, "law_inputs", Multiplexer(sizes))
     b.Connect(integ.get_output_port(), raw_in.get_input_port(0))
     for k, name in enumerate(("measured_state", "desired_state", "desired_jerk")):
@@ -808,15 +836,24 @@ def add_discrete_compensator(
     gains = [law["C"], law["D"], law["F"]]
     fric = None
     fric_held = None
+    friction_hold = None
     if with_friction and friction_values is not None:
         fric, fric_held = _add_friction_values(
             blocks, b, law, friction_values, law["delay"]
         )
     elif with_friction:
         fric = _add_friction(blocks, b, law)
+        if law["delay"]:
+            friction_hold = blocks.add(b, "friction_held", ZeroOrderHold(period, n))
+            b.Connect(fric, friction_hold.get_input_port())
+            fric_held = friction_hold.get_output_port()
     if with_friction:
         b.Connect(fric, raw_in.get_input_port(5))
         gains.append(np.eye(n))
+        if fric_held is not None:
+            # f_{k-1}, the friction feedforward in the pipe: out of F r_k.
+            b.Connect(fric_held, raw_in.get_input_port(6))
+            gains.append(-law["F"])
     raw = blocks.add(b, "raw_voltage", MatrixGain(np.hstack(gains)))
     b.Connect(raw_in.get_output_port(), raw.get_input_port())
     u = raw.get_output_port()
@@ -829,7 +866,7 @@ def add_discrete_compensator(
     b.Connect(raw.get_output_port(), int_in.get_input_port(4))
     b.Connect(u, hold.get_input_port())
     out = hold.get_output_port()
-    pipe = friction_hold = None
+    pipe = None
     if law["delay"]:
         pipe = blocks.add(b, "applied_voltage", ZeroOrderHold(period, n))
         b.Connect(hold.get_output_port(), pipe.get_input_port())
@@ -842,13 +879,7 @@ def add_discrete_compensator(
     if fric is not None:
         # The friction feedforward inside next_voltage (held one sample
         # for d = 1): a friction-free model must not see it.
-        if fric_held is not None:
-            fric = fric_held
-        elif law["delay"]:
-            friction_hold = blocks.add(b, "friction_held", ZeroOrderHold(period, n))
-            b.Connect(fric, friction_hold.get_input_port())
-            fric = friction_hold.get_output_port()
-        blocks.give("next_friction", fric)
+        blocks.give("next_friction", fric_held if law["delay"] else fric)
     blocks._integ, blocks._hold = integ, hold
     blocks._pipe, blocks._friction_hold = pipe, friction_hold
     return blocks
