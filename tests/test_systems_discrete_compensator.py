@@ -303,8 +303,9 @@ def test_on_its_trajectory_the_delayed_law_applies_the_feedforward(motors, frict
         th, v, acc, jerk = derivs(t)
         G = m.gear_ratio
         J, Bj = G**2 * m.rotor_inertia, G**2 * m.viscous_friction
-        i, di = (J * acc + Bj * v) / (G * m.torque_constant), (J * jerk + Bj * acc) / (
-            G * m.torque_constant
+        i, di = (
+            (J * acc + Bj * v) / (G * m.torque_constant),
+            (J * jerk + Bj * acc) / (G * m.torque_constant),
         )
         return m.inductance * di + m.resistance * i + m.back_emf_constant * G * v
 
@@ -322,7 +323,8 @@ def test_on_its_trajectory_the_delayed_law_applies_the_feedforward(motors, frict
             if friction:
                 want = want + np.array(
                     [
-                        jd.motor.resistance * T_up[j]
+                        jd.motor.resistance
+                        * T_up[j]
                         / (jd.motor.gear_ratio * jd.motor.torque_constant)
                         for j, jd in enumerate(design)
                     ]

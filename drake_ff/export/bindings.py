@@ -325,7 +325,9 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         Vector("wn", p * n, "next integrator state"),
     ]
     if friction_pipe:
-        states.append(Vector("fh", n, "friction feedforward of the previous sample [V]"))
+        states.append(
+            Vector("fh", n, "friction feedforward of the previous sample [V]")
+        )
         init_ops.append(Elementwise("fh", "sub", "v", "v"))
     ops.append(
         Affine(

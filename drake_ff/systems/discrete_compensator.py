@@ -406,11 +406,7 @@ def discrete_law(
     tau = (delay + 0.5) * period if preview else 0.0
     # ff_k at t_k + tau, and the pipe's ff_{k-1} (at t_k + tau - h) taken out
     # of F r_k (module docstring); F = 0 for the emulated law and for d = 0.
-    D = (
-        D
-        + Dff @ preview_matrix(n, tau)
-        - F @ Dff @ preview_matrix(n, tau - period)
-    )
+    D = D + Dff @ preview_matrix(n, tau) - F @ Dff @ preview_matrix(n, tau - period)
     Ed = np.zeros((p * n, n))
     z_aw = float(np.exp(-period / anti_windup_time_constant))
     for j in range(n if anti_windup else 0):
