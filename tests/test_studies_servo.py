@@ -313,14 +313,17 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
     assert not joint1(kin)[0] and joint1(kin)[1] == pytest.approx(3.1, abs=0.05)
 
 
-def test_realistic_servo_keeps_every_current_within_its_limit():
-    """README "Real servo": with the servo's own sampled poles (REALISTIC:
-    joint 1's fast poles at -280, joints 2-3 at 0.7 x, the wrist at 0.5 x the
-    controller's) the realistic scenario keeps every current within the
-    motor file's limits over five noise seeds (joint 1 3.98 A of 4), every
-    error within the paper's 0.0014 rad (8.3e-4 worst, joint 3); with the
-    controller's poles on every joint the same servo draws 4.09 A on joint 1
-    at seed 0 (4.28 A worst of five)."""
+def test_realistic_servo_currents_and_errors():
+    """README "Real servo", with the sampled law's feedforward corrected (the
+    pipe's feedback on the feedback part only, discrete_compensator): over
+    five noise seeds every error within the paper's 0.0014 rad (5.9e-4 worst,
+    joint 1), every voltage within the motor file's 60 V, joints 2-6 within
+    their current limits. Joint 1 is NOT within its assumed 4 A: 4.15-4.29 A
+    (the issue's target missed: the warm motor gets 27 % less current from
+    the feedforward than it needs and the catch-up overshoots; before the
+    correction a doubled friction feedforward hid it at 3.85-3.98 A). The
+    bound below is how far it misses, a figure that can fail; with the
+    controller's poles on every joint joint 1 draws more (4.35 A, seed 0)."""
     from drake_ff.config import LoopSpec
     from drake_ff.robots.motors import load_motors
     from drake_ff.studies.servo import REALISTIC, run_servo_case, seed_study
@@ -329,14 +332,15 @@ def test_realistic_servo_keeps_every_current_within_its_limit():
     ilim = np.array(load_motors().column("current_limit"))
     study = seed_study(cfg, REALISTIC)
     assert study["diverged"] == 0
-    assert study["currents_within_limits"], study["worst_current_a"]
     assert study["voltages_within_limits"], study["worst_voltage_v"]
     worst_i = np.array(study["worst_current_a"])
-    assert 3.9 <= worst_i[0] <= 0.999 * ilim[0], worst_i
-    assert study["worst_error_rad"] <= 8.5e-4, study["worst_error_per_joint_rad"]
+    assert np.all(worst_i[1:] <= ilim[1:]), worst_i
+    assert ilim[0] < worst_i[0] <= 1.08 * ilim[0], worst_i
+    assert study["worst_error_rad"] <= 6.0e-4, study["worst_error_per_joint_rad"]
     old = run_servo_case(cfg, REALISTIC.replace(sampled_outer_poles=()))
-    assert old.summary["max_abs_current"][0] > 1.02 * ilim[0]
-    assert old.max_error <= 3.2e-4
+    seed0 = study["runs"][0]["max_abs_current_a"][0]
+    assert old.summary["max_abs_current"][0] > seed0 + 0.05
+    assert old.max_error <= 4.5e-4
 
 
 def _observer_loop_by_python_control(law, obs, motor, arm):

@@ -908,7 +908,8 @@ class DiscreteCompensator(Diagram):
     same blocks flat into its own builder): a discrete LinearSystem (the
     integrators ``w``: input ``[y; u; u_raw]`` with the matrix ``[Bd, Ed,
     -Ed]``, output ``w``), a MatrixGain forming ``u_raw = C w + D y + F r``
-    from ``[w; y; r]``, a Saturation, and one ZeroOrderHold (state ``r``) or
+    from ``[w; y; r]`` (with the friction feedforward ``+ f_k - F f_{k-1}``
+    from ``[f_k; f_{k-1}]``), a Saturation, and one ZeroOrderHold (state ``r``) or
     two in series (``r`` then ``a``) for d = 1. Drake computes every
     discrete update at ``t_k`` from the values before the update, which is
     exactly the order of the module's difference equations; ``u_raw`` and
