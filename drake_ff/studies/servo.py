@@ -10,27 +10,33 @@ given sample rate (:func:`sampled_margins`).
 Joint 1's current
 -----------------
 On the realistic servo (:data:`REALISTIC`) joint 1 is the one whose current
-comes near its limit (4 A, the motor file's). The paper's trajectory starts
-from rest with an acceleration step (``theta_d''(0) = 4.9 rad/s^2`` on joint
-1); the feedforward, computed with the file's R, gives the warm motor (R +30
-%) 23 % less current than planned for the inertia and for the friction (2.0
-A of the 3.4 A the run needs), so joint 1 falls behind (3.1e-4 rad in 24 ms)
-and the feedback's catching up overshoots: with the controller's poles 3.72
-A with exact samples, 3.96 A with the model observer before noise, 4.09 A at
-seed 0 and 4.28 A worst of five seeds with the counts' noise. Joint 1's
-sampled law at its :data:`SAMPLED_POLES` (fast poles -280 instead of
--400, ``deviations.sampling.outer_poles``) catches up more gently and passes
-less noise (0.15 A rms of current per count of noise against 0.25 A, linear
-loop): 3.85-3.98 A over five seeds, its error 6.6e-4 rad instead of 3.2e-4
-(at the velocity reversal near t = 1.04 s). The cost beyond the error: with
-the plant's friction at 0.5x the file's (the feedforward pushing twice too
-hard) joint 1 reaches 1.57e-3 rad against 5.9e-4 at -400. Measured
-neighbours (five seeds, worst current / error): -320 4.02 A / 3.4e-4 rad,
--250 (delay pole -400) 4.07 A / 5.2e-4, -280 with slow poles -42 4.00 A /
-1.16e-3, -280 with the delay pole kept at -400 4.01 A / 3.5e-4; over fast
-poles -260 to -300, slow -55 to -70 and two delay poles the worst current
-stays within 3.96-4.12 A. No current limit acts in the model: the demand is
-lower, not clamped.
+exceeds its limit (4 A, the motor file's, assumed): 4.15-4.29 A over five
+noise seeds, 4.08-4.36 A over 25, 4.07 A without noise (measured with the
+corrected sampled law, :mod:`drake_ff.systems.discrete_compensator`). The
+feedforward, computed with the file's R and Km, gives the warm motor (R +30
+%, Km -5 %) about 27 % less torque than the trajectory needs (0.95 / 1.3);
+after the start joint 1 needs about 3.3 A steady (3.17 A with the file's Km,
+2.0 A of it friction). The model observer runs on the file's motor too and
+predicts the commanded acceleration, so the feedback sees the shortfall only
+slowly (through the counted angle and the load state): joint 1 falls behind
+by up to 5.8e-4 rad in the first 31 ms and the catching up overshoots to
+4.07 A; the counts' noise adds 0.1-0.3 A (0.128 A rms at 300 rad/s). With
+exact samples the start costs 3.81 A; with the file's motor in the plant
+3.80 A (exact samples) and 3.64 A (model observer, no noise), so the start's
+acceleration step (``theta_d''(0) = 4.9 rad/s^2``) alone stays within 4 A.
+Joint 1's sampled law at its :data:`SAMPLED_POLES` (fast poles -280 instead
+of -400, ``deviations.sampling.outer_poles``) lowers the current only a
+little (five seeds 4.15-4.29 A against 4.20-4.42 A) and costs error (5.9e-4
+rad against 4.4e-4). The slow pair sets the transient (five seeds, joint 1
+current / error): slow poles -42 4.05-4.13 A / 7.3e-4 rad, -30 3.91-4.00 A /
+9.0e-4, -20 3.80-3.89 A / 1.18e-3; [-200, -200, -30, -30] 3.91-3.99 A /
+1.21e-3, and with the model observer at 600 rad/s 3.85-3.99 A over 25 seeds
+with every joint box-stable with the observer in the certificate's loop
+(README "Real servo"; not adopted: 0.2 % of current margin). No current
+limit acts in the model: the demand is what it is, not clamped. With the law
+before the correction the friction feedforward was delivered at 1.98x on
+joint 1; that surplus covered most of the warm motor's shortfall, and the
+same scenario drew 3.85-3.98 A over five seeds.
 """
 
 from __future__ import annotations
@@ -250,9 +256,10 @@ class ServoOptions:
 
 #: The realistic servo's sampled laws, per joint (``deviations.sampling.
 #: outer_poles``; the continuous design keeps the controller's poles): joint
-#: 1's fast poles at -280 instead of -400 (its current within 4 A, the module
-#: docstring's "Joint 1's current"), joints 2-3 at 0.7 x and the wrist at 0.5
-#: x the controller's poles (box-stable with the observer in the loop,
+#: 1's fast poles at -280 instead of -400 (a smaller start transient in its
+#: current, still above 4 A: the module docstring's "Joint 1's current"),
+#: joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's poles
+#: (box-stable with the observer in the loop,
 #: :func:`estimator_certificate`).
 SAMPLED_POLES = (
     ("joint1", (-280.0, -280.0, -60.0, -60.0)),
@@ -281,7 +288,8 @@ def servo_spec(cfg, opts: ServoOptions):
     sample: on the realistic scenario without noise this keeps q within
     1.3e-7 rad of an error-controlled RK3 run with 0.1 ms steps, at a fifth of
     its steps (error control shrinks every step after a voltage step).
-    Measured again with the motor-model observer (processor time, load 4 on
+    Measured again with the motor-model observer and the law before its
+    correction (the integrators' relative figures; processor time, load 4 on
     2 cores; the max errors and peak currents against error-controlled RK3 at
     accuracy 1e-9 and 0.1 ms steps, 1.38 million steps, 158 s): RK3 at h/2
     523 ms, max errors within 2.5e-6 rad, peak currents within 0.06 A (a
@@ -668,8 +676,10 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     noise: a Kalman filter with a large fictitious input noise (loop-transfer
     recovery, :func:`drake_ff.systems.encoder.kalman_observer_matrices`)
     makes its box stable at 2.5 A rms of current noise per count with the
-    controller's poles, 1.1 A at -280; moderate input noise with slower laws
-    stalls joint 1 at the velocity reversal (README "Real servo").
+    controller's poles, 1.1 A at -280 (README "Real servo"). With joint 1's
+    sampled law at [-200, -200, -30, -30], the others at
+    :data:`SAMPLED_POLES`, and the model observer at 600 rad/s every joint's
+    box is stable (joint 1 39.0 deg / 7.7 dB; at 300 rad/s it is not).
     """
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges

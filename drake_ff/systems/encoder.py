@@ -40,7 +40,8 @@ The motor-model observer (``estimator="model"``)
 The kinematic observer differentiates counts: at 1000 rad/s one count of
 angle noise reaches joint 1's voltage as 1.7 V rms through the velocity
 estimate and 1.4 V through the acceleration, its current as 0.7 A rms
-(5.91 A peaks on the realistic servo, limit 4 A); slower, it lags the
+(5.3-5.8 A peaks on the realistic servo over five seeds, limit 4 A); slower,
+it lags the
 trajectory's jerk and the discrete design's loop goes unstable (500
 rad/s: 4.7e-3 rad, 25 A). The model observer predicts the motion from what
 drives it instead: per joint the design's motor model (eq. 31 at the design
@@ -56,16 +57,18 @@ sample period, driven by the voltage the motors get until the next sample
 there to cancel the plant's Coulomb friction, which the model does not
 have, so the model sees the voltage without it (with it, each reversal of
 joint 1 is a 2 Tc step the load state must catch: 5.4e-4 rad and 4.7 A
-instead of 3.1e-4 rad and 4.1 A at 300 rad/s). Luenberger gains, not a
+instead of 3.1e-4 rad and 4.1 A at 300 rad/s, measured with the sampled
+law before its correction). Luenberger gains, not a
 steady-state Kalman filter: the load's spectrum (gravity, the arm's
 inertia around the design's, friction residue, a warm motor) is not
 known, so a Kalman filter's process covariance would be one more guess; a
 pole set is one number whose cost is read directly (a Kalman filter
 tuned over the load state's intensity, 3 to 30 V/s^0.5, gave 4.15 to
-4.6 A at the same seed: no better). The poles: ``exp(-w_o h)``, except
-that a model mode already faster than ``w_o`` stays where it is (the
-wrist's electrical pole, -3000 1/s; moving it would put 13 V of noise per
-count into the wrist's voltage instead of 0.1 V).
+4.6 A at the same seed with the law before its correction: no better).
+The poles: ``exp(-w_o h)``, except that a model mode already faster than
+``w_o`` stays where it is (the wrist's electrical pole, -3000 1/s; moving it
+would put 13 V of noise per count into the wrist's voltage instead of 0.1
+V).
 
 What its bandwidth costs (realistic servo, 1 kHz, one sample of delay,
 seed 0): noise falls with ``w_o`` (joint 1 current noise, from the linear
@@ -73,16 +76,19 @@ loop: 0.95 A rms at 1000 rad/s, 0.21 A at 300, 0.09 A at 150), while a load
 change is tracked with a lag of order ``1 / w_o``: the warm motor (R +30 %
 makes the model over-predict every acceleration by about 27 %), the arm's
 inertia away from the design's and the start of the motion are load
-changes, so the tracking error grows as ``w_o`` falls (3.1e-4 rad at 300,
-4.8e-4 at 150) and so does the start's current transient
-(joint 1 without noise: 3.96 A at 300 against 3.72 A with exact samples).
-300 rad/s is the best joint-1 peak current found with the controller's
-poles (5 seeds: 4.28 A; the kinematic observer 5.91 A); no observer setting
-kept joint 1 within 4 A (the load state's pole apart from the motion
-states', 150-1000 against 200-450 rad/s: 4.09-4.49 A at seed 0); joint 1's
-sampled law at slower fast poles does (3.98 A, 5 seeds:
-drake_ff.studies.servo, "Joint 1's current"). The observer also needs the
-voltage, so a law without a voltage output (none here) could not use it.
+changes, so the tracking error grows as ``w_o`` falls (4.2e-4 rad at 300,
+5.9e-4 at 150, seed 0, the controller's poles; the corrected sampled law of
+:mod:`drake_ff.systems.discrete_compensator`) and so does the start's current
+transient (joint 1 on the realistic servo without noise: 4.07 A at 300
+against 3.81 A with exact samples). No bandwidth keeps joint 1 within 4 A
+with the realistic servo's sampled laws (seed 0: 4.21-4.30 A from 150 to 700
+rad/s; 25 seeds: 4.08-4.36 A at 300, 4.10-4.23 A at 100; the kinematic
+observer at the controller's poles 5.3-5.8 A over five seeds): the warm
+motor's shortfall against the model, not the noise, is most of it; joint 1's
+law at [-200, -200, -30, -30] with this observer at 600 rad/s does (25 seeds
+3.85-3.99 A; drake_ff.studies.servo, "Joint 1's current"). The observer also
+needs the voltage, so a law without a voltage output (none here) could not
+use it.
 
 The plant's back-emf keeps using the true velocity (the sensing stage only
 feeds the controller).
