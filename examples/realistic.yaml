@@ -18,7 +18,7 @@ deviations:
     # current), joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's
     # (box-stable with the observer in the loop); drake_ff.studies.servo
     outer_poles:
-      joint1: [-280.0, -280.0, -60.0, -60.0]
+      joint1: [-200.0, -200.0, -25.0, -25.0]
       joint2: [-280.0, -280.0, -42.0, -42.0]
       joint3: [-280.0, -280.0, -56.0, -56.0]
       joint4: [-1500.0, -150.0, -40.0, -40.0]
@@ -35,7 +35,7 @@ deviations:
     # by the applied voltage, with a load state (drake_ff.systems.encoder);
     # bandwidth [rad/s]
     estimator: model
-    observer_bandwidth: 300.0
+    observer_bandwidth: 600.0
   saturation:
     # the motor file's voltage limit, back-calculation anti-windup [s]
     enabled: true

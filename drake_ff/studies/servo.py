@@ -262,7 +262,7 @@ class ServoOptions:
 #: (box-stable with the observer in the loop,
 #: :func:`estimator_certificate`).
 SAMPLED_POLES = (
-    ("joint1", (-280.0, -280.0, -60.0, -60.0)),
+    ("joint1", (-200.0, -200.0, -25.0, -25.0)),
     ("joint2", (-280.0, -280.0, -42.0, -42.0)),
     ("joint3", (-280.0, -280.0, -56.0, -56.0)),
     ("joint4", (-1500.0, -150.0, -40.0, -40.0)),
@@ -274,7 +274,9 @@ SAMPLED_POLES = (
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
 #: the sampled laws at :data:`SAMPLED_POLES`.
-REALISTIC = ServoOptions(encoder_lines=1000.0, sampled_outer_poles=SAMPLED_POLES)
+REALISTIC = ServoOptions(
+    encoder_lines=1000.0, observer_bandwidth=600.0, sampled_outer_poles=SAMPLED_POLES
+)
 
 
 def servo_spec(cfg, opts: ServoOptions):
