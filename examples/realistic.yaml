@@ -13,10 +13,11 @@ deviations:
     # designed for the sampled, delayed plant (poles mapped z = exp(s h))
     method: discrete
     # the sampled laws' own poles [1/s] (the continuous design keeps the
-    # controller's; the delay pole follows, at the fastest): joint 1's fast
-    # poles -280, not -400 (less noise and a smaller start transient in its
-    # current), joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's
-    # (box-stable with the observer in the loop); drake_ff.studies.servo
+    # controller's; the delay pole follows, at the fastest): joint 1 slow
+    # enough to keep its current within 4 A (it catches up the warm motor's
+    # shortfall gently), joints 2-3 at 0.7 x and the wrist at 0.5 x the
+    # controller's (box-stable with the observer in the loop, at 600 rad/s
+    # below); drake_ff.studies.servo
     outer_poles:
       joint1: [-200.0, -200.0, -25.0, -25.0]
       joint2: [-280.0, -280.0, -42.0, -42.0]
@@ -33,7 +34,7 @@ deviations:
     noise_seed: 0
     # theta' and theta'' from an observer on the design's motor model, driven
     # by the applied voltage, with a load state (drake_ff.systems.encoder);
-    # bandwidth [rad/s]
+    # bandwidth [rad/s] (600: every joint box-stable with it in the loop)
     estimator: model
     observer_bandwidth: 600.0
   saturation:

@@ -78,7 +78,7 @@ def _realistic_yaml(tmp_path, *, limit_scale=None, poles=False, kinematic=False)
     if kinematic:
         for old, new in (
             ("estimator: model", "estimator: kinematic"),
-            ("observer_bandwidth: 300.0", "observer_bandwidth: 1000.0"),
+            ("observer_bandwidth: 600.0", "observer_bandwidth: 1000.0"),
         ):
             assert old in text
             text = text.replace(old, new)

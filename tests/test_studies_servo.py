@@ -288,13 +288,20 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
         return row["box"]["stable_everywhere"], pm
 
     # The certificate checked before a realistic run certifies the law that
-    # runs: joint 1's discrete law at the servo's own poles (-280).
+    # runs: joint 1's discrete law at the servo's own poles [-200, -200,
+    # -25, -25].
     own = certificate_for(cfg, design_for(cfg), linearize=False)
     assert own["ok"] and joint1(own)[0]
-    assert joint1(own)[1] == pytest.approx(35.4, abs=0.05)
-    # The controller's poles on every joint (joint 1's sampled law at -400,
-    # not the realistic servo's -280): the figures above.
-    cfg = replace(cfg, **{"deviations.sampling.outer_poles": None})
+    assert joint1(own)[1] == pytest.approx(46.7, abs=0.05)
+    # The controller's poles on every joint (joint 1's sampled law at -400),
+    # the model observer at 300 rad/s: the figures above.
+    cfg = replace(
+        cfg,
+        **{
+            "deviations.sampling.outer_poles": None,
+            "deviations.sensing.observer_bandwidth": 300.0,
+        },
+    )
     exact = certificate_for(cfg, design_for(cfg), linearize=False)
     model = estimator_certificate(cfg)
     kin = estimator_certificate(
@@ -313,17 +320,18 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
     assert not joint1(kin)[0] and joint1(kin)[1] == pytest.approx(3.1, abs=0.05)
 
 
-def test_realistic_servo_currents_and_errors():
-    """README "Real servo", with the sampled law's feedforward corrected (the
-    pipe's feedback on the feedback part only, discrete_compensator): over
-    five noise seeds every error within the paper's 0.0014 rad (5.9e-4 worst,
-    joint 1), every voltage within the motor file's 60 V, joints 2-6 within
-    their current limits. Joint 1 is NOT within its assumed 4 A: 4.15-4.29 A
-    (the issue's target missed: the warm motor gets 27 % less current from
-    the feedforward than it needs and the catch-up overshoots; before the
-    correction a doubled friction feedforward hid it at 3.85-3.98 A). The
-    bound below is how far it misses, a figure that can fail; with the
-    controller's poles on every joint joint 1 draws more (4.35 A, seed 0)."""
+def test_realistic_servo_keeps_every_current_within_its_limit():
+    """README "Real servo" (the sampled law's feedforward corrected: the
+    pipe's feedback on the feedback part only, discrete_compensator): with
+    the servo's own sampled laws (joint 1 at [-200, -200, -25, -25]) and the
+    model observer at 600 rad/s, five noise seeds keep every error within
+    the paper's 0.0014 rad (1.24e-3 worst, joint 1), every voltage within
+    60 V and every current within the motor file's limits (joint 1 3.84-3.93
+    A of its assumed 4 A; over seeds 0-49 3.81-3.96 A). With the
+    controller's poles on every joint the same servo tracks 4x better
+    (3.1e-4 rad, seed 0) but joint 1 draws 4.58 A: the warm motor's
+    feedforward shortfall caught up fast (module docstring of
+    studies.servo)."""
     from drake_ff.config import LoopSpec
     from drake_ff.robots.motors import load_motors
     from drake_ff.studies.servo import REALISTIC, run_servo_case, seed_study
@@ -332,15 +340,14 @@ def test_realistic_servo_currents_and_errors():
     ilim = np.array(load_motors().column("current_limit"))
     study = seed_study(cfg, REALISTIC)
     assert study["diverged"] == 0
+    assert study["currents_within_limits"], study["worst_current_a"]
     assert study["voltages_within_limits"], study["worst_voltage_v"]
     worst_i = np.array(study["worst_current_a"])
-    assert np.all(worst_i[1:] <= ilim[1:]), worst_i
-    assert ilim[0] < worst_i[0] <= 1.08 * ilim[0], worst_i
-    assert study["worst_error_rad"] <= 6.0e-4, study["worst_error_per_joint_rad"]
+    assert worst_i[0] <= 0.99 * ilim[0], worst_i
+    assert study["worst_error_rad"] <= 1.3e-3, study["worst_error_per_joint_rad"]
     old = run_servo_case(cfg, REALISTIC.replace(sampled_outer_poles=()))
-    seed0 = study["runs"][0]["max_abs_current_a"][0]
-    assert old.summary["max_abs_current"][0] > seed0 + 0.05
-    assert old.max_error <= 4.5e-4
+    assert old.summary["max_abs_current"][0] > 1.1 * ilim[0]
+    assert old.max_error <= 3.5e-4
 
 
 def _observer_loop_by_python_control(law, obs, motor, arm):
@@ -385,11 +392,13 @@ def _observer_loop_by_python_control(law, obs, motor, arm):
 
 def test_realistic_certificate_with_the_observer_in_the_loop():
     """README "Real servo": the realistic servo's sampled laws with its model
-    observer (300 rad/s) in the loop: joints 2-6 box-stable, nominal PM >=
-    30 deg and gain margins >= 4 dB (joint 3 the tightest, 31.0 deg); joint 1
-    not (box unstable, 16.1 deg / 2.9 dB). One joint's nominal figures at its
-    design inertia agree with python-control's margins of the loop built
-    without the certificate's code."""
+    observer (600 rad/s) in the loop: every joint box-stable, nominal PM >=
+    30 deg and gain margins >= 4 dB (joint 1 43.1 deg / 8.3 dB up, joint 3
+    the lowest phase margin, 42.0 deg). With joint 1's law at [-280, -280,
+    -60, -60] and the observer at 300 rad/s (the scenario before) joint 1
+    was box unstable at 16.1 deg / 2.9 dB. One joint's nominal figures at
+    its design inertia agree with python-control's margins of the loop
+    built without the certificate's code."""
     import control
 
     from drake_ff.config import load_config
@@ -418,19 +427,20 @@ def test_realistic_certificate_with_the_observer_in_the_loop():
             w["gain_margin_down_db"]["value"],
         )
     names = list(rows)
-    assert not rows[names[0]][0]
-    assert rows[names[0]][1] == pytest.approx(16.1, abs=0.05)
-    assert rows[names[0]][2] == pytest.approx(2.9, abs=0.05)
-    for name in names[1:]:
+    for name in names:
         stable, pm, up, down = rows[name]
         assert stable and pm >= 30.0 and up >= 4.0 and down >= 4.0, (name, rows)
-    assert rows[names[2]][1] == pytest.approx(31.0, abs=0.05)
+    assert rows[names[0]][1] == pytest.approx(43.1, abs=0.05)
+    assert rows[names[0]][2] == pytest.approx(8.3, abs=0.05)
+    assert min(r[1] for r in rows.values()) == pytest.approx(42.0, abs=0.1)
     # One joint by python-control, at its design inertia.
     design = with_sampled_poles(design_for(cfg), cfg.deviations.sampling.outer_poles)
     jd = design[1]
     arm = jd.design_inertia - jd.motor.gear_ratio**2 * jd.motor.rotor_inertia
     law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
-    obs = model_observer_matrices(jd.model, 1e-3, 300.0)
+    bw = cfg.deviations.sensing.observer_bandwidth
+    assert bw == 600.0
+    obs = model_observer_matrices(jd.model, 1e-3, bw)
     mine = loop_figures(LoopResponse(*sampled_loop(law, jd.motor, arm, obs), 1e-3))
     gm, pm, *_ = control.stability_margins(
         _observer_loop_by_python_control(law, obs, jd.motor, arm), returnall=True
@@ -443,7 +453,7 @@ def test_realistic_certificate_with_the_observer_in_the_loop():
 def test_realistic_joint_1_law_against_python_control():
     """Joint 1's sampled law on the realistic servo (exact state, 1 kHz, one
     sample of delay): the certificate's nominal margins over the inertia grid
-    (PM 35.4 deg, upper gain margin 12.6 dB: the issue's 30 deg / 4 dB hold)
+    (PM 46.7 deg, upper gain margin 18.2 dB: the issue's 30 deg / 4 dB hold)
     equal python-control's stability_margins of the loop built separately
     (studies.servo.sampled_loop_gain) at every grid inertia; box stable."""
     import control
@@ -463,7 +473,7 @@ def test_realistic_joint_1_law_against_python_control():
     cfg = load_config(root / "examples" / "realistic.yaml")
     design = with_sampled_poles(design_for(cfg), cfg.deviations.sampling.outer_poles)
     jd = design[0]
-    assert np.allclose(jd.outer_poles, [-280, -280, -60, -60])
+    assert np.allclose(jd.outer_poles, [-200, -200, -25, -25])
     s = Settings(methods=("discrete",), delays=(1,))
     rng = arm_ranges(cfg, motors_for(cfg), s.payload_max)[0]
     cert = certify_joint(jd, rng, s)
@@ -472,7 +482,7 @@ def test_realistic_joint_1_law_against_python_control():
     worst = row["nominal"]["worst"]
     pm = worst["phase_margin_deg"]["value"]
     gm = worst["gain_margin_up_db"]["value"]
-    assert pm == pytest.approx(35.4, abs=0.05) and gm == pytest.approx(12.6, abs=0.05)
+    assert pm == pytest.approx(46.7, abs=0.05) and gm == pytest.approx(18.2, abs=0.05)
     law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
     pms, gms = [], []
     for a in cert["arm_inertia_grid"]:

@@ -173,10 +173,10 @@ def test_model_observer_cuts_the_realistic_current_ripple():
 
     cfg = LoopSpec()
     ilim = np.array(load_motors().column("current_limit"))
-    # The controller's poles on every joint: the observers compared on the
-    # same law (the realistic servo's own joint 1 poles are tested in
-    # test_studies_servo).
-    opts = REALISTIC.replace(sampled_outer_poles=())
+    # The controller's poles on every joint, the model observer at 300 rad/s:
+    # the observers compared on the same law (the realistic servo's own
+    # laws and observer, 600 rad/s, are tested in test_studies_servo).
+    opts = REALISTIC.replace(sampled_outer_poles=(), observer_bandwidth=300.0)
     model = run_servo_case(cfg, opts)
     kin = run_servo_case(
         cfg, opts.replace(estimator="kinematic", observer_bandwidth=1000.0)

@@ -256,11 +256,13 @@ class ServoOptions:
 
 #: The realistic servo's sampled laws, per joint (``deviations.sampling.
 #: outer_poles``; the continuous design keeps the controller's poles): joint
-#: 1's fast poles at -280 instead of -400 (a smaller start transient in its
-#: current, still above 4 A: the module docstring's "Joint 1's current"),
-#: joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's poles
-#: (box-stable with the observer in the loop,
-#: :func:`estimator_certificate`).
+#: 1 at [-200, -200, -25, -25] (its fast pair at half the controller's, its
+#: slow pair at 0.42 x: the catch-up of the warm motor's shortfall slow
+#: enough to keep its current within 4 A, the module docstring's "Joint 1's
+#: current"), joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's
+#: poles. With the model observer at 600 rad/s (:data:`REALISTIC`) every
+#: joint is box-stable with the observer in the certificate's loop
+#: (:func:`estimator_certificate`).
 SAMPLED_POLES = (
     ("joint1", (-200.0, -200.0, -25.0, -25.0)),
     ("joint2", (-280.0, -280.0, -42.0, -42.0)),
@@ -273,7 +275,8 @@ SAMPLED_POLES = (
 #: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
-#: the sampled laws at :data:`SAMPLED_POLES`.
+#: the sampled laws at :data:`SAMPLED_POLES`, the motor-model observer at
+#: 600 rad/s.
 REALISTIC = ServoOptions(
     encoder_lines=1000.0, observer_bandwidth=600.0, sampled_outer_poles=SAMPLED_POLES
 )
