@@ -9,34 +9,43 @@ given sample rate (:func:`sampled_margins`).
 
 Joint 1's current
 -----------------
-On the realistic servo (:data:`REALISTIC`) joint 1 is the one whose current
-exceeds its limit (4 A, the motor file's, assumed): 4.15-4.29 A over five
-noise seeds, 4.08-4.36 A over 25, 4.07 A without noise (measured with the
-corrected sampled law, :mod:`drake_ff.systems.discrete_compensator`). The
-feedforward, computed with the file's R and Km, gives the warm motor (R +30
-%, Km -5 %) about 27 % less torque than the trajectory needs (0.95 / 1.3);
-after the start joint 1 needs about 3.3 A steady (3.17 A with the file's Km,
-2.0 A of it friction). The model observer runs on the file's motor too and
-predicts the commanded acceleration, so the feedback sees the shortfall only
-slowly (through the counted angle and the load state): joint 1 falls behind
-by up to 5.8e-4 rad in the first 31 ms and the catching up overshoots to
-4.07 A; the counts' noise adds 0.1-0.3 A (0.128 A rms at 300 rad/s). With
-exact samples the start costs 3.81 A; with the file's motor in the plant
-3.80 A (exact samples) and 3.64 A (model observer, no noise), so the start's
-acceleration step (``theta_d''(0) = 4.9 rad/s^2``) alone stays within 4 A.
-Joint 1's sampled law at its :data:`SAMPLED_POLES` (fast poles -280 instead
-of -400, ``deviations.sampling.outer_poles``) lowers the current only a
-little (five seeds 4.15-4.29 A against 4.20-4.42 A) and costs error (5.9e-4
-rad against 4.4e-4). The slow pair sets the transient (five seeds, joint 1
-current / error): slow poles -42 4.05-4.13 A / 7.3e-4 rad, -30 3.91-4.00 A /
-9.0e-4, -20 3.80-3.89 A / 1.18e-3; [-200, -200, -30, -30] 3.91-3.99 A /
-1.21e-3, and with the model observer at 600 rad/s 3.85-3.99 A over 25 seeds
-with every joint box-stable with the observer in the certificate's loop
-(README "Real servo"; not adopted: 0.2 % of current margin). No current
-limit acts in the model: the demand is what it is, not clamped. With the law
-before the correction the friction feedforward was delivered at 1.98x on
-joint 1; that surplus covered most of the warm motor's shortfall, and the
-same scenario drew 3.85-3.98 A over five seeds.
+On the realistic servo (:data:`REALISTIC`) joint 1 is the joint closest to
+its current limit (4 A, the motor file's, assumed): 3.84-3.93 A over five
+noise seeds, 3.81-3.96 A over seeds 0-49 (1 % of margin at the worst), 3.80
+A without noise (measured with the corrected sampled law,
+:mod:`drake_ff.systems.discrete_compensator`). The feedforward, computed
+with the file's R and Km, gives the warm motor (R +30 %, Km -5 %) about 27 %
+less torque than the trajectory needs (0.95 / 1.3); after the start joint 1
+needs about 3.3 A steady (3.17 A with the file's Km, 2.0 A of it friction).
+The model observer runs on the file's motor too and predicts the commanded
+acceleration, so the feedback sees the shortfall only slowly (through the
+counted angle and the load state), and how fast it then catches up sets the
+current's peak: joint 1's sampled law at :data:`SAMPLED_POLES` ([-200, -200,
+-25, -25], ``deviations.sampling.outer_poles``) lets it fall behind by up to
+1.24e-3 rad (at 54 ms, 11 % below the paper's 0.0014 rad) and catches up
+with 3.80 A; the counts' noise adds up to 0.3 A (0.08 A rms with the
+observer at 600 rad/s). With exact samples the start costs 3.73 A; with the
+file's motor in the plant 3.64 A (exact samples) and 3.63 A (model observer,
+no noise). Faster laws catch up with more current (five seeds): the previous
+default [-280, -280, -60, -60] with the observer at 300 rad/s 4.15-4.29 A
+and 5.9e-4 rad (4.07 A without noise; 4.08-4.36 A over 25 seeds), the same
+law at 600 rad/s 4.11-4.43 A, the controller's poles at 600 rad/s 4.58-5.10
+A and 3.3e-4 rad. The slow pair sets most of the transient (seeds 0-9 at 600
+rad/s, joint 1's current / error; [fast, slow] pairs): [-180, -25] 3.82-3.92
+A / 1.3e-3 rad, [-200, -25] (the scenario) 3.84-3.96 A / 1.2e-3, [-230, -25]
+3.83-4.02 A / 1.1e-3, [-200, -30] 3.85-3.99 A / 1.1e-3 (3 of seeds 0-49
+above 4 A), [-200, -35] 3.88-4.06 A / 9.7e-4. The observer at 600 rad/s is
+what makes every joint box-stable with it in the certificate's loop
+(:func:`estimator_certificate`; at 300 or 450 rad/s joint 1's box is not);
+with the scenario's law the observer's bandwidth moves the current less
+(seeds 0-9: 3.84-3.94 A at 300 rad/s, 3.82-4.06 A at 800, where one seed's
+noise takes it above 4 A). What the slow law costs is joint 1's error and
+its sensitivity to friction the feedforward does not know (plant friction
+1.5x: 3.3e-3 rad, 5.2 A; seed 0; README "Real servo"). No current limit acts
+in the model: the demand is what it is, not clamped. With the law before the
+correction the friction feedforward was delivered at 1.98x on joint 1; that
+surplus covered most of the warm motor's shortfall, and the scenario of then
+([-280, -280, -60, -60] at 300 rad/s) drew 3.85-3.98 A over five seeds.
 """
 
 from __future__ import annotations
@@ -670,21 +679,24 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     servo's: ``deviations.sampling.outer_poles`` applied by the settings
     (:func:`~drake_ff.studies.certificate.settings_for`).
     Measured on the realistic servo (examples/realistic.yaml, default
-    design): neither observer keeps the box stable on any joint; with the
-    controller's poles the motor-model observer at 300 rad/s keeps joint 1 PM
-    15.6 deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s 3.1
-    deg (joint 1 unstable at the nominal motor with a 2.5 kg payload). With
-    the realistic servo's own sampled laws (:data:`SAMPLED_POLES`) joints 2-6
-    are box-stable with nominal PM 31.0-44.0 deg and upper gain margins
-    8.1-9.3 dB (joint 3 the tightest), joint 1 is not (16.1 deg / 2.9 dB).
-    Observers designed for the loop recover joint 1's margin only with the
-    noise: a Kalman filter with a large fictitious input noise (loop-transfer
-    recovery, :func:`drake_ff.systems.encoder.kalman_observer_matrices`)
-    makes its box stable at 2.5 A rms of current noise per count with the
-    controller's poles, 1.1 A at -280 (README "Real servo"). With joint 1's
-    sampled law at [-200, -200, -30, -30], the others at
-    :data:`SAMPLED_POLES`, and the model observer at 600 rad/s every joint's
-    box is stable (joint 1 39.0 deg / 7.7 dB; at 300 rad/s it is not).
+    design): with its own sampled laws (:data:`SAMPLED_POLES`) and the model
+    observer at 600 rad/s every joint is box-stable (nominal PM / upper gain
+    margin, worst over the inertia range: joint 1 43.1 deg / 8.3 dB, joint 2
+    43.8 / 10.2, joint 3 42.0 / 10.0, wrist 53.7-54.1 / 10.0). Joint 1's box
+    is not stable with the observer at 450 rad/s (40.5 deg / 7.0 dB) or 300
+    (35.3 / 5.8), nor with joint 1's previous law [-280, -280, -60, -60] at
+    600 rad/s (27.7 / 4.3) or at 300 (16.1 / 2.9, the previous default);
+    joints 2-6 are box-stable at 300 rad/s too (31.0-44.0 deg, joint 3 the
+    tightest). With the controller's poles neither observer keeps the box
+    stable on any joint: the motor-model observer at 300 rad/s keeps joint 1
+    PM 15.6 deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s
+    3.1 deg (joint 1 unstable at the nominal motor with a 2.5 kg payload).
+    Observers designed for the loop recover the margin of the controller's
+    poles only with the noise: a Kalman filter with a large fictitious input
+    noise (loop-transfer recovery,
+    :func:`drake_ff.systems.encoder.kalman_observer_matrices`) makes joint
+    1's box stable at 2.5 A rms of current noise per count (README "Real
+    servo").
     """
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges

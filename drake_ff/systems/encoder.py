@@ -40,15 +40,15 @@ The motor-model observer (``estimator="model"``)
 The kinematic observer differentiates counts: at 1000 rad/s one count of
 angle noise reaches joint 1's voltage as 1.7 V rms through the velocity
 estimate and 1.4 V through the acceleration, its current as 0.7 A rms
-(5.3-5.8 A peaks on the realistic servo over five seeds, limit 4 A); slower,
-it lags the
-trajectory's jerk and the discrete design's loop goes unstable (500
-rad/s: 4.7e-3 rad, 25 A). The model observer predicts the motion from what
-drives it instead: per joint the design's motor model (eq. 31 at the design
-inertia) plus a load state ``v_d`` [V] (the load torque's voltage
-equivalent, constant between corrections), discretized with ZOH at the
-sample period, driven by the voltage the motors get until the next sample
-(the compensator's ``next_voltage``: delayed and clipped as applied)::
+(5.3-5.8 A peaks on the realistic servo with the controller's poles over
+five seeds, limit 4 A); slower, it lags the trajectory's jerk and the
+discrete design's loop goes unstable (500 rad/s: 4.7e-3 rad, 25 A). The
+model observer predicts the motion from what drives it instead: per joint
+the design's motor model (eq. 31 at the design inertia) plus a load state
+``v_d`` [V] (the load torque's voltage equivalent, constant between
+corrections), discretized with ZOH at the sample period, driven by the
+voltage the motors get until the next sample (the compensator's
+``next_voltage``: delayed and clipped as applied)::
 
     z = [q, q', q'', v_d],   z_hat_k = z_bar_k + L (q_meas_k - z_bar_k[0])
     z_bar_{k+1} = Phi z_hat_k + Gam (v_k - f_k)
@@ -71,22 +71,27 @@ would put 13 V of noise per count into the wrist's voltage instead of 0.1
 V).
 
 What its bandwidth costs (realistic servo, 1 kHz, one sample of delay,
-seed 0): noise falls with ``w_o`` (joint 1 current noise, from the linear
-loop: 0.95 A rms at 1000 rad/s, 0.21 A at 300, 0.09 A at 150), while a load
+seed 0): noise rises with ``w_o`` (joint 1 current noise from one count,
+from the linear loop at the controller's poles: 1.01 A rms at 1000 rad/s,
+0.57 A at 600, 0.25 A at 300, 0.12 A at 150; at the realistic servo's joint
+1 law [-200, -200, -25, -25] 0.14, 0.09, 0.05 and 0.03 A), while a load
 change is tracked with a lag of order ``1 / w_o``: the warm motor (R +30 %
 makes the model over-predict every acceleration by about 27 %), the arm's
 inertia away from the design's and the start of the motion are load
-changes, so the tracking error grows as ``w_o`` falls (4.2e-4 rad at 300,
-5.9e-4 at 150, seed 0, the controller's poles; the corrected sampled law of
-:mod:`drake_ff.systems.discrete_compensator`) and so does the start's current
-transient (joint 1 on the realistic servo without noise: 4.07 A at 300
-against 3.81 A with exact samples). No bandwidth keeps joint 1 within 4 A
-with the realistic servo's sampled laws (seed 0: 4.21-4.30 A from 150 to 700
+changes, so the tracking error grows as ``w_o`` falls (3.1e-4 rad at 600,
+4.2e-4 at 300, 5.9e-4 at 150, seed 0, the controller's poles; the corrected
+sampled law of :mod:`drake_ff.systems.discrete_compensator`). With the
+previous realistic default's joint 1 law, [-280, -280, -60, -60], no
+bandwidth kept joint 1 within 4 A (seed 0: 4.21-4.30 A from 150 to 700
 rad/s; 25 seeds: 4.08-4.36 A at 300, 4.10-4.23 A at 100; the kinematic
 observer at the controller's poles 5.3-5.8 A over five seeds): the warm
-motor's shortfall against the model, not the noise, is most of it; joint 1's
-law at [-200, -200, -30, -30] with this observer at 600 rad/s does (25 seeds
-3.85-3.99 A; drake_ff.studies.servo, "Joint 1's current"). The observer also
+motor's shortfall against the model, not the noise, is most of it. The
+realistic servo's slower joint 1 law does (seeds 0-49: 3.81-3.96 A with this
+observer at 600 rad/s; seeds 0-9: 3.84-3.94 A at 300, but 3.82-4.06 A at
+800, the faster observer's noise);
+its 600 rad/s is set by the certificate with the observer in the loop
+(every joint box-stable; at 450 rad/s joint 1 is not;
+drake_ff.studies.servo, "Joint 1's current"). The observer also
 needs the voltage, so a law without a voltage output (none here) could not
 use it.
 
