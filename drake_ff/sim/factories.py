@@ -407,6 +407,39 @@ def encoder_sensing(cfg: LoopSpec, nominal: MotorSet, design=None, friction=None
     )
 
 
+def sampled_current_loop_problem(spec, rate: float, delay: int, min_pm: float = 30.0):
+    """A message when a computed-torque current loop cannot run sampled, else None.
+
+    The baseline's PI current loop crosses over near its bandwidth ``w_c``
+    with the phase of a first-order loop (90 deg); sampled at ``rate`` [Hz]
+    with ``delay`` samples of computation delay it loses ``w_c (d + 1/2) h``
+    more (the hold's half sample and the delay), so its phase margin is
+    about ``90 - w_c (d + 1/2) h`` [deg]. Measured on the realistic servo
+    (1 kHz, one sample): the default 2000 rad/s (margin -82 deg) runs into
+    the voltage clip on every joint at 22-26 A on joints 1-3, exact samples
+    or not; at 500 rad/s (47 deg) it tracks to 1.16e-3 rad.
+
+    Args:
+        spec: the controller specification (only ComputedTorque is checked).
+        rate: sample rate [Hz] (> 0).
+        delay: computation delay [samples].
+        min_pm: the phase margin below which a message is returned [deg].
+    """
+    if not isinstance(spec, ComputedTorque):
+        return None
+    tau = (delay + 0.5) / rate
+    pm = 90.0 - np.degrees(spec.current_bandwidth * tau)
+    if pm >= min_pm:
+        return None
+    most = np.radians(90.0 - min_pm) / tau
+    return (
+        f"controller.current_bandwidth = {spec.current_bandwidth:g} rad/s: "
+        f"sampled at {rate:g} Hz with {delay} sample(s) of delay the current "
+        f"loop keeps about 90 - w_c (d + 1/2) h = {pm:.0f} deg of phase margin "
+        f"(allowed for {min_pm:g} deg: <= {most:.0f} rad/s); the run goes on"
+    )
+
+
 def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=None):
     """The sampled controller of issue 12 (``deviations.sampling.rate > 0``).
 
@@ -462,6 +495,13 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
     else:
         # friction.feedforward is a term of the paper's sampled law; the
         # baselines (compare runs them on the same specification) have none.
+        problem = sampled_current_loop_problem(
+            spec, dev.sampling.rate, dev.sampling.delay
+        )
+        if problem:
+            import logging
+
+            logging.getLogger("drake_ff").warning("%s", problem)
         if law is None:
             law = control_law(spec, design, nominal, cfg, model_plant=model_plant)
         encoder = encoder_sensing(cfg, nominal, design, friction=False)
