@@ -25,6 +25,7 @@ refuses "leaf" with a part that has no leaf kind.
 from __future__ import annotations
 
 import functools
+import logging
 
 import numpy as np
 
@@ -499,8 +500,6 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
             spec, dev.sampling.rate, dev.sampling.delay
         )
         if problem:
-            import logging
-
             logging.getLogger("drake_ff").warning("%s", problem)
         if law is None:
             law = control_law(spec, design, nominal, cfg, model_plant=model_plant)

@@ -446,16 +446,18 @@ def add_encoder_sensing(
     counts = _add_counter(blocks, b, parts["resolution"], n, noise.get_output_port())
     nz = ns * n
     pass_count = np.hstack([np.eye(n), np.zeros((n, (ni - 1) * n))])
+
+    def observer_inputs():
+        # [q_meas; applied voltage (; its friction feedforward)]
+        inputs = blocks.add(b, "observer_inputs", Multiplexer([n] * ni))
+        b.Connect(counts, inputs.get_input_port(0))
+        blocks.take("applied_voltage", inputs.get_input_port(1))
+        if ni == 3:
+            blocks.take("friction_voltage", inputs.get_input_port(2))
+        return inputs.get_output_port()
+
     if ni == 1 or direct:
-        if ni == 1:
-            obs_in = counts
-        else:
-            inputs = blocks.add(b, "observer_inputs", Multiplexer([n] * ni))
-            b.Connect(counts, inputs.get_input_port(0))
-            blocks.take("applied_voltage", inputs.get_input_port(1))
-            if ni == 3:
-                blocks.take("friction_voltage", inputs.get_input_port(2))
-            obs_in = inputs.get_output_port()
+        obs_in = counts if ni == 1 else observer_inputs()
         obs = blocks.add(
             b,
             "observer",
@@ -473,17 +475,12 @@ def add_encoder_sensing(
         # The state alone out of the LinearSystem (no feedthrough of the
         # voltage, which may depend on this sample's estimate for d = 0),
         # the measured state from a MatrixGain on [z_bar; q_meas].
-        inputs = blocks.add(b, "observer_inputs", Multiplexer([n] * ni))
-        b.Connect(counts, inputs.get_input_port(0))
-        blocks.take("applied_voltage", inputs.get_input_port(1))
-        if ni == 3:
-            blocks.take("friction_voltage", inputs.get_input_port(2))
         obs = blocks.add(
             b,
             "observer",
             LinearSystem(A, B, np.eye(nz), np.zeros((nz, ni * n)), period),
         )
-        b.Connect(inputs.get_output_port(), obs.get_input_port())
+        b.Connect(observer_inputs(), obs.get_input_port())
         est_in = blocks.add(b, "estimate_inputs", Multiplexer([nz, n]))
         b.Connect(obs.get_output_port(), est_in.get_input_port(0))
         b.Connect(counts, est_in.get_input_port(1))
