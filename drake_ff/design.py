@@ -47,7 +47,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_ff.errors import DesignError
+from drake_ff.errors import ConfigError, DesignError
 from drake_ff.robots.motors import MotorParameters, MotorSet
 
 #: Relative tolerance of the characteristic-polynomial verification.
@@ -449,48 +449,123 @@ class PoleChoice:
     reason: str = ""
 
 
-def default_poles(
-    motor: MotorParameters, p: int = 1, *, joint: int | None = None, preset=None
-) -> PoleChoice:
-    """The default pole choice of one joint, from the robot's design presets.
+#: The name of the design rule a robot without a design file gets.
+MOTOR_RULE = "motor-rule"
+#: The bandwidth [1/s] the motor rule keeps its second pole within: a loop
+#: crossing over near it keeps about 1 ms of delay margin (the certificate's
+#: target) with the phase the slow poles leave.
+RULE_BANDWIDTH = 300.0
+#: The motor rule's slow poles sit at this fraction of its second pole.
+RULE_SLOW_FRACTION = 0.2
+
+
+def motor_rule_poles(motor: MotorParameters, p: int = 1) -> list:
+    """Outer poles [1/s] relative to the motor's own model (no design file).
+
+    The fast pole at the motor's electrical pole ``-R/L`` (the controller does
+    not have to move it), the second at ``-min(R/L, RULE_BANDWIDTH)``, and
+    ``p + 1`` slow poles at ``RULE_SLOW_FRACTION`` of the second's magnitude
+    (spread by 0.9-1.1 for p = 2 so that none is repeated three times). On a
+    motor with R/L = 400 1/s that gives ``[-400, -300, -60, -60]``, the
+    shape of the default robot's hand-tuned robust preset.
+    """
+    fast = motor.resistance / motor.inductance
+    second = min(fast, RULE_BANDWIDTH)
+    slow = RULE_SLOW_FRACTION * second
+    tail = [-slow, -slow] if p == 1 else [-0.9 * slow, -slow, -1.1 * slow]
+    return [-fast, -second, *tail]
+
+
+def resolve_preset(motors: MotorSet, preset=None):
+    """The Preset that gives a motor set's default poles, or None for the rule.
 
     Args:
-        motor: the joint's motor (its name finds the joint when ``joint`` is None).
-        p: the disturbance-model order.
-        joint: the joint's index in the preset's lists (default: from the name).
-        preset: the preset's name (None: the default preset); the robot's
-            design file says how its poles were chosen.
-    """
-    from drake_ff import robots
+        motors: the motor set (its robot's design file has the presets).
+        preset: a Preset, a preset name, :data:`MOTOR_RULE`, or None (the
+            robot's default preset; the motor rule without a design file).
 
-    chosen = robots.get_preset(preset)
-    rows = chosen.poles(p)
-    names = robots.defaults.JOINT_NAMES
-    if joint is None:
-        if motor.name not in names:
+    Raises:
+        DesignError: a named preset the robot has not.
+    """
+    from drake_ff.robots import robot_of
+
+    if preset is not None and not isinstance(preset, str):
+        return preset
+    if preset == MOTOR_RULE:
+        return None
+    presets = robot_of(motors).presets
+    if presets is None:
+        if preset is not None:
             raise DesignError(
-                f"joint '{motor.name}': no default poles (preset {chosen.name!r} "
-                f"has {', '.join(names)}); give outer_poles"
+                f"controller.preset = {preset!r}, but robot "
+                f"'{robot_of(motors).name}' has no design file; allowed: null "
+                f"or {MOTOR_RULE!r} (the rule relative to each motor's model)"
             )
-        joint = names.index(motor.name)
+        return None
+    try:
+        return presets.get(preset)
+    except ConfigError as e:
+        raise DesignError(str(e)) from None
+
+
+def default_poles(
+    motor: MotorParameters, p: int = 1, *, joint: int, preset=None
+) -> PoleChoice:
+    """The default pole choice of one joint.
+
+    Args:
+        motor: the joint's motor.
+        p: the disturbance-model order.
+        joint: the joint's index in the preset's lists.
+        preset: a Preset of the robot's design file (its file says how its
+            poles were chosen), or None: :func:`motor_rule_poles`.
+    """
+    if preset is None:
+        outer = motor_rule_poles(motor, p)
+        return PoleChoice(
+            outer=outer,
+            inner=inner_poles_for(outer),
+            reason=(
+                f"{MOTOR_RULE}: fast pole at the electrical pole R/L = "
+                f"{motor.resistance / motor.inductance:.4g} 1/s, second within "
+                f"{RULE_BANDWIDTH:g} 1/s, slow poles at {RULE_SLOW_FRACTION:g}x "
+                "the second"
+            ),
+        )
+    rows = preset.poles(p)
     if not 0 <= joint < len(rows):
         raise DesignError(
-            f"joint '{motor.name}': preset {chosen.name!r} has poles for "
+            f"joint '{motor.name}': preset {preset.name!r} has poles for "
             f"{len(rows)} joints; give outer_poles"
         )
     outer = list(rows[joint])
     return PoleChoice(
-        outer=outer, inner=inner_poles_for(outer), reason=chosen.reason(joint)
+        outer=outer, inner=inner_poles_for(outer), reason=preset.reason(joint)
     )
+
+
+def default_reasons(motors: MotorSet | None = None, preset=None) -> dict:
+    """``{joint name: reason}`` of the default poles of a motor set's robot.
+
+    Args:
+        motors: the motor set (default: the default robot's).
+        preset: as for :func:`resolve_preset`.
+    """
+    from drake_ff.robots import load_motors
+
+    motors = load_motors() if motors is None else motors
+    chosen = resolve_preset(motors, preset)
+    return {
+        m.name: default_poles(m, joint=j, preset=chosen).reason
+        for j, m in enumerate(motors)
+    }
 
 
 def __getattr__(name):
     # DEFAULT_REASONS: why each joint's default poles are where they are (the
-    # default preset's, read from the robot's design file on first use).
+    # default robot's default preset, read from its design file on first use).
     if name == "DEFAULT_REASONS":
-        from drake_ff import robots
-
-        return robots.default_reasons()
+        return default_reasons()
     raise AttributeError(f"module 'drake_ff.design' has no attribute {name!r}")
 
 
@@ -591,7 +666,7 @@ def design_all(
     inner_poles: Sequence | None = None,
     b_coeffs=None,
     design_inertia: Sequence | None = None,
-    preset: str | None = None,
+    preset=None,
 ) -> Design:
     """Designs every joint.
 
@@ -606,10 +681,12 @@ def design_all(
             are computed for (None, or None for a joint: the rotor's G^2 Jm).
             The preset's rule ("rotor+arm-mean") needs the arm, so it is
             applied by :func:`drake_ff.sim.closed_loop.design_for`, not here.
-        preset: the design preset whose poles are the default (None: the
-            robot's default preset).
+        preset: the design preset whose poles are the default: a Preset, its
+            name, :data:`MOTOR_RULE`, or None (the robot's default preset,
+            :func:`resolve_preset`).
     """
     n = len(motors)
+    chosen = resolve_preset(motors, preset) if outer_poles is None else None
     for label, given in (
         ("outer_poles", outer_poles),
         ("inner_poles", inner_poles),
@@ -623,7 +700,7 @@ def design_all(
     joints = []
     for j, m in enumerate(motors):
         outer = (
-            default_poles(m, p, joint=j, preset=preset).outer
+            default_poles(m, p, joint=j, preset=chosen).outer
             if outer_poles is None
             else outer_poles[j]
         )

@@ -1,5 +1,5 @@
 # The paper scenario with the 0.1.0 design (preset `paper-rotor-only` of
-# models/puma560_design.yaml): all outer poles of a joint at one point
+# models/puma560/design.yaml): all outer poles of a joint at one point
 # (-300, -200, -200, -150, -150, -150 1/s), the gains computed on the rotor
 # alone (G^2 Jm), as the paper does. Kept to set beside the robust default:
 # its certificate fails (joint 1 and the wrist are unstable at corners of the

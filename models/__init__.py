@@ -1,4 +1,5 @@
 """Data files of drake_ff, installed as the package ``drake_ff.models``.
 
-The PUMA560 model, its generator, the motor parameters and the paper's tables.
+One folder per shipped robot (a model file, a motor file, a ``robot.yaml``
+descriptor and the script that generates the model from cited numbers).
 """

@@ -22,7 +22,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from drake_ff.design import design_all  # noqa: E402
-from drake_ff.robots.motors import load_motors  # noqa: E402
+from drake_ff.robots import load_motors  # noqa: E402
 
 #: Seed of numpy's global generator for every test (tests that need their own
 #: streams build ``np.random.default_rng`` from a fixed seed instead).
@@ -36,7 +36,7 @@ def _seed_numpy():
 
 @pytest.fixture(scope="session")
 def motors():
-    """The shipped motor set (models/puma560_motors.yaml)."""
+    """The shipped motor set (models/puma560/motors.yaml)."""
     return load_motors()
 
 
@@ -57,12 +57,12 @@ def default_run():
 
 
 def make_toolbox_puma560():
-    """Corke's toolbox Puma560, made comparable with models/puma560.urdf.
+    """Corke's toolbox Puma560, made comparable with models/puma560/puma560.urdf.
 
     Rotor inertia Jm = 0 and no friction (the URDF is the bare arm), plus the
     two documented changes of the URDF: link 1 m = 1 kg, I = (0.18, 0.35,
     0.18) kg m^2 and link 3 Izz = 0.020 kg m^2 (see the comments in
-    models/puma560.urdf).
+    models/puma560/puma560.urdf).
     """
     rtb = pytest.importorskip("roboticstoolbox")
     r = rtb.models.DH.Puma560().nofriction(coulomb=True, viscous=True)

@@ -24,7 +24,9 @@ from cli_checks import assert_one_line_error, run_cli
 from drake_ff import design as dm
 from drake_ff.config import config_from_data, load_config, replace
 from drake_ff.errors import ConfigError, DesignError, DrakeFFError
-from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+from drake_ff.robots import model_file
+
+MOTOR_FILE = "motors.yaml"
 
 SIX = "[{0}, {0}, {0}, {0}, {0}, {0}]"
 GOOD_OUTER = "[-200, -200, -200, -200]"
@@ -299,22 +301,27 @@ def _motor_file_variant(tmp_path, kind) -> Path:
         path.mkdir()
     elif kind == "not-utf8":
         path.write_bytes(b"joints: \xff\xfe\x00\x81\n")
-    elif kind == "swapped-order":
-        data = _motor_data()
-        data["joints"][0], data["joints"][1] = data["joints"][1], data["joints"][0]
-        path.write_text(yaml.safe_dump(data))
     return path
 
 
+def test_motors_are_matched_to_the_model_by_name(tmp_path):
+    """A motor file in another order loads in the model's joint order."""
+    from drake_ff.robots import get_robot
+
+    data = _motor_data()
+    data["joints"][0], data["joints"][1] = data["joints"][1], data["joints"][0]
+    path = tmp_path / "motors.yaml"
+    path.write_text(yaml.safe_dump(data))
+    motors = get_robot("puma560").load_motors(path)
+    assert motors.names == [f"joint{k}" for k in range(1, 7)], motors.names
+    assert motors[0].gear_ratio == 62.6111, "joint1's own motor, moved to first"
+
+
 MOTOR_FILE_CASES = [
-    ("five-joints", ["joints has 5 entries", "allowed: exactly 6"]),
+    ("five-joints", ["do not match", "missing joint6", "allowed: one motor per"]),
     ("malformed", ["motor_file", "malformed YAML", "line"]),
     ("folder", ["motor_file", "is a folder", "allowed"]),
     ("not-utf8", ["motor_file", "cannot be read", "allowed"]),
-    (
-        "swapped-order",
-        ["in the order ['joint2', 'joint1'", "allowed: the model's order"],
-    ),
 ]
 
 
@@ -351,7 +358,7 @@ def _design_file(tmp_path, kind) -> Path:
 
 
 def load_config_motors():
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
 
     return load_motors()
 
@@ -455,8 +462,7 @@ def test_bad_command_line_option(which, tmp_path, capsys):
 
 
 def _api_cases():
-    from drake_ff.robots.motors import load_motors
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.robots import load_motors, make_plant
     from drake_ff.sim.guard import DivergenceGuard
     from drake_ff.sim.limits import LimitViolation, report
 

@@ -204,7 +204,9 @@ def _load_motors(data):
 def _motor_default():
     import yaml
 
-    from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+    from drake_ff.robots import model_file
+
+    MOTOR_FILE = "motors.yaml"
 
     return yaml.safe_load(model_file(MOTOR_FILE).read_text())
 

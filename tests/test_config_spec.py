@@ -221,17 +221,25 @@ def test_systems_field_is_documented_and_round_trips(capsys):
 
 
 def test_model_file_is_the_arm_that_runs(tmp_path):
-    """robot.model_file: a copy of the shipped URDF runs bit for bit the same;
-    a copy with link 2 twice as heavy does not; a broken file is refused."""
-    from drake_ff.robots import model_file
+    """robot.model_file: a copy of the shipped URDF runs bit for bit the same
+    (given the same trajectory, poles and frames: a model of your own has no
+    descriptor, so no default move or design file); a copy with link 2 twice
+    as heavy does not; a broken file is refused."""
+    from drake_ff.robots import get_robot, model_file
     from drake_ff.sim.closed_loop import simulate
 
     text = model_file("puma560.urdf").read_text()
     (tmp_path / "arm.urdf").write_text(text)
-    (tmp_path / "same.yaml").write_text(
-        f"robot: {{model_file: arm.urdf}}\nsimulation: {{duration: {SHORT}}}\n"
+    poles = [[z.real for z in row] for row in get_robot().presets.get().poles(1)]
+    rest = (
+        f"simulation: {{duration: {SHORT}}}\ntrajectory: !PaperCosine {{}}\n"
+        f"controller: {{outer_poles: {poles}, inertia: rotor+arm-mean}}\n"
     )
-    ref = simulate(replace(load_config(), **{"simulation.duration": SHORT}))
+    (tmp_path / "same.yaml").write_text(f"robot: {{model_file: arm.urdf}}\n{rest}")
+    (tmp_path / "ref.yaml").write_text(rest)
+    ref = simulate(load_config(tmp_path / "ref.yaml"))
+    nominal = simulate(replace(load_config(), **{"simulation.duration": SHORT}))
+    assert np.array_equal(nominal.q, ref.q), "explicit robust poles = the preset"
     same = simulate(load_config(tmp_path / "same.yaml"))
     assert np.array_equal(same.q, ref.q), "the same model must give the same run"
     import re
@@ -245,9 +253,7 @@ def test_model_file_is_the_arm_that_runs(tmp_path):
     )
     assert heavy != text
     (tmp_path / "heavy.urdf").write_text(heavy)
-    (tmp_path / "heavy.yaml").write_text(
-        f"robot: {{model_file: heavy.urdf}}\nsimulation: {{duration: {SHORT}}}\n"
-    )
+    (tmp_path / "heavy.yaml").write_text(f"robot: {{model_file: heavy.urdf}}\n{rest}")
     moved = simulate(load_config(tmp_path / "heavy.yaml"))
     diff = np.max(np.abs(moved.q[-1] - ref.q[-1]))
     assert diff > 1e-9, "a heavier link 2 must show"

@@ -17,9 +17,10 @@ import yaml
 
 from drake_ff.cli import main
 from drake_ff.config import load_config
-from drake_ff.robots.motors import load_motors
-from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+from drake_ff.robots import load_motors, model_file
 from drake_ff.sim.limits import demanded_motor_signals
+
+MOTOR_FILE = "motors.yaml"
 
 #: Short runs: every case below is decided in the first milliseconds.
 DURATION = 0.3

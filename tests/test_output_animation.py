@@ -21,8 +21,9 @@ from drake_ff.cli import main
 from drake_ff.config import load_config, replace
 from drake_ff.errors import ConfigError
 from drake_ff.output.animation import HTML_NAME, end_effector_paths, record_animation
-from drake_ff.robots.puma560.paths import PUMA560_URDF, model_file
-from drake_ff.robots.puma560.plant import make_plant
+from drake_ff.robots import make_plant, model_file
+
+PUMA560_URDF = "puma560.urdf"
 
 #: Simulated time [s] of the recorded test run: long enough for the arm to
 #: move visibly (theta_d(0.5) = 0.25 rad), short enough to stay fast.
@@ -49,7 +50,7 @@ N_VISUALS = sum(1 for _ in ET.parse(model_file(PUMA560_URDF)).iter("visual"))
 MIN_BLUE_PIXELS = 2000
 
 # Standard DH data of the PUMA 560 (Corke & Armstrong-Helouvry 1994) [m]:
-# a2, a3, d3, d4, and the shoulder height of models/puma560.urdf's base.
+# a2, a3, d3, d4, and the shoulder height of models/puma560/puma560.urdf's base.
 A2, A3, D3, D4 = 0.4318, 0.0203, 0.15005, 0.4318
 SHOULDER_HEIGHT = 0.67183
 

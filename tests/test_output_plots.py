@@ -16,7 +16,7 @@ import pytest
 
 from drake_ff.config import load_config, replace
 from drake_ff.output import plots
-from drake_ff.robots.motors import load_motors
+from drake_ff.robots import load_motors
 from drake_ff.studies import paper
 
 #: Long enough for the start transient and some of the trajectory.

@@ -126,8 +126,10 @@ def test_report_holds_the_claims_scenarios_design_and_margins(paper_out):
         expected = summary["max_abs_tracking_error"][j]
         assert float(row[column]) == pytest.approx(expected, rel=5e-3), row
     assert [r[0] for r in design[1:]] == [f"joint{j}" for j in range(1, 7)]
-    # The default preset's poles of joint 1 (models/puma560_design.yaml).
-    from drake_ff.robots.puma560.design_defaults import get_preset
+    # The default preset's poles of joint 1 (models/puma560/design.yaml).
+    from drake_ff.robots import get_robot
+
+    get_preset = get_robot().presets.get
 
     want = paper._poles_text(get_preset().poles(1)[0])
     assert design[1][2] == want, f"joint 1's default poles: {design[1][2]} != {want}"

@@ -119,10 +119,10 @@ def check_paper_gains(tmp_path, capsys):
 
 def check_summary(tmp_path, capsys):
     """'the PUMA560 model and motor data'."""
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
 
     text, _ = run(capsys, ["summary"])
-    assert "PUMA 560 model" in text
+    assert "PUMA 560 (model file puma560.urdf)" in text
     for m in load_motors():
         row = re.search(rf"^\s+{m.name}\s+([\d.]+)", text, re.M)
         assert row and float(row.group(1)) == pytest.approx(m.gear_ratio, rel=1e-4)

@@ -10,8 +10,12 @@ import pytest
 import yaml
 
 from drake_ff.errors import ConfigError
-from drake_ff.robots.motors import PUMA560_JOINTS, MotorParameters, load_motors
-from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
+from drake_ff.robots import get_robot, load_motors, model_file
+from drake_ff.robots.motors import MotorParameters
+
+PUMA560_JOINTS = get_robot("puma560").joint_names
+
+MOTOR_FILE = "motors.yaml"
 
 
 def shipped_data() -> dict:
@@ -119,12 +123,16 @@ BAD_FILES = [
         _set("viscous_friction", float("-inf")),
         ["joint1", "viscous_friction", "-inf", "finite"],
     ),
-    ("five joints", _drop_joint, ["joints", "5 entries", "exactly 6", "joint6"]),
-    ("seven joints", _extra_joint, ["joints", "7 entries", "exactly 6"]),
+    (
+        "five joints",
+        _drop_joint,
+        ["do not match", "missing joint6", "joint1, joint2, joint3, joint4, joint5,"],
+    ),
+    ("seven joints", _extra_joint, ["do not match", "not in the model", "joint6)"]),
     (
         "unknown joint name",
         _set("name", "elbow", 2),
-        ["'elbow'", "not a joint", "joints[2].name", "joint3"],
+        ["elbow", "not in the model: elbow", "missing joint3", "joint6"],
     ),
     ("duplicate joint", _set("name", "joint1", 1), ["'joint1'", "twice", "once"]),
     (
@@ -274,7 +282,11 @@ def _value_lines():
 
 def test_every_value_is_sourced_or_marked_assumed():
     rows = _value_lines()
-    fields = [f.name for f in MotorParameters.__dataclass_fields__.values()]
+    fields = [
+        f.name
+        for f in MotorParameters.__dataclass_fields__.values()
+        if f.name not in ("uncertainty", "sources")
+    ]
     assert len(rows) == 6 * (len(fields) - 1), (
         f"expected one commented line per joint and field, parsed {len(rows)}"
     )

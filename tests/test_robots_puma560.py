@@ -1,4 +1,4 @@
-"""Tests of robots.puma560.plant and models/puma560.urdf against Corke's toolbox."""
+"""Tests of the PUMA560 robot folder (models/puma560) against Corke's toolbox."""
 
 from __future__ import annotations
 
@@ -14,10 +14,14 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import MultibodyForces
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_ff import robots
 from drake_ff.errors import ConfigError
-from drake_ff.robots.motors import PUMA560_JOINTS, load_motors
-from drake_ff.robots.puma560 import plant as robot
-from drake_ff.robots.puma560.paths import PUMA560_URDF, model_file
+from drake_ff.robots import get_robot, load_motors, model_file
+
+PUMA560_JOINTS = get_robot("puma560").joint_names
+PUMA = robots.get_robot("puma560")
+
+PUMA560_URDF = "puma560.urdf"
 
 rtb = pytest.importorskip("roboticstoolbox")
 
@@ -44,14 +48,14 @@ def toolbox(fix_link1: bool = True, fix_link3: bool = True):
 
 @pytest.fixture(scope="module")
 def bare():
-    plant = robot.make_plant(kind="bare")
+    plant = PUMA.make_plant(kind="bare")
     return plant, plant.CreateDefaultContext()
 
 
 @pytest.fixture(scope="module")
 def states(bare):
     plant, _ = bare
-    lo, hi = robot.joint_positions_limits(plant)
+    lo, hi = robots.joint_positions_limits(plant)
     rng = np.random.default_rng(SEED)
     out = []
     for _ in range(N_STATES):
@@ -83,8 +87,8 @@ def test_bare_arm_matches_toolbox_with_same_fixes(bare, states):
     ref = toolbox()
     worst = {"M": 0.0, "Cv": 0.0, "g": 0.0, "tau": 0.0}
     for q, v, vdot in states:
-        M, Cv, g = robot.bare_arm_dynamics(plant, context, q, v)
-        tau = robot.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
+        M, Cv, g = robots.bare_arm_dynamics(plant, context, q, v)
+        tau = robots.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
         worst["M"] = max(worst["M"], rel(M, ref.inertia(q)))
         worst["Cv"] = max(worst["Cv"], rel(Cv, ref.coriolis(q, v) @ v))
         worst["g"] = max(worst["g"], rel(g, ref.gravload(q)))
@@ -124,7 +128,7 @@ def test_link3_fix_effect_against_unmodified_toolbox(bare, states):
     ):
         worst = np.zeros(6)
         for q, v, vdot in samples:
-            tau = robot.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
+            tau = robots.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
             worst = np.maximum(worst, np.abs(tau - orig.rne(q, v, vdot)))
         assert np.all(worst <= bound), (
             f"{label}: link-3 fix changed torques by {worst} N m, stated bound {bound}"
@@ -136,7 +140,7 @@ def test_link3_fix_changes_only_m00(bare, states):
     plant, context = bare
     orig = toolbox(False, False)
     for q, v, _ in states[:50]:
-        M, _, _ = robot.bare_arm_dynamics(plant, context, q, v)
+        M, _, _ = robots.bare_arm_dynamics(plant, context, q, v)
         d = np.abs(M - orig.inertia(q))
         d[0, 0] = 0.0
         assert d.max() < 1e-12, f"M differs outside [0, 0] by {d.max():.3e}"
@@ -146,7 +150,7 @@ def test_paper_trajectory_peak_torques(bare):
     plant, context = bare
     peak = np.zeros(6)
     for q, v, vdot in paper_trajectory():
-        tau = robot.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
+        tau = robots.bare_arm_inverse_dynamics(plant, context, q, v, vdot)
         peak = np.maximum(peak, np.abs(tau))
     expected = np.array([14.2, 49.1, 10.3, 0.018, 0.020, 0.0006])
     assert np.allclose(peak, expected, rtol=0.05, atol=0.0005), (
@@ -160,7 +164,7 @@ def test_paper_trajectory_peak_torques(bare):
 def test_actuated_adds_reflected_inertia_and_damping(bare, states):
     motors = load_motors()
     plant_b, ctx_b = bare
-    plant_a = robot.make_plant(motors, kind="actuated")
+    plant_a = PUMA.make_plant(motors, kind="actuated")
     ctx_a = plant_a.CreateDefaultContext()
     reflected = np.array([m.gear_ratio**2 * m.rotor_inertia for m in motors])
     for q, v, _ in states[:50]:
@@ -175,7 +179,7 @@ def test_actuated_adds_reflected_inertia_and_damping(bare, states):
         off = Ma - Mb - np.diag(diag)
         assert np.abs(off).max() < 1e-14, f"off-diagonals differ by {off}"
         # bare_arm_dynamics takes the rotor inertia out again.
-        M, _, _ = robot.bare_arm_dynamics(plant_a, ctx_a, q, v)
+        M, _, _ = robots.bare_arm_dynamics(plant_a, ctx_a, q, v)
         assert np.allclose(M, Mb, rtol=0, atol=1e-12), "bare_arm_dynamics(actuated)"
     for m in motors:
         joint = plant_a.GetJointByName(m.name)
@@ -196,11 +200,11 @@ def test_actuated_damping_in_dynamics():
     # The damping is a real force in the continuous dynamics: with zero input
     # and gravity compensated by the bare terms, qdd = -M^-1 (D v + Cv + tau_g..)
     motors = load_motors()
-    plant = robot.make_plant(motors, kind="actuated")
+    plant = PUMA.make_plant(motors, kind="actuated")
     ctx = plant.CreateDefaultContext()
     q = np.array([0.1, 0.2, -0.3, 0.4, 0.5, 0.6])
     v = np.array([0.5, -0.4, 0.3, -0.2, 0.1, 0.7])
-    M, Cv, g = robot.bare_arm_dynamics(plant, ctx, q, v)
+    M, Cv, g = robots.bare_arm_dynamics(plant, ctx, q, v)
     M_act = plant.CalcMassMatrix(ctx)
     damping = np.array([m.joint_damping for m in motors])
     u = np.zeros(6)
@@ -214,7 +218,7 @@ def test_actuated_damping_in_dynamics():
 
 def test_rotors_only_plant():
     motors = load_motors()
-    plant = robot.make_plant(motors, kind="rotors_only")
+    plant = PUMA.make_plant(motors, kind="rotors_only")
     ctx = plant.CreateDefaultContext()
     reflected = np.array([m.reflected_inertia for m in motors])
     rng = np.random.default_rng(SEED)
@@ -238,34 +242,34 @@ def test_rotors_only_plant():
 
 def test_add_puma560_with_scene_graph():
     builder = DiagramBuilder()
-    plant, scene_graph = robot.add_puma560(builder, kind="actuated")
+    plant, scene_graph = PUMA.add_plant(builder, kind="actuated")
     assert plant.is_finalized(), "plant not finalized"
     assert plant.num_positions() == 6, f"nq = {plant.num_positions()}"
     assert plant.num_actuators() == 6, f"actuators = {plant.num_actuators()}"
     inspector = scene_graph.model_inspector()
     assert inspector.num_geometries() >= 7, "expected visual geometry per link"
     builder.Build()
-    for kind in robot.KINDS:
-        p, _ = robot.add_puma560(DiagramBuilder(), kind=kind, time_step=1e-3)
+    for kind in robots.KINDS:
+        p, _ = PUMA.add_plant(DiagramBuilder(), kind=kind, time_step=1e-3)
         assert p.time_step() == 1e-3, f"{kind}: time step {p.time_step()}"
 
 
 def test_end_effector_frame_is_dh_frame_6(bare):
     plant, context = bare
     ref = toolbox()
-    frame = robot.end_effector_frame(plant)
+    frame = PUMA.end_effector_frame(plant)
     for q, _, _ in paper_trajectory(5):
         plant.SetPositions(context, q)
         X = frame.CalcPoseInWorld(context).GetAsMatrix4()
         T = ref.fkine(q).A
         assert np.allclose(X, T, atol=1e-12), f"ee pose {X} vs toolbox {T}"
     with pytest.raises(ConfigError, match="ee"):
-        robot.end_effector_frame(robot.make_plant(kind="rotors_only"))
+        PUMA.end_effector_frame(PUMA.make_plant(kind="rotors_only"))
 
 
 def test_joint_limits_match_toolbox(bare):
     plant, _ = bare
-    lo, hi = robot.joint_positions_limits(plant)
+    lo, hi = robots.joint_positions_limits(plant)
     qlim = toolbox().qlim
     assert np.allclose(lo, qlim[0], atol=1e-12), f"lower {lo} vs {qlim[0]}"
     assert np.allclose(hi, qlim[1], atol=1e-12), f"upper {hi} vs {qlim[1]}"
@@ -297,9 +301,9 @@ def test_urdf_loads_without_any_warning():
             Parser(plant).AddModels(str(model_file(PUMA560_URDF)))
             plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link"))
             plant.Finalize()
-            for kind in robot.KINDS:
-                robot.add_puma560(DiagramBuilder(), kind=kind)
-            robot.make_plant(kind="actuated", payload_mass=1.0, mass_scale=1.2)
+            for kind in robots.KINDS:
+                PUMA.add_plant(DiagramBuilder(), kind=kind)
+            PUMA.make_plant(kind="actuated", payload_mass=1.0, mass_scale=1.2)
         finally:
             os.dup2(saved, 2)
             os.close(saved)
@@ -339,9 +343,9 @@ def test_payload_and_mass_scale_increase_mass_matrix():
     v = np.zeros(6)
 
     def mass(**kw):
-        plant = robot.make_plant(kind="bare", **kw)
+        plant = PUMA.make_plant(kind="bare", **kw)
         ctx = plant.CreateDefaultContext()
-        return robot.bare_arm_dynamics(plant, ctx, q, v)
+        return robots.bare_arm_dynamics(plant, ctx, q, v)
 
     M0, _, g0 = mass()
     M1, _, g1 = mass(payload_mass=2.0)
@@ -354,7 +358,7 @@ def test_payload_and_mass_scale_increase_mass_matrix():
         )
     assert abs(g1[1]) > abs(g0[1]), f"payload should load joint 2: {g1} vs {g0}"
     assert np.allclose(M2, 1.5 * M0, rtol=1e-12), "uniform mass_scale scales M"
-    plant = robot.make_plant(kind="actuated", payload_mass=2.0)
+    plant = PUMA.make_plant(kind="actuated", payload_mass=2.0)
     body = plant.GetBodyByName("payload")
     assert body.default_mass() == 2.0, "payload mass"
 
@@ -377,16 +381,16 @@ def test_payload_and_mass_scale_increase_mass_matrix():
 )
 def test_bad_arguments_raise_config_error(kwargs, words):
     with pytest.raises(ConfigError) as info:
-        robot.make_plant(**kwargs)
+        PUMA.make_plant(**kwargs)
     for word in words:
         assert word in str(info.value), f"'{word}' not in message: {info.value}"
     if "kind" in kwargs and len(kwargs) == 1:
         with pytest.raises(ConfigError, match="allowed"):
-            robot.add_puma560(DiagramBuilder(), **kwargs)
+            PUMA.add_plant(DiagramBuilder(), **kwargs)
 
 
 def test_summary_text():
-    text = robot.summary_text()
+    text = PUMA.summary_text()
     for word in ("link3", "0.020", "joint6", "assumed", "G^2 Jm", "76.686"):
         assert word in text, f"'{word}' missing from summary:\n{text}"
     assert len(text.splitlines()) < 40, "summary should be short"

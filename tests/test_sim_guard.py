@@ -18,7 +18,7 @@ from drake_ff.config import load_config
 
 def _unstable_design():
     """The default design with joint 1's integral gain negated (pole ~ +57 1/s)."""
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
 
     d = dm.design_all(load_motors())
     j = d[0]

@@ -39,7 +39,7 @@ def test_limits_are_found_by_sampling_any_trajectory():
 
 
 def test_paper_trajectory_reports_joint3_beyond_its_limit():
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.sim.limits import check_trajectory
 
     found = check_trajectory(load_config(), load_motors())
@@ -52,7 +52,7 @@ def test_paper_trajectory_reports_joint3_beyond_its_limit():
 
 
 def test_no_load_scenario_has_no_joint_limits():
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.sim.limits import check_trajectory
 
     found = check_trajectory(replace(load_config(), scenario="no-load"), load_motors())
@@ -60,7 +60,7 @@ def test_no_load_scenario_has_no_joint_limits():
 
 
 def test_fast_trajectory_reports_speed_and_voltage():
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.sim.limits import check_trajectory
 
     cfg = replace(load_config(), **{"trajectory.period": [0.1] * 6})
@@ -76,7 +76,7 @@ def test_fast_trajectory_reports_speed_and_voltage():
 
 def test_voltage_estimate_matches_the_run(default_run):
     """The pre-run estimate of the voltages is within 1 % of the simulated ones."""
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.sim.limits import demanded_motor_signals
 
     cfg = load_config()

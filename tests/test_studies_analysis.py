@@ -127,7 +127,7 @@ def test_linearize_command_output(tmp_path, capsys):
     # The default preset's largest multiplicity (models/ design file).
     from drake_ff import robots
 
-    rows = robots.get_preset().poles(1)
+    rows = robots.get_robot().presets.get().poles(1)
     times = max(max(row.count(z) for z in row) for row in rows)
     assert f"repeats a pole {times} times" in text, text
     assert "charpoly column is the check" in text
@@ -137,7 +137,7 @@ def test_linearize_command_output(tmp_path, capsys):
         re.M,
     )[:6]
     assert [r[0] for r in rows] == [f"joint{j}" for j in range(1, 7)], text
-    poles = robots.get_preset().poles(1)
+    poles = robots.get_robot().presets.get().poles(1)
     for (name, single, charpoly), row in zip(rows, poles, strict=True):
         # A pole of multiplicity m matches to about eps^(1/m) (x the conditioning).
         m = max(row.count(z) for z in row)

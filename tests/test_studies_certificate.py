@@ -345,7 +345,7 @@ def test_default_paper_scenario_error_and_limits(motors, default_run):
 
 def test_design_inertia_is_rotor_plus_arm_mean(motors):
     """The default design's inertia = G^2 Jm + the mean M_jj along the trajectory."""
-    from drake_ff.robots.puma560.plant import make_plant
+    from drake_ff.robots import make_plant
     from drake_ff.systems.trajectory import trajectory_values
 
     cfg = load_config()

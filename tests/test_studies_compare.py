@@ -15,7 +15,7 @@ import pytest
 
 from drake_ff.cli import main
 from drake_ff.config import load_config
-from drake_ff.robots.puma560.plant import make_plant
+from drake_ff.robots import make_plant
 from drake_ff.sim.closed_loop import design_for, motors_for, simulate
 from drake_ff.studies.robustness import PAPER_BOUND
 from drake_ff.systems import baselines

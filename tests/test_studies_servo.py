@@ -250,7 +250,7 @@ def test_realistic_scenario_meets_the_paper_bound_with_the_default_design():
     design within 1e-4 rad.
     """
     from drake_ff.config import LoopSpec
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.sim.closed_loop import simulate
     from drake_ff.studies.servo import REALISTIC, run_servo_case
 
@@ -333,7 +333,7 @@ def test_realistic_servo_keeps_every_current_within_its_limit():
     feedforward shortfall caught up fast (module docstring of
     studies.servo)."""
     from drake_ff.config import LoopSpec
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.robots import load_motors
     from drake_ff.studies.servo import REALISTIC, run_servo_case, seed_study
 
     cfg = LoopSpec()

@@ -31,8 +31,7 @@ from drake_ff.config import (
 )
 from drake_ff.design import design_all
 from drake_ff.errors import ConfigError
-from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
-from drake_ff.robots.puma560.plant import make_plant
+from drake_ff.robots import make_plant, model_file
 from drake_ff.sim.factories import make_trajectory
 from drake_ff.systems import (
     DCMotors,
@@ -44,6 +43,8 @@ from drake_ff.systems import (
     TrajectoryGeneratorLeaf,
 )
 from drake_ff.systems.compensator import holding_state
+
+MOTOR_FILE = "motors.yaml"
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 #: The examples' start angles (first CSV row, first waypoint, move start).

@@ -8,7 +8,7 @@ from pydrake.systems.primitives import LogVectorOutput
 
 from drake_ff.config import Config, replace
 from drake_ff.errors import ConfigError
-from drake_ff.robots.motors import MotorSet, load_motors
+from drake_ff.robots import MotorSet, load_motors
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, make_simulator
 from drake_ff.systems.discrete_compensator import DiscreteCompensator
 from drake_ff.systems.encoder import (

@@ -48,7 +48,7 @@ def _poles(poles) -> str:
 
 
 def run(args) -> int:
-    from drake_ff.design import default_poles
+    from drake_ff.design import default_poles, resolve_preset
     from drake_ff.output.files import to_json_text
     from drake_ff.sim.closed_loop import design_for
     from drake_ff.studies.certificate import certificate_for, summary_lines
@@ -70,7 +70,7 @@ def run(args) -> int:
         f"mu order: {design.to_json()['mu_order']}"
     )
     arm = {j["name"]: j for j in (cert or {}).get("arm_inertia") or []}
-    for d in design:
+    for j, d in enumerate(design):
         m = d.motor
         print(
             f"{d.name}: R={m.resistance:g} ohm L={m.inductance:g} H Km=Kb="
@@ -99,7 +99,8 @@ def run(args) -> int:
             f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
         )
         if getattr(cfg.controller, "outer_poles", None) is None:
-            why = default_poles(m, design.p, preset=design.info.get("preset"))
+            preset = resolve_preset(cfg.robot.load_motors(), design.info.get("preset"))
+            why = default_poles(m, design.p, joint=j, preset=preset)
             print(f"  why: {why.reason}")
         else:
             print("  why: the configuration's controller.outer_poles")

@@ -3,7 +3,8 @@
 Per joint: the inner and outer poles the printed gains imply (k0 = K1), and
 whether each loop is stable; if every joint is stable, the paper scenario
 simulated with those gains. Table 2's joint-5 mu4 = 10.5 is read as a misprint
-for 0.0105 (see models/paper_gains.yaml); --literal uses 10.5 as printed.
+for 0.0105 (see the default robot folder's paper_gains.yaml); --literal uses
+10.5 as printed.
 """
 
 from __future__ import annotations

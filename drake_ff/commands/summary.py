@@ -10,19 +10,27 @@ def register(sub) -> None:
         "summary",
         help="build the robot's plants and print a summary of model and motors",
         description=__doc__,
-        epilog="example:\n  drake-ff summary --motor-file my_motors.yaml",
+        epilog="example:\n  drake-ff summary --config examples/iiwa14.yaml\n"
+        "  drake-ff summary --motor-file my_motors.yaml",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--motor-file", default=None, help="motor YAML (default: shipped)")
+    p.add_argument(
+        "--config", default=None, help="configuration whose robot to show (YAML)"
+    )
+    p.add_argument(
+        "--motor-file", default=None, help="motor YAML (default: the robot's own)"
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from drake_ff.robots import make_plant, summary_text
-    from drake_ff.robots.motors import load_motors
+    from drake_ff.config import load_config
+    from drake_ff.robots import KINDS, shipped_robots
 
-    motors = load_motors(args.motor_file)
-    for kind in ("actuated", "rotors_only", "bare"):
-        make_plant(motors, kind=kind)
-    print(summary_text(motors))
+    robot = load_config(args.config).robot.resolve()
+    motors = robot.load_motors(args.motor_file)
+    for kind in KINDS:
+        robot.make_plant(motors, kind=kind)
+    print(robot.summary_text(motors))
+    print(f"\nshipped robots (robot.name): {', '.join(shipped_robots())}")
     return 0

@@ -89,6 +89,7 @@ __all__ = [
     "config_to_data",
     "controller_name",
     "controller_of_name",
+    "defaults_for",
     "load_config",
     "parse_poles",
     "replace",
@@ -122,7 +123,12 @@ def config_from_data(data, *, source: str = "config", base_dir=None) -> LoopSpec
         else:
             raise ConfigError(f"Config: expected a mapping of sections, got {data!r}")
         upgraded = legacy.upgrade(data, source=source)
-        cfg = from_dict(LoopSpec, upgraded, defaults=LoopSpec(), base_dir=base_dir)
+        cfg = from_dict(
+            LoopSpec,
+            upgraded,
+            defaults=defaults_for(upgraded.get("robot"), base_dir=base_dir),
+            base_dir=base_dir,
+        )
         cfg.validate()
     except ConfigError as e:
         message = str(e)
@@ -130,6 +136,30 @@ def config_from_data(data, *, source: str = "config", base_dir=None) -> LoopSpec
             message = legacy.old_names(message, data)
         raise ConfigError(f"{source}: {message}") from None
     return cfg
+
+
+def defaults_for(robot_data=None, *, base_dir=None) -> LoopSpec:
+    """The default specification of the robot a ``robot`` section names.
+
+    Its trajectory is the robot's default move (its descriptor's, or a short
+    move inside the joint limits); every other field is the plain default.
+    """
+    robot = from_dict(
+        RobotSpec, robot_data, where="robot", defaults=RobotSpec(), base_dir=base_dir
+    )
+    spec = LoopSpec(robot=robot)
+    if robot == RobotSpec():
+        return spec
+    resolved = robot.resolve()
+    folder = resolved.folder or Path(resolved.model_path).parent
+    spec.trajectory = _convert(
+        resolved.default_move_data(),
+        typing.get_type_hints(LoopSpec)["trajectory"],
+        f"robot '{resolved.name}': default_move",
+        None,
+        folder,
+    )
+    return spec
 
 
 def load_config(path=None) -> LoopSpec:

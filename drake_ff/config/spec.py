@@ -36,7 +36,15 @@ import numpy as np
 
 from drake_ff.config.sweep import SweepConfig
 from drake_ff.errors import ConfigError
-from drake_ff.robots import defaults as robot_defaults
+
+
+def _default_robot(name: str):
+    """A default of the default robot (read when a default is made, so that
+    this module needs no robot to be imported)."""
+    from drake_ff.robots import default_robot as defaults
+
+    return getattr(defaults, name)
+
 
 #: The plant kinds of ``robot.plant``.
 PLANT_KINDS = ("arm", "rotors_only")
@@ -68,36 +76,66 @@ def _path_field(default: str = ""):
 
 @dataclass
 class RobotSpec:
-    """The robot: model, motors and which plant is simulated."""
+    """The robot: which arm, its motors, and which plant is simulated."""
 
-    # Multibody model (URDF or SDFormat) of the arm; "" = the default robot's
-    # shipped model (drake-ff summary names it). Its joints are named as the
-    # motors.
+    # A shipped robot by name (drake-ff summary lists them); "" = the default
+    # robot. model_file / motor_file, where given, replace its files.
+    name: str = ""
+    # A robot folder of your own (its robot.yaml names the model and motor
+    # files, frames, default move and design file); "" = the named robot.
     # A relative path is relative to the configuration file that names it.
+    folder: str = _path_field()
+    # Multibody model (URDF or SDFormat) of your own arm; "" = the robot's
+    # own. Its revolute joints are the driven joints (model order), the
+    # motors are matched to them by name. A robot.yaml beside a model file
+    # of your own is its descriptor. Relative to the configuration file.
     model_file: str = _path_field()
-    # Motor parameter file; "" = the default robot's shipped file (in
-    # models/, sourced value by value). The number of joints is the number of
-    # motors it lists. A relative path is relative to the configuration file.
+    # Motor parameter file; "" = the robot's own (sourced value by value).
+    # One motor per model joint, named as the joint. Relative to the
+    # configuration file.
     motor_file: str = _path_field()
     # "arm": the full arm, gravity on (the paper's Figs. 3-6); "rotors_only":
     # the motors drive only their rotors, no arm and no gravity (Fig. 2).
     plant: str = "arm"
 
+    def resolve(self):
+        """The Robot this section names (drake_ff.robots.robot.Robot), cached.
+
+        Raises:
+            ConfigError: an unknown name, a missing or unparsable file.
+        """
+        from drake_ff.robots import (
+            get_robot,
+            robot_from_files,
+            robot_from_folder,
+        )
+
+        base = (
+            robot_from_folder(self.folder)
+            if self.folder
+            else get_robot(self.name or None)
+        )
+        if not self.model_file and not self.motor_file:
+            return base
+        return robot_from_files(
+            self.model_file or base.model_path,
+            self.motor_file or base.motor_path,
+            like=base,
+        )
+
     def load_motors(self):
-        """The MotorSet of ``motor_file`` (the shipped file when empty).
+        """The MotorSet of the robot's motor file, matched to its model.
 
         Raises:
             ConfigError: the file is missing, unreadable or invalid; the
                 message names ``robot.motor_file`` when the file itself is the
                 problem.
         """
-        from drake_ff.robots.motors import load_motors
-
         path = self.motor_file
         try:
-            return load_motors(path or None)
+            return self.resolve().load_motors()
         except ConfigError as e:
-            if path and "motor file" not in str(e):
+            if path and "motor file" not in str(e) and "model file" not in str(e):
                 raise ConfigError(
                     f"robot.motor_file = {path!r}: {e}; allowed: the path of a "
                     "readable motor YAML file, or '' for the robot's shipped one"
@@ -124,11 +162,11 @@ class PaperCosine:
 
     # a per joint [rad]; the paper uses 0.5 on every joint.
     amplitude: list[float] = field(
-        default_factory=lambda: list(robot_defaults.PAPER_AMPLITUDE)
+        default_factory=lambda: list(_default_robot("PAPER_AMPLITUDE"))
     )
     # T per joint [s] (> 0): the joint goes from 0 to 2a in T; the paper uses 1.
     period: list[float] = field(
-        default_factory=lambda: list(robot_defaults.PAPER_PERIOD)
+        default_factory=lambda: list(_default_robot("PAPER_PERIOD"))
     )
 
     def validate(self, n: int, where: str = "trajectory") -> None:
@@ -155,8 +193,8 @@ class Waypoints:
     # joint (the default: rest at 0, then every joint to 0.5 rad).
     positions: list[list[float]] = field(
         default_factory=lambda: [
-            [0.0] * robot_defaults.JOINT_COUNT,
-            [0.5] * robot_defaults.JOINT_COUNT,
+            [0.0] * _default_robot("JOINT_COUNT"),
+            [0.5] * _default_robot("JOINT_COUNT"),
         ]
     )
 
@@ -202,10 +240,10 @@ class MinimumJerk:
 
     # Joint angles at the start [rad], one per joint.
     start: list[float] = field(
-        default_factory=lambda: [0.0] * robot_defaults.JOINT_COUNT
+        default_factory=lambda: [0.0] * _default_robot("JOINT_COUNT")
     )
     # Joint angles at the goal [rad], one per joint.
-    goal: list[float] = field(default_factory=lambda: list(robot_defaults.MOVE_GOAL))
+    goal: list[float] = field(default_factory=lambda: list(_default_robot("MOVE_GOAL")))
     # Duration T of the move [s] (> 0).
     move_time: float = 1.0
     # When the move begins [s] (>= 0).
@@ -311,11 +349,9 @@ class PoleDesign:
         parse_poles(self.inner_poles, f"{where}.inner_poles")
 
     def _check_design_choice(self, n: int, where: str) -> None:
-        """preset and inertia name something that exists."""
-        from drake_ff.robots import INERTIA_RULES, get_preset
+        """inertia names something that exists (the preset: at design time)."""
+        from drake_ff.robots import INERTIA_RULES
 
-        if self.preset is not None:
-            get_preset(self.preset, where=f"{where}.preset")
         v = self.inertia
         if v is None or (isinstance(v, str) and v in INERTIA_RULES):
             return
@@ -869,6 +905,7 @@ class LoopSpec:
         """Raises ConfigError naming the field, value and what is allowed."""
         self.robot.validate()
         n = self.joint_count()
+        self._check_preset()
         if not isinstance(self.trajectory, TRAJECTORIES):
             raise ConfigError(
                 f"trajectory = {self.trajectory!r}; allowed: "
@@ -886,6 +923,23 @@ class LoopSpec:
         self.sweep.validate(plant=self.robot.plant, n=n)
         if self.simulation.systems == "leaf":
             self._check_leaf_parts()
+
+    def _check_preset(self) -> None:
+        """``controller.preset`` names a preset of the robot's design file."""
+        c = self.controller
+        if not isinstance(c, PoleDesign) or c.preset is None:
+            return
+        presets = self.robot.resolve().presets
+        rule = "motor-rule"
+        if c.preset == rule:
+            return
+        if presets is None:
+            raise ConfigError(
+                f"controller.preset = {c.preset!r}, but robot "
+                f"'{self.robot.resolve().name}' has no design file; allowed: "
+                f"null or {rule!r} (the rule relative to each motor's model)"
+            )
+        presets.get(c.preset, where="controller.preset")
 
     def _check_leaf_parts(self) -> None:
         """The parts ``simulation.systems: leaf`` has a LeafSystem for."""

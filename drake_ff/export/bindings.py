@@ -105,7 +105,9 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
     return consts, temps, ops
 
 
-def discrete_compensator_law(law: dict, design: Design, sensing=None) -> DiscreteLaw:
+def discrete_compensator_law(
+    law: dict, design: Design, sensing=None, desired_start=None
+) -> DiscreteLaw:
     """The C law of the sampled servo (issue 12): observer and compensator.
 
     ``law`` is the DiscreteCompensator's ``discrete_law()`` (the module's
@@ -194,6 +196,13 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
             "K1 + k0 mu_z1 per joint [V/rad]: the continuous law's gain on a "
             "constant angle error at rest (the held start)",
             DESIGN_SRC,
+        ),
+        Const(
+            "desired_start",
+            np.zeros(n) if desired_start is None else np.asarray(desired_start),
+            "theta_d(0) per joint [rad]: the configured trajectory's start, "
+            "where the held start's angle error q0 - theta_d(0) is measured",
+            "the configured trajectory",
         ),
         Const("k0", k0, "k0 per joint [-]: inner-loop reference gain", DESIGN_SRC),
         Const("one_minus_f", one_minus_f, "1 - F_jj per joint (0 where C_j1 = 0)", src),
@@ -382,7 +391,8 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
             ),
         ],
         temporaries=[
-            Vector("g", n, "hold_gain * q0 [V]"),
+            Vector("e0", n, "angle error at the held start q0 - theta_d(0) [rad]"),
+            Vector("g", n, "hold_gain * e0 [V]"),
             Vector("v0", n, "continuous law's start voltage [V]"),
             Vector("wc", n, "continuous law's first state v0 / k0"),
             Vector("v", n, "start voltage k0 wc [V]"),
@@ -391,7 +401,8 @@ def discrete_compensator_law(law: dict, design: Design, sensing=None) -> Discret
         ],
         outputs=[],
         ops=[
-            Elementwise("g", "mul", "hold_gain", "q0"),
+            Elementwise("e0", "sub", "q0", "desired_start"),
+            Elementwise("g", "mul", "hold_gain", "e0"),
             Elementwise("v0", "add", "v_hold", "g"),
             Elementwise("wc", "div", "v0", "k0"),
             Elementwise("v", "mul", "k0", "wc"),

@@ -134,7 +134,7 @@ def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
     nominal = factories.nominal_motors(cfg)
     design = factories.design_for(cfg, nominal) if design is None else design
     # The design's motors are the nominal ones (a saved design carries its own).
-    nominal = MotorSet(joints=[d.motor for d in design])
+    nominal = MotorSet(joints=[d.motor for d in design], robot=cfg.robot.resolve())
     servo = factories.make_controller(cfg, design, nominal)
     if not isinstance(servo, SampledServo):
         raise ConfigError(
@@ -143,8 +143,12 @@ def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
             "paper's compensator"
         )
     sensing = servo.sensing
+    trajectory = factories.make_trajectory(cfg, len(design))
     law = discrete_compensator_law(
-        servo.compensator.discrete_law(), design, sensing=sensing
+        servo.compensator.discrete_law(),
+        design,
+        sensing=sensing,
+        desired_start=np.asarray(trajectory.values([0.0])[0][0], dtype=float),
     )
     make_sensing = None
     if sensing is not None:
@@ -222,11 +226,12 @@ class Run:
 
 
 def _start(loop, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
-    """The held start's q0 and R i, as set_initial_conditions computes them."""
+    """The held start's q0 and R i, as set_initial_conditions computes them
+    (q0 = theta_d(0) plus the configured offset, not necessarily 0)."""
     plant_ctx = loop.plant.CreateDefaultContext()
     n = loop.plant.num_positions()
-    q0 = np.zeros(n)
-    loop.plant.SetPositionsAndVelocities(plant_ctx, np.zeros(2 * n))
+    q0 = loop.initial_positions()
+    loop.plant.SetPositionsAndVelocities(plant_ctx, np.concatenate([q0, np.zeros(n)]))
     current = np.zeros(n)
     if cfg.simulation.initial_condition == "held":
         g = -loop.plant.CalcGravityGeneralizedForces(plant_ctx)

@@ -51,14 +51,21 @@ def plot_bode(bode, path):
     from drake_ff.output.files import atomic_savefig
 
     w = np.array(bode["omega_rad_s"])
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
+    n = len(next(iter(bode["controllers"].values())))
+    cols = min(3, n)
+    nrows = -(-n // cols)
+    fig, axes = plt.subplots(
+        nrows, cols, figsize=(4 * cols, 3 * nrows), sharex=True, squeeze=False
+    )
+    for extra in axes.flat[n:]:
+        extra.set_visible(False)
     for label, rows in bode["controllers"].items():
-        for ax, row in zip(axes.flat, rows, strict=True):
+        for ax, row in zip(axes.flat[:n], rows, strict=True):
             ax.loglog(w, row["magnitude"], label=label)
             ax.set_title(row["name"])
-    for ax in axes.flat:
+    for ax in axes.flat[:n]:
         ax.grid(True, which="both")
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("frequency [rad/s]")
     for ax in axes[:, 0]:
         ax.set_ylabel("|error / load torque| [rad/(N m)]")

@@ -101,13 +101,15 @@ def live_meshcat_extend(meshcat: Meshcat | None = None):
     return meshcat, _add_visualizer(meshcat, {})
 
 
-def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray):
+def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray, frame=None):
     """World positions [m] of the end-effector frame along two joint paths.
 
     Args:
         plant: a finalized arm plant (kind "actuated" or "bare").
         q: actual joint angles [rad], N x nq.
         q_desired: desired joint angles [rad], N x nq.
+        frame: the end-effector frame of ``plant`` (default: the default
+            robot's, found by name).
 
     Returns:
         ``(desired, actual)``, each 3 x N [m] (Meshcat's vertex layout).
@@ -115,9 +117,10 @@ def end_effector_paths(plant, q: np.ndarray, q_desired: np.ndarray):
     Raises:
         ConfigError: the plant has no end-effector frame.
     """
-    from drake_ff.robots import end_effector_frame
+    if frame is None:
+        from drake_ff.robots import get_robot
 
-    frame = end_effector_frame(plant)
+        frame = get_robot().end_effector_frame(plant)
     context = plant.CreateDefaultContext()
 
     def positions(path):
@@ -137,7 +140,7 @@ def _thin(n: int, most: int) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, most).round().astype(int))
 
 
-def draw_paths(meshcat: Meshcat, loop: ClosedLoop, results: Results):
+def draw_paths(meshcat: Meshcat, loop: ClosedLoop, results: Results, frame=None):
     """Draws the desired and actual end-effector paths as lines in ``meshcat``.
 
     Args:
@@ -145,13 +148,15 @@ def draw_paths(meshcat: Meshcat, loop: ClosedLoop, results: Results):
         loop: the closed loop that produced ``results`` (its plant gives the
             forward kinematics).
         results: the run's logs (q and q_desired [rad]).
+        frame: the plant's end-effector frame (as for
+            :func:`end_effector_paths`).
 
     Returns:
         ``(desired, actual)`` end-effector positions [m], 3 x M each, as drawn.
     """
     keep = _thin(results.t.size, MAX_PATH_POINTS)
     desired, actual = end_effector_paths(
-        loop.plant, results.q[keep], results.q_desired[keep]
+        loop.plant, results.q[keep], results.q_desired[keep], frame
     )
     meshcat.SetLine(DESIRED_PATH, desired, line_width=3.0, rgba=DESIRED_RGBA)
     meshcat.SetLine(ACTUAL_PATH, actual, line_width=3.0, rgba=ACTUAL_RGBA)
@@ -221,7 +226,8 @@ def record_animation(
     visualizer.PublishRecording()
     # The recording holds only the bodies' poses; the paths and the camera
     # are static scene objects, which StaticHtml() carries as well.
-    desired, actual = draw_paths(meshcat, loop, results)
+    frame = cfg.robot.resolve().end_effector_frame(loop.plant)
+    desired, actual = draw_paths(meshcat, loop, results, frame)
     set_camera(meshcat)
     html = meshcat.StaticHtml()
     path = io.atomic_write_text(out_dir / HTML_NAME, html)

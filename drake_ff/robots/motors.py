@@ -1,31 +1,39 @@
-"""The six DC motors' parameters: typed dataclasses, loaded and validated.
+"""DC motors' parameters: typed dataclasses, loaded and validated.
 
-The parameter file is ``models/puma560_motors.yaml``; it says where every value
-comes from and which are assumed. Conventions used in every equation of
-drake_ff (design, diagram and analysis alike):
+A motor file (one per robot folder, e.g. ``models/puma560/motors.yaml``) lists
+one motor per driven joint, named as the joint; it says where every value
+comes from and which are assumed. A value is a plain number, or a mapping
+``{value: 1.6, uncertainty: 0.4, source: assumed}``: ``uncertainty`` is the
+relative spread in [0, 1) (the certificate's motor box and the sweep's
+default spreads use it), ``source`` a citation key or ``assumed``.
+Conventions used in every equation of drake_ff (design, diagram and analysis
+alike):
 
 - ``gear_ratio`` is the magnitude ``|G| > 0``. Voltage, current, torque and
-  angle are all measured in the joint's positive direction, so the sign of the
-  sourced G (negative on joints 1 and 3, the motor's turning direction) plays
-  no part in the dynamics; it is kept in ``motor_direction`` and used only to
-  pick which motor-side Coulomb value applies to which joint direction.
+  angle are all measured in the joint's positive direction, so the sign of a
+  sourced G (a motor turning against the joint) plays no part in the
+  dynamics; it is kept in ``motor_direction`` and used only to pick which
+  motor-side Coulomb value applies to which joint direction.
 - Motor-side rotor inertia ``Jm``, viscous friction ``Bm`` and Coulomb
   friction ``Tc`` become ``G^2 Jm``, ``G^2 Bm`` and ``|G| Tc`` at the joint.
 - Per joint: ``L di/dt = v - R i - Kb G qdot``, joint torque ``G Km i``.
+
+Matching a motor file to a model's joints is the robot's job
+(:meth:`drake_ff.robots.robot.Robot.load_motors`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field
 
 from drake_ff.config.loader import from_dict, read_yaml
 from drake_ff.errors import ConfigError
-from drake_ff.robots.puma560.paths import MOTOR_FILE, model_file
 
-#: Names of the PUMA560's joints in the model, base to wrist.
-PUMA560_JOINTS = ("joint1", "joint2", "joint3", "joint4", "joint5", "joint6")
+#: Keys of a parameter given as a mapping.
+VALUE_KEYS = ("value", "uncertainty", "source")
 
 
 @dataclass
@@ -64,6 +72,11 @@ class MotorParameters:
     # (lines x 4 with quadrature) [-] (> 0). The joint angle is measured in
     # steps of 2 pi / (encoder_counts |G|).
     encoder_counts: float = 4000.0
+    # Relative uncertainty of parameters, by field name [-] in [0, 1) (from
+    # the file's ``{value, uncertainty}`` form; empty: none given).
+    uncertainty: dict[str, float] = field(default_factory=dict, compare=False)
+    # Source of parameters, by field name (``assumed`` or a citation key).
+    sources: dict[str, str] = field(default_factory=dict, compare=False)
 
     @property
     def encoder_resolution(self) -> float:
@@ -148,6 +161,8 @@ class MotorSet:
     """The motors of all joints, in the model's joint order."""
 
     joints: list[MotorParameters] = field(default_factory=list)
+    # The robot the set was loaded for (drake_ff.robots.robot.Robot), or None.
+    robot: object = field(default=None, compare=False, repr=False)
 
     @property
     def names(self) -> list[str]:
@@ -162,20 +177,14 @@ class MotorSet:
     def __getitem__(self, i) -> MotorParameters:
         return self.joints[i]
 
-    def validate(self, joint_names=PUMA560_JOINTS, source: str = "motor file") -> None:
-        """Checks every motor and that the set matches the model's joints."""
-        if len(self.joints) != len(joint_names):
+    def validate(self, source: str = "motor file") -> None:
+        """Checks every motor and that each joint appears once."""
+        if not self.joints:
             raise ConfigError(
-                f"{source}: joints has {len(self.joints)} entries; allowed: exactly "
-                f"{len(joint_names)}, one per joint ({', '.join(joint_names)})"
+                f"{source}: joints is empty; allowed: one motor per joint"
             )
         seen = set()
         for i, m in enumerate(self.joints):
-            if m.name not in joint_names:
-                raise ConfigError(
-                    f"{source}: joints[{i}].name = '{m.name}' is not a joint of the "
-                    f"model; allowed: {', '.join(joint_names)}"
-                )
             if m.name in seen:
                 raise ConfigError(
                     f"{source}: joints[{i}].name = '{m.name}' appears twice; "
@@ -183,11 +192,28 @@ class MotorSet:
                 )
             seen.add(m.name)
             m.validate(where=f"{source}: joint '{m.name}'")
-        if [m.name for m in self.joints] != list(joint_names):
-            raise ConfigError(
-                f"{source}: joints are in the order {self.names}; allowed: the "
-                f"model's order {list(joint_names)}"
-            )
+
+    @classmethod
+    def from_entries(cls, entries, *, source: str = "motor file", robot=None):
+        """A validated set from the file's joint entries (plain data)."""
+        motors = []
+        for i, entry in enumerate(entries):
+            name = entry.get("name", f"#{i}") if isinstance(entry, dict) else f"#{i}"
+            where = f"{source}: joint '{name}'"
+            values, spread, sources = _split_values(entry, where)
+            m = from_dict(MotorParameters, values, where=where)
+            m.uncertainty, m.sources = spread, sources
+            motors.append(m)
+        result = cls(joints=motors, robot=robot)
+        result.validate(source=source)
+        return result
+
+    def assumed_fields(self) -> dict[str, list[str]]:
+        """Per joint, the fields whose source is ``assumed``."""
+        return {
+            m.name: [k for k, v in m.sources.items() if "assumed" in v.lower()]
+            for m in self.joints
+        }
 
     def column(self, name: str):
         """One parameter of every joint, as a list (e.g. ``column('resistance')``)."""
@@ -206,11 +232,65 @@ class MotorSet:
                 factor = s[j] if isinstance(s, list | tuple) else s
                 changes[name] = getattr(m, name) * factor
             out.append(dataclasses.replace(m, **changes))
-        return MotorSet(joints=out)
+        return MotorSet(joints=out, robot=self.robot)
 
 
-def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
-    """Builds and validates a MotorSet from plain data (as read from YAML)."""
+def _split_values(entry, where: str):
+    """``(plain values, uncertainties, sources)`` of one joint's entry."""
+    if not isinstance(entry, dict):
+        raise ConfigError(f"{where}: expected a mapping of fields, got {entry!r}")
+    values, spread, sources = {}, {}, {}
+    for key, v in entry.items():
+        if isinstance(v, dict):
+            unknown = set(v) - set(VALUE_KEYS)
+            if unknown or "value" not in v:
+                raise ConfigError(
+                    f"{where}: {key} = {v!r}; allowed: a number, or a mapping "
+                    "with 'value' and optionally 'uncertainty' (relative, in "
+                    "[0, 1)) and 'source'"
+                )
+            u = v.get("uncertainty")
+            if u is not None:
+                if (
+                    isinstance(u, bool)
+                    or not isinstance(u, int | float)
+                    or not 0.0 <= u < 1.0
+                ):
+                    raise ConfigError(
+                        f"{where}: {key}.uncertainty = {u!r}; allowed: a "
+                        "relative uncertainty in [0, 1)"
+                    )
+                spread[key] = float(u)
+            if v.get("source") is not None:
+                sources[key] = str(v["source"])
+            values[key] = v["value"]
+        else:
+            values[key] = v
+    return values, spread, sources
+
+
+_COMMENT = re.compile(r"\s*(-\s*)?(\w+):\s*[^#]*#(.*)")
+
+
+def _comment_sources(path) -> dict[str, dict[str, str]]:
+    """Per joint, the fields whose trailing comment says ``assumed``."""
+    out: dict[str, dict[str, str]] = {}
+    joint = None
+    with open(path) as f:
+        for line in f:
+            m = re.match(r"\s*-\s*name:\s*(\S+)", line)
+            if m:
+                joint = m.group(1)
+                out[joint] = {}
+                continue
+            m = _COMMENT.match(line)
+            if joint and m and "assumed" in m.group(3).lower():
+                out[joint][m.group(2)] = "assumed"
+    return out
+
+
+def _check_document(data, source: str) -> None:
+    """A motor file's document is a mapping with one list, ``joints``."""
     if not isinstance(data, dict):
         raise ConfigError(
             f"{source}: expected a mapping with key 'joints', got {data!r}"
@@ -219,28 +299,34 @@ def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
         raise ConfigError(f"{source}: missing required key 'joints'")
     if not isinstance(data["joints"], list):
         raise ConfigError(f"{source}: joints must be a list, got {data['joints']!r}")
-    motors = []
-    for i, entry in enumerate(data["joints"]):
-        name = entry.get("name", f"#{i}") if isinstance(entry, dict) else f"#{i}"
-        motors.append(
-            from_dict(MotorParameters, entry, where=f"{source}: joint '{name}'")
-        )
     unknown = set(data) - {"joints"}
     if unknown:
         raise ConfigError(
             f"{source}: unknown key {sorted(map(repr, unknown))[0]}; "
             "allowed keys: joints"
         )
-    result = MotorSet(joints=motors)
-    result.validate(source=source)
-    return result
 
 
-def load_motors(path=None) -> MotorSet:
-    """Loads the motor file (the shipped one by default) and validates it.
+def load_motor_data(path) -> list:
+    """The joint entries of a motor file (plain data, not yet validated).
 
-    Raises:
-        ConfigError: the file is missing, malformed, or a value is not allowed.
+    A field whose comment says ``assumed`` gets that as its source.
     """
-    path = model_file(MOTOR_FILE) if path is None else path
-    return motors_from_data(read_yaml(path), source=f"motor file '{path}'")
+    data = read_yaml(path)
+    _check_document(data, f"motor file '{path}'")
+    comments = _comment_sources(path)
+    out = []
+    for entry in data["joints"]:
+        if isinstance(entry, dict):
+            entry = dict(entry)
+            for key in comments.get(str(entry.get("name")), {}):
+                if key in entry and not isinstance(entry[key], dict):
+                    entry[key] = {"value": entry[key], "source": "assumed"}
+        out.append(entry)
+    return out
+
+
+def motors_from_data(data, *, source: str = "motor file") -> MotorSet:
+    """Builds and validates a MotorSet from plain data (as read from YAML)."""
+    _check_document(data, source)
+    return MotorSet.from_entries(data["joints"], source=source)

@@ -4,7 +4,8 @@
 returns. It
 
 1. takes the poles of ``controller.outer_poles`` or of the preset
-   (the robot's design file, ``drake_ff.robots.get_preset``);
+   (the robot's design file, ``Robot.presets``; a robot without one: the
+   rule relative to each motor's model, ``drake_ff.design.motor_rule_poles``);
 2. computes the design inertia per joint from ``controller.inertia`` (or the
    preset's rule): the rotor's ``G^2 Jm``, plus the arm's mean ``M_jj`` along
    the configured trajectory for ``rotor+arm-mean`` (nothing on the
@@ -18,6 +19,7 @@ returns. It
 
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 
 import numpy as np
@@ -55,7 +57,7 @@ def _mass_scale(cfg, n: int) -> tuple:
 def _arm_cached(motor_key, traj_key, payload: float, mass_scale: float):
     from drake_ff.robots import arm_inertia
 
-    motors, traj = motor_key[1], np.array(traj_key)
+    motors, traj = motor_key[1].motors, np.array(traj_key)
     scale = mass_scale[0] if len(set(mass_scale)) == 1 else list(mass_scale)
     return arm_inertia(
         motors, trajectory_q=traj, payload_mass=payload, mass_scale=scale
@@ -87,7 +89,17 @@ class _Frozen:
 
     def __init__(self, motors):
         self.motors = motors
-        self._key = tuple(tuple(sorted(vars(m).items())) for m in motors)
+        self._key = (
+            tuple(
+                tuple(
+                    (f.name, getattr(m, f.name))
+                    for f in dataclasses.fields(m)
+                    if f.compare
+                )
+                for m in motors
+            ),
+            id(getattr(motors, "robot", None)),
+        )
 
     def __hash__(self):
         return hash(self._key)
@@ -125,16 +137,17 @@ def inertia_rule(cfg) -> tuple[str, object]:
     ``controller.outer_poles``: poles chosen for one nominal model are not silently
     moved to another.
     """
-    from drake_ff.robots import get_preset
-    from drake_ff.sim.factories import pole_design_of
+    from drake_ff.sim.factories import nominal_motors, pole_design_of
 
     d = pole_design_of(cfg)
-    preset = get_preset(d.preset)
+    preset = design_mod.resolve_preset(nominal_motors(cfg), d.preset)
+    name = design_mod.MOTOR_RULE if preset is None else preset.name
     if d.inertia is not None:
-        return preset.name, d.inertia
+        return name, d.inertia
     if d.outer_poles is not None:
-        return preset.name, "rotor"
-    return preset.name, preset.inertia
+        return name, "rotor"
+    # The motor rule is relative to the motor on the arm's mean inertia.
+    return name, "rotor+arm-mean" if preset is None else preset.inertia
 
 
 def design_inertia(cfg, motors) -> list | None:

@@ -115,8 +115,6 @@ def plant_motors(cfg: LoopSpec, nominal: MotorSet) -> MotorSet:
 def plant_options(cfg: LoopSpec, n: int) -> dict:
     """Keyword arguments of the robot's plant builder for the simulated arm."""
     m, options = cfg.deviations.mismatch, {}
-    if cfg.robot.model_file:
-        options["model_path"] = cfg.robot.model_file
     if cfg.robot.plant != "arm":
         return options
     mass = m.per_joint("mass_scale", n)
@@ -133,9 +131,7 @@ def add_plant(builder, cfg: LoopSpec, motors: MotorSet):
     Returns:
         ``(plant, scene_graph)``, the plant named "plant".
     """
-    from drake_ff.robots import add_plant as add_robot_plant
-
-    plant, scene_graph = add_robot_plant(
+    plant, scene_graph = cfg.robot.resolve().add_plant(
         builder, motors, kind=plant_kind(cfg), **plant_options(cfg, len(motors))
     )
     plant.set_name("plant")
@@ -164,9 +160,9 @@ def bare_plant(cfg: LoopSpec, motors: MotorSet):
     """
     if cfg.robot.plant != "arm":
         return None
-    from drake_ff.robots import make_plant
-
-    return make_plant(motors, kind="bare", **plant_options(cfg, len(motors)))
+    return cfg.robot.resolve().make_plant(
+        motors, kind="bare", **plant_options(cfg, len(motors))
+    )
 
 
 # --------------------------------------------------------------------------
@@ -247,10 +243,7 @@ def make_trajectory(cfg: LoopSpec, n: int):
 
 def _model_plant(cfg: LoopSpec, nominal: MotorSet):
     """Computed torque's model of the arm: the nominal one, no deviation."""
-    from drake_ff.robots import make_plant
-
-    options = {"model_path": cfg.robot.model_file} if cfg.robot.model_file else {}
-    return make_plant(nominal, kind=plant_kind(cfg), **options)
+    return cfg.robot.resolve().make_plant(nominal, kind=plant_kind(cfg))
 
 
 def control_law(spec, design, nominal: MotorSet, cfg: LoopSpec, *, model_plant=None):

@@ -237,9 +237,14 @@ def preset_configs(cfg, presets) -> dict:
     from drake_ff.config import replace
     from drake_ff.config.spec import RobustFeedforward
     from drake_ff.errors import ConfigError
-    from drake_ff.robots import get_preset
 
-    names = [get_preset(p, where="--presets").name for p in presets]
+    robot_presets = cfg.robot.resolve().presets
+    if robot_presets is None:
+        raise ConfigError(
+            f"--presets {','.join(presets)}: robot '{cfg.robot.resolve().name}' "
+            "has no design file; allowed: --presets only for a robot with one"
+        )
+    names = [robot_presets.get(p, where="--presets").name for p in presets]
     if len(set(names)) != len(names):
         raise ConfigError(
             f"--presets {','.join(presets)}: a preset named twice; allowed: "

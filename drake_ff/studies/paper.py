@@ -1,7 +1,8 @@
 """The paper's results: both scenarios, Figs. 2-6, and the claims checked.
 
-Also the paper's own gains (Tables 1-2, ``models/paper_gains.yaml``) under the
-shipped motor parameters: which poles they imply and whether they are stable.
+Also the paper's own gains (Tables 1-2, the default robot folder's
+``paper_gains.yaml``) under the shipped motor parameters: which poles they
+imply and whether they are stable.
 """
 
 from __future__ import annotations
@@ -43,16 +44,18 @@ def compared_preset(cfg: Config) -> str | None:
     is no preset to set it beside).
     """
     from drake_ff.config.spec import RobustFeedforward
-    from drake_ff.robots import get_preset
 
     c = cfg.controller
     if type(c) is not RobustFeedforward:
         return None
     if c.outer_poles is not None or c.inertia is not None:
         return None
-    if get_preset(c.preset).name != PAPER_PRESET:
+    presets = cfg.robot.resolve().presets
+    if presets is None or PAPER_PRESET not in presets.by_name:
+        return None
+    if presets.get(c.preset).name != PAPER_PRESET:
         return PAPER_PRESET
-    default = get_preset().name
+    default = presets.get().name
     return None if default == PAPER_PRESET else default
 
 
@@ -835,11 +838,11 @@ def preset_text(preset: str) -> str:
             "the 0.1.0 design: all outer poles of a joint at one point, gains on "
             "the rotor alone"
         )
-    from drake_ff.robots import get_preset
+    from drake_ff.robots import get_robot
 
     return (
         "the robot's default design"
-        if get_preset().name == preset
+        if get_robot().presets.get().name == preset
         else "a preset of the robot's design file"
     )
 
@@ -1043,7 +1046,7 @@ def simulate_paper_gains(cfg: Config, analysis: dict):
         )
     design = design_mod.Design(
         joints=[j["design"] for j in analysis["joints"]],
-        source="the paper's Tables 1-2 (models/paper_gains.yaml)",
+        source="the paper's Tables 1-2 (the default robot folder's paper_gains.yaml)",
     )
     return simulate(cfg, design=design)
 

@@ -20,9 +20,10 @@ needs about 3.3 A steady (3.17 A with the file's Km, 2.0 A of it friction).
 The model observer runs on the file's motor too and predicts the commanded
 acceleration, so the feedback sees the shortfall only slowly (through the
 counted angle and the load state), and how fast it then catches up sets the
-current's peak: joint 1's sampled law at :data:`SAMPLED_POLES` ([-200, -200,
--25, -25], ``deviations.sampling.outer_poles``) lets it fall behind by up to
-1.24e-3 rad (at 54 ms, 11 % below the paper's 0.0014 rad) and catches up
+current's peak: joint 1's sampled law (the design file's
+``sampled_outer_poles``, [-200, -200, -25, -25], as
+``deviations.sampling.outer_poles``) lets it fall behind by up to 1.24e-3 rad
+(at 54 ms, 11 % below the paper's 0.0014 rad) and catches up
 with 3.80 A; the counts' noise adds up to 0.3 A (0.08 A rms with the
 observer at 600 rad/s). With exact samples the start costs 3.73 A; with the
 file's motor in the plant 3.64 A (exact samples) and 3.63 A (model observer,
@@ -198,8 +199,9 @@ class ServoOptions:
     method: str = "discrete"
     # The discrete law's own outer poles for named joints, ``((name, (p + 3
     # poles [1/s])), ...)`` (deviations.sampling.outer_poles); () = the
-    # controller's poles on every joint.
-    sampled_outer_poles: tuple = ()
+    # controller's poles on every joint; None = the robot's design file's
+    # sampled laws (its ``sampled_outer_poles``; the controller's without).
+    sampled_outer_poles: tuple | None = ()
     # Encoder counting and the observer on (False: the exact state sampled).
     encoder: bool = True
     # Encoder lines per motor revolution (x4 quadrature); 0 = the motor file's
@@ -263,32 +265,23 @@ class ServoOptions:
         return out
 
 
-#: The realistic servo's sampled laws, per joint (``deviations.sampling.
-#: outer_poles``; the continuous design keeps the controller's poles): joint
-#: 1 at [-200, -200, -25, -25] (its fast pair at half the controller's, its
-#: slow pair at 0.42 x: the catch-up of the warm motor's shortfall slow
-#: enough to keep its current within 4 A, the module docstring's "Joint 1's
-#: current"), joints 2-3 at 0.7 x and the wrist at 0.5 x the controller's
-#: poles. With the model observer at 600 rad/s (:data:`REALISTIC`) every
-#: joint is box-stable with the observer in the certificate's loop
-#: (:func:`estimator_certificate`).
-SAMPLED_POLES = (
-    ("joint1", (-200.0, -200.0, -25.0, -25.0)),
-    ("joint2", (-280.0, -280.0, -42.0, -42.0)),
-    ("joint3", (-280.0, -280.0, -56.0, -56.0)),
-    ("joint4", (-1500.0, -150.0, -40.0, -40.0)),
-    ("joint5", (-1500.0, -150.0, -40.0, -40.0)),
-    ("joint6", (-1500.0, -150.0, -40.0, -40.0)),
-)
-
 #: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
-#: the sampled laws at :data:`SAMPLED_POLES`, the motor-model observer at
-#: 600 rad/s.
+#: the robot's sampled laws (its design file's ``sampled_outer_poles``), the
+#: motor-model observer at 600 rad/s.
 REALISTIC = ServoOptions(
-    encoder_lines=1000.0, observer_bandwidth=600.0, sampled_outer_poles=SAMPLED_POLES
+    encoder_lines=1000.0, observer_bandwidth=600.0, sampled_outer_poles=None
 )
+
+
+def sampled_poles_of(cfg, opts: ServoOptions) -> dict | None:
+    """The sampled laws' poles ``{joint: [poles]}`` a servo sets, or None."""
+    poles = opts.sampled_outer_poles
+    if poles is None:
+        presets = cfg.robot.resolve().presets
+        return dict(presets.sampled_outer_poles) if presets else None
+    return {name: [float(z) for z in row] for name, row in poles} or None
 
 
 def servo_spec(cfg, opts: ServoOptions):
@@ -329,11 +322,7 @@ def servo_spec(cfg, opts: ServoOptions):
             "deviations.sampling.rate": opts.sample_rate,
             "deviations.sampling.delay": opts.delay,
             "deviations.sampling.method": opts.method,
-            "deviations.sampling.outer_poles": {
-                name: [float(z) for z in poles]
-                for name, poles in opts.sampled_outer_poles
-            }
-            or None,
+            "deviations.sampling.outer_poles": sampled_poles_of(cfg, opts),
             "deviations.sensing.encoder": opts.encoder,
             "deviations.sensing.encoder_lines": opts.encoder_lines,
             "deviations.sensing.encoder_noise_counts": opts.angle_noise_counts
@@ -679,7 +668,7 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     servo's: ``deviations.sampling.outer_poles`` applied by the settings
     (:func:`~drake_ff.studies.certificate.settings_for`).
     Measured on the realistic servo (examples/realistic.yaml, default
-    design): with its own sampled laws (:data:`SAMPLED_POLES`) and the model
+    design): with its own sampled laws (the design file's) and the model
     observer at 600 rad/s every joint is box-stable (nominal PM / upper gain
     margin, worst over the inertia range: joint 1 43.1 deg / 8.3 dB, joint 2
     43.8 / 10.2, joint 3 42.0 / 10.0, wrist 53.7-54.1 / 10.0). Joint 1's box

@@ -359,13 +359,12 @@ def _metrics(res, n: int) -> dict:
 
 
 def config_hash(cfg: Config, seed: int) -> str:
-    """sha256 of the configuration, the motor file's bytes, the seed and FORMAT."""
-    from drake_ff.robots import default_motor_file
-
-    mf = cfg.robot.motor_file
-    motor_path = Path(mf) if mf else default_motor_file()
+    """sha256 of the configuration, the motor and model files' bytes, the seed
+    and FORMAT."""
+    robot = cfg.robot.resolve()
+    motor_path = robot.motor_path
     try:
-        motor_bytes = motor_path.read_bytes()
+        motor_bytes = motor_path.read_bytes() + robot.model_path.read_bytes()
     except OSError as e:
         raise ConfigError(f"motor file '{motor_path}' cannot be read: {e}") from None
     text = json.dumps(

@@ -1,13 +1,14 @@
 """The arm's reflected inertia per joint: the range of M_jj(q) the motors see.
 
 The paper designs each joint on its rotor alone (``G^2 Jm`` at the joint) and
-treats the arm as a disturbance. On the PUMA560 the arm's own diagonal
-inertia ``M_jj(q)`` is up to 5.4x the rotor's on joint 1 (7.9x with 2.5 kg at
-the flange), so the design's nominal model can be far from the real one.
-This module measures how far: ``M_jj`` of the bare arm (no rotors) over a
-grid of the joint-limit workspace (``q1`` plays no part: M does not depend on
-it) and along a trajectory, without and with a payload. ``M`` is affine in
-the payload mass, so the extremes over ``[0, m]`` are at 0 and at ``m``.
+treats the arm as a disturbance. An arm's own diagonal inertia ``M_jj(q)``
+can be several times the rotor's, so the design's nominal model can be far
+from the real one. This module measures how far: ``M_jj`` of the bare arm (no
+rotors) over a grid of the joint-limit workspace and along a trajectory,
+without and with a payload. ``q1`` plays no part (a fixed-base arm's mass
+matrix does not depend on its first joint: turning the whole arm about that
+axis changes no distance between its bodies). ``M`` is affine in the payload
+mass, so the extremes over ``[0, m]`` are at 0 and at ``m``.
 """
 
 from __future__ import annotations
@@ -18,9 +19,26 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_ff.robots.motors import MotorSet
+from drake_ff.robots.robot import get_robot
 
-#: Grid points per joint (q2..q6) of the workspace grid.
+
+def _robot(motors: MotorSet):
+    return motors.robot if getattr(motors, "robot", None) is not None else get_robot()
+
+
+#: Grid points per joint (q2..qn) of the workspace grid ...
 GRID_POINTS = 7
+#: ... as long as the grid has at most this many points (7 per joint for up
+#: to six joints); with more joints, fewer points per joint.
+GRID_BUDGET = 7**5
+
+
+def grid_points_for(n: int, points: int = GRID_POINTS) -> int:
+    """Points per joint of the workspace grid of an ``n``-joint arm (>= 2)."""
+    if n <= 1:
+        return points
+    most = int(GRID_BUDGET ** (1.0 / (n - 1)) + 1e-9)
+    return max(2, min(points, most))
 
 
 @dataclass
@@ -91,11 +109,15 @@ def _diagonals(plant, qs) -> np.ndarray:
 
 
 def workspace_grid(plant, points: int = GRID_POINTS) -> np.ndarray:
-    """Joint angles on a grid of the joint limits, q1 = 0 (M does not depend on it)."""
+    """Joint angles on a grid of the joint limits, q1 = 0 (M does not depend on it).
+
+    ``points`` per joint, fewer for a long arm (:func:`grid_points_for`).
+    """
     lo = np.asarray(plant.GetPositionLowerLimits(), float)
     hi = np.asarray(plant.GetPositionUpperLimits(), float)
     lo = np.where(np.isfinite(lo), lo, -np.pi)
     hi = np.where(np.isfinite(hi), hi, np.pi)
+    points = grid_points_for(lo.size, points)
     axes = [np.array([0.0])] + [
         np.linspace(lo[i], hi[i], points) for i in range(1, lo.size)
     ]
@@ -117,20 +139,19 @@ def arm_inertia(
     """The range of the arm's ``M_jj(q)`` per joint, beside ``G^2 Jm``.
 
     Args:
-        motors: the motor set (for ``G^2 Jm``).
+        motors: the motor set (for ``G^2 Jm``; its robot's arm).
         trajectory_q: joint angles along a trajectory [rad], shape (m, n), or None.
         payload_mass: the payload [kg] (a small sphere at the flange).
         grid_points: grid points per joint of the workspace grid (>= 2).
         mass_scale: the links' mass scale, as for the plant.
     """
-    from drake_ff.robots.puma560.plant import make_plant
-
-    bare = make_plant(motors, kind="bare", mass_scale=mass_scale)
+    robot = _robot(motors)
+    bare = robot.make_plant(motors, kind="bare", mass_scale=mass_scale)
     grid_q = workspace_grid(bare, grid_points)
     grid = _diagonals(bare, grid_q)
     traj = None if trajectory_q is None else _diagonals(bare, np.asarray(trajectory_q))
     if payload_mass > 0:
-        loaded = make_plant(
+        loaded = robot.make_plant(
             motors, kind="bare", payload_mass=payload_mass, mass_scale=mass_scale
         )
         grid_p = _diagonals(loaded, grid_q)
@@ -159,7 +180,5 @@ def arm_inertia(
 
 def trajectory_mean_inertia(motors: MotorSet, trajectory_q, mass_scale=1.0):
     """Mean of the bare arm's ``M_jj`` along ``trajectory_q`` [kg m^2], per joint."""
-    from drake_ff.robots.puma560.plant import make_plant
-
-    bare = make_plant(motors, kind="bare", mass_scale=mass_scale)
+    bare = _robot(motors).make_plant(motors, kind="bare", mass_scale=mass_scale)
     return _diagonals(bare, np.asarray(trajectory_q)).mean(axis=0)

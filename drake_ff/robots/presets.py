@@ -1,22 +1,20 @@
-"""The PUMA560's default designs (presets), read from models/puma560_design.yaml.
+"""A robot's default designs (presets), read from its design file.
 
-Plain data, no Drake: the poles and the design-inertia rule of each preset.
-The file's comments say how the poles of the ``robust`` preset were chosen
-(a search over the arm's inertia range and a box of motor parameters, with
-margins measured continuous and sampled); ``paper-rotor-only`` is the 0.1.0
-design (everything at one pole per joint, designed on the rotors alone).
+Plain data, no Drake: the poles and the design-inertia rule of each preset,
+one row of poles per joint in the model's joint order. A robot folder names
+its design file in its descriptor (``design_file``); the file's comments say
+how its poles were chosen (e.g. ``models/puma560/design.yaml``). A robot
+without one gets its gains from the rule relative to each motor's model
+(:func:`drake_ff.design.motor_rule_poles`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 
 from drake_ff.errors import ConfigError
-from drake_ff.robots.puma560.paths import model_file
 
-#: The design file's name in models/.
-DESIGN_FILE = "puma560_design.yaml"
 #: The design-inertia rules a preset (or ``controller.inertia``) may name.
 INERTIA_RULES = ("rotor", "rotor+arm-mean")
 
@@ -62,16 +60,48 @@ def _pole(z, where: str) -> complex:
     raise ConfigError(f"{where} = {z!r}; allowed: a number or [re, im]")
 
 
-@lru_cache(maxsize=4)
-def load_presets(path=None) -> tuple[str, dict]:
-    """``(default preset name, {name: Preset})`` from the design file.
+@dataclass(frozen=True)
+class Presets:
+    """The presets of one design file.
+
+    Attributes:
+        default: the preset used when the configuration names none.
+        by_name: ``{name: Preset}``.
+        source: the design file.
+    """
+
+    default: str
+    by_name: dict
+    source: str
+    # The realistic servo's sampled laws ``{joint: [poles [1/s]]}`` (the
+    # design file's ``sampled_outer_poles``; empty: the controller's poles).
+    sampled_outer_poles: dict = field(default_factory=dict)
+
+    def names(self) -> list[str]:
+        return list(self.by_name)
+
+    def get(self, name: str | None = None, where: str = "controller.preset"):
+        """The preset ``name`` (None: the default one).
+
+        Raises:
+            ConfigError: an unknown name, listing the allowed ones.
+        """
+        name = self.default if name is None else name
+        if name not in self.by_name:
+            raise ConfigError(f"{where} = {name!r}; allowed: {', '.join(self.by_name)}")
+        return self.by_name[name]
+
+
+@lru_cache(maxsize=8)
+def load_presets(path) -> Presets:
+    """The presets of the design file at ``path``.
 
     Raises:
         ConfigError: a missing or malformed file, naming the field.
     """
     from drake_ff.config.loader import read_yaml
 
-    source = str(path or model_file(DESIGN_FILE))
+    source = str(path)
     data = read_yaml(source)
     if not isinstance(data, dict) or not isinstance(data.get("presets"), dict):
         raise ConfigError(f"design file '{source}': expected a mapping 'presets'")
@@ -106,35 +136,15 @@ def load_presets(path=None) -> tuple[str, dict]:
             f"design file '{source}': default_preset = {default!r}; allowed: "
             f"{', '.join(presets)}"
         )
-    return default, presets
-
-
-def preset_names() -> list[str]:
-    """The names of the shipped presets."""
-    return list(load_presets()[1])
-
-
-def default_preset_name() -> str:
-    """The preset used when the configuration names none."""
-    return load_presets()[0]
-
-
-def get_preset(name: str | None = None, where: str = "controller.preset") -> Preset:
-    """The preset ``name`` (None: the default one).
-
-    Raises:
-        ConfigError: an unknown name, listing the allowed ones.
-    """
-    default, presets = load_presets()
-    name = default if name is None else name
-    if name not in presets:
-        raise ConfigError(f"{where} = {name!r}; allowed: {', '.join(presets)}")
-    return presets[name]
-
-
-def default_reasons(preset: str | None = None) -> dict:
-    """``{joint name: reason}`` of a preset's poles (default: the default preset)."""
-    from drake_ff.robots.puma560.defaults import JOINT_NAMES
-
-    chosen = get_preset(preset)
-    return {name: chosen.reason(j) for j, name in enumerate(JOINT_NAMES)}
+    sampled = data.get("sampled_outer_poles") or {}
+    if not isinstance(sampled, dict):
+        raise ConfigError(
+            f"design file '{source}': sampled_outer_poles = {sampled!r}; "
+            "allowed: a mapping {joint: [poles]}"
+        )
+    return Presets(
+        default=default,
+        by_name=presets,
+        source=source,
+        sampled_outer_poles={str(k): [float(z) for z in v] for k, v in sampled.items()},
+    )

@@ -29,7 +29,7 @@
 #       PUMA560's incremental encoders had 250-1000 lines (arm-dependent), so 4000
 #       is the best case. Joint resolution 2 pi / (4000 |G|) = 2.1e-5 to 2.9e-5 rad.
 # W:    the wrist motors' R and Km are chosen so that the paper's own gains
-#       (Tables 1-2, models/paper_gains.yaml) give stable loops: Table 1 needs
+#       (Tables 1-2, models/puma560/paper_gains.yaml) give stable loops: Table 1 needs
 #       R/Km above about 56-67 ohm A/(N m) on joints 4-6 for the inner loop to
 #       be stable (shared reference analysis, section 3); 6.0/0.08 = 75.
 #

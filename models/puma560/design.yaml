@@ -13,7 +13,7 @@
 #     drake_ff.design.inner_poles_for (half the geometric mean of the outer ones).
 #
 # How the `robust` poles were chosen (measured 2026-12-16 on drake_ff 0.1.0 with
-# models/puma560_motors.yaml; R, L and the wrist Km there are ASSUMED values, so
+# models/puma560/motors.yaml; R, L and the wrist Km there are ASSUMED values, so
 # these poles are only as good as those assumptions):
 #   Per joint, the loop broken at the armature voltage, over the arm's reflected
 #   inertia range (0-2.5 kg payload, the joint-limit workspace and the paper
@@ -90,3 +90,18 @@ presets:
         - [-150, -150, -150, -150, -150]
         - [-150, -150, -150, -150, -150]
         - [-150, -150, -150, -150, -150]
+# The realistic servo's sampled laws (deviations.sampling.outer_poles of
+# `--scenario realistic`, drake_ff.studies.servo.REALISTIC; the continuous
+# design keeps the controller's poles): joint 1 at [-200, -200, -25, -25] (its
+# fast pair at half the controller's, its slow pair at 0.42x: the catch-up of
+# the warm motor's shortfall slow enough to keep its current within 4 A),
+# joints 2-3 at 0.7x and the wrist at 0.5x the controller's poles. With the
+# model observer at 600 rad/s every joint is box-stable with the observer in
+# the certificate's loop (drake_ff.studies.servo.estimator_certificate).
+sampled_outer_poles:
+  joint1: [-200.0, -200.0, -25.0, -25.0]
+  joint2: [-280.0, -280.0, -42.0, -42.0]
+  joint3: [-280.0, -280.0, -56.0, -56.0]
+  joint4: [-1500.0, -150.0, -40.0, -40.0]
+  joint5: [-1500.0, -150.0, -40.0, -40.0]
+  joint6: [-1500.0, -150.0, -40.0, -40.0]

@@ -1,4 +1,5 @@
-"""The PUMA560's defaults: joint count, the paper's trajectory, example moves.
+"""The default robot's (the PUMA560's) defaults: joint count, the paper's
+trajectory, example moves: the class defaults of drake_ff.config.spec.
 
 Plain data (no Drake import), so that the configuration's defaults can be
 read from here without building anything.

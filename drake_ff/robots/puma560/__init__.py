@@ -1,1 +1,0 @@
-"""The PUMA560: its MultibodyPlant, its data files and its defaults."""
