@@ -138,9 +138,14 @@ def test_reference_law_equals_drake_compensator_bit_for_bit(
     ctx = comp.CreateDefaultContext()
     rng = np.random.default_rng(10 + p + 2 * delay)
     q0, v_hold = rng.normal(size=n) * 0.1, rng.normal(size=n)
-    gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
-    # The closed loop's held start: set_state of the continuous holding state.
-    comp.set_state(ctx, holding_state(design, v_hold + gain * q0))
+    # The closed loop's held start (systems.controller.hold_by_design): the
+    # continuous holding state of v_hold less the rest voltage at q0, at rest
+    # on theta_d = 0.
+    from drake_ff.systems.controller import rest_voltage
+
+    x = np.concatenate([q0, np.zeros(2 * n)])
+    static = rest_voltage(design, x, np.zeros(3 * n))
+    comp.set_state(ctx, holding_state(design, v_hold - static))
     state = law.initial_state(q0, v_hold)
     clipped = 0
     for measured, desired in _random_inputs(rng, n, 150, 0.01):

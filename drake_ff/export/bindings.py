@@ -143,7 +143,6 @@ def discrete_compensator_law(
         f"{law['method']!r}, h = {h:g} s, delay {delay})"
     )
     k0 = np.array([d.k0 for d in design])
-    gain = np.array([d.K[0] + d.k0 * d.mu_z[0] for d in design])
     one_minus_f = np.zeros(n)
     c_first = np.ones(n)
     scatter = np.zeros((p * n, n))
@@ -191,10 +190,27 @@ def discrete_compensator_law(
             src,
         ),
         Const(
-            "hold_gain",
-            gain,
-            "K1 + k0 mu_z1 per joint [V/rad]: the continuous law's gain on a "
-            "constant angle error at rest (the held start)",
+            "hold_k1",
+            np.array([d.K[0] for d in design]),
+            "K1 per joint [V/rad]",
+            DESIGN_SRC,
+        ),
+        Const(
+            "hold_al0",
+            np.array([d.inner_coeffs[2] for d in design]),
+            "alpha_0 of the inner polynomial per joint [1/s^3] (= b K1)",
+            DESIGN_SRC,
+        ),
+        Const(
+            "hold_b",
+            np.array([d.model.b for d in design]),
+            "b of the motor model per joint",
+            DESIGN_SRC,
+        ),
+        Const(
+            "hold_mz1",
+            np.array([d.mu_z[0] for d in design]),
+            "mu_z1 per joint [V/rad]",
             DESIGN_SRC,
         ),
         Const(
@@ -391,9 +407,15 @@ def discrete_compensator_law(
             ),
         ],
         temporaries=[
+            Vector("t1", n, "K1 q0 [V]"),
+            Vector("t2", n, "alpha_0 theta_d(0)"),
+            Vector("t3", n, "alpha_0 theta_d(0) / b [V]"),
+            Vector("s1", n, "t3 - t1 [V]"),
             Vector("e0", n, "angle error at the held start q0 - theta_d(0) [rad]"),
-            Vector("g", n, "hold_gain * e0 [V]"),
-            Vector("v0", n, "continuous law's start voltage [V]"),
+            Vector("t4", n, "mu_z1 e0 [V/k0]"),
+            Vector("t5", n, "k0 mu_z1 e0 [V]"),
+            Vector("st", n, "the law's voltage at rest with its integrators at 0 [V]"),
+            Vector("v0", n, "v_hold - st: what the integrators must give [V]"),
             Vector("wc", n, "continuous law's first state v0 / k0"),
             Vector("v", n, "start voltage k0 wc [V]"),
             Vector("fv0", n, "(1 - F) v [V]"),
@@ -401,9 +423,18 @@ def discrete_compensator_law(
         ],
         outputs=[],
         ops=[
+            # The rest voltage as drake_ff.systems.controller.rest_voltage
+            # computes it, in its order (so the start state is the same bits):
+            # -K1 q0 + alpha_0 theta_d / b - k0 mu_z1 (q0 - theta_d).
+            Elementwise("t1", "mul", "hold_k1", "q0"),
+            Elementwise("t2", "mul", "hold_al0", "desired_start"),
+            Elementwise("t3", "div", "t2", "hold_b"),
+            Elementwise("s1", "sub", "t3", "t1"),
             Elementwise("e0", "sub", "q0", "desired_start"),
-            Elementwise("g", "mul", "hold_gain", "e0"),
-            Elementwise("v0", "add", "v_hold", "g"),
+            Elementwise("t4", "mul", "hold_mz1", "e0"),
+            Elementwise("t5", "mul", "k0", "t4"),
+            Elementwise("st", "sub", "s1", "t5"),
+            Elementwise("v0", "sub", "v_hold", "st"),
             Elementwise("wc", "div", "v0", "k0"),
             Elementwise("v", "mul", "k0", "wc"),
             Elementwise("fv0", "mul", "one_minus_f", "v"),
