@@ -53,6 +53,11 @@ def register(sub) -> None:
         __doc__,
         "drake-ff paper --out results/paper",
     )
+    add_report_options(p)
+
+
+def add_report_options(p) -> None:
+    """The options of ``paper`` and ``report`` (one study, two names)."""
     add_config_option(p)
     add_systems_option(p)
     p.add_argument("--out", metavar="DIR", required=True, help="output folder")
@@ -71,8 +76,8 @@ def register(sub) -> None:
     p.add_argument(
         "--no-compare",
         action="store_true",
-        help="do not run the 0.1.0 design (preset paper-rotor-only) beside the "
-        "configured one",
+        help="do not run the 0.1.0 design (preset paper-rotor-only, where the "
+        "robot's design file has it) beside the configured one",
     )
     p.set_defaults(func=run)
 

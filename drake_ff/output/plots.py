@@ -16,8 +16,16 @@ from __future__ import annotations
 
 import matplotlib.pyplot as plt
 
-#: Joints the paper's Figs. 2-5 show (indices).
+#: Joints the paper's Figs. 2-5 show (indices; an arm with fewer shows all).
 DEFAULT_JOINTS = (0, 1, 2)
+
+
+def _shown(results, joints) -> list:
+    """The joints to draw: ``joints``, or the paper's first three (all of a
+    shorter arm)."""
+    if joints is not None:
+        return list(joints)
+    return [j for j in DEFAULT_JOINTS if j < results.q.shape[1]]
 #: Line style of each joint: colour, dash pattern, marker, width [pt].
 JOINT_STYLES = (
     {"color": "C0", "ls": "-", "marker": None, "lw": 2.4},
@@ -101,7 +109,7 @@ def plot_tracking_errors(results, joints=None, ax=None, title=None, number=None)
         title: the title (default: what is shown, which joints, which load).
         number: the paper's figure number for the default title.
     """
-    joints = DEFAULT_JOINTS if joints is None else list(joints)
+    joints = _shown(results, joints)
     ax = _lines(_axes(ax), results.t, results.tracking_error, joints, "joint")
     ax.set_ylabel("tracking error theta - theta_d [rad]")
     ax.set_title(title or _title(results, "tracking errors", joints, number))
@@ -110,7 +118,7 @@ def plot_tracking_errors(results, joints=None, ax=None, title=None, number=None)
 
 def plot_load_torques(results, joints=None, ax=None, number=None):
     """Bare-arm load torque tau_l per joint [N m] (the paper's Fig. 3)."""
-    joints = DEFAULT_JOINTS if joints is None else list(joints)
+    joints = _shown(results, joints)
     ax = _lines(_axes(ax), results.t, results.load_torque, joints, "joint")
     ax.set_ylabel("load torque tau_l [N m]")
     what = "load torques tau_l of the arm on the joints"
@@ -120,7 +128,7 @@ def plot_load_torques(results, joints=None, ax=None, number=None):
 
 def plot_voltages(results, joints=None, ax=None, limits=None, number=None):
     """Armature voltages [V] (the paper's Fig. 5), with the limits if given."""
-    joints = DEFAULT_JOINTS if joints is None else list(joints)
+    joints = _shown(results, joints)
     ax = _lines(_axes(ax), results.t, results.voltage, joints, "motor")
     what = "armature voltages v"
     if limits is not None:
