@@ -26,8 +26,8 @@ import pytest
 from drake_ff.cli import main
 from drake_ff.commands.config import defaults_yaml, field_comments
 from drake_ff.config import Config, load_config
-from drake_ff.config.loader import parse_yaml
 from drake_ff.errors import ConfigError
+from drake_ff.loader import parse_yaml
 from drake_ff.robots import load_motors
 from drake_ff.studies import paper
 

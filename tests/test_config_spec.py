@@ -29,8 +29,8 @@ from drake_ff.config import (
     load_config,
     replace,
 )
-from drake_ff.config.loader import parse_yaml
 from drake_ff.errors import ConfigError
+from drake_ff.loader import parse_yaml
 from drake_ff.robots import default_motor_file
 
 #: Simulated time of the command runs here [s]: past the start transient.

@@ -13,7 +13,7 @@ import pytest
 
 from drake_ff.cli import main
 from drake_ff.config import Config, load_config
-from drake_ff.config.loader import dump_yaml, parse_yaml
+from drake_ff.loader import dump_yaml, parse_yaml
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 

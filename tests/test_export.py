@@ -695,8 +695,8 @@ def test_override_is_written_into_the_header(tmp_path, capsys):
 
 
 def test_a_certified_design_exports_without_the_flag(tmp_path, capsys):
-    """With drake_ff.studies.certificate, a stable certified design needs no flag."""
-    certificate = pytest.importorskip("drake_ff.studies.certificate")
+    """With drake_ff.sim.certificate, a stable certified design needs no flag."""
+    certificate = pytest.importorskip("drake_ff.sim.certificate")
     from drake_ff.export.writer import certify
 
     path = _realistic_yaml(tmp_path, limit_scale=0.5)

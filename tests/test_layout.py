@@ -1,8 +1,12 @@
 """The package's layout: the layers show, and nothing outside robots/ names the robot.
 
+- the subpackages import one way only, in :data:`LAYERS` (function-local
+  imports included: no cycle is dodged by a late import);
 - no source file outside ``drake_ff/robots/`` names the PUMA560 or hard-codes
-  its joint count (the count comes from the motor set, the defaults from
-  ``drake_ff.robots``);
+  its joint count (the count comes from the model, the defaults from
+  ``drake_ff.robots``): no joint1..joint6 literal, fixed 2 x 3 grid,
+  ``range(6)`` or 6-tuple of per-joint numbers; the paper's bound is defined
+  once (``drake_ff.config.bounds``);
 - no module or package is named like a standard-library module;
 - every Drake Diagram or LeafSystem class lives in ``drake_ff/systems/`` (or
   in ``export/``, whose C-law systems wrap the compiled code);
@@ -13,6 +17,7 @@
 from __future__ import annotations
 
 import ast
+import itertools
 import re
 import sys
 from pathlib import Path
@@ -31,7 +36,27 @@ ROBOT_NAMES = [
     re.compile(r"\barange\(6\)|\brange\(6\)"),
     re.compile(r"\bsix joints\b|\ball six\b", re.IGNORECASE),
     re.compile(r"\[0\.5\]\s*\*\s*6|\[1\.0\]\s*\*\s*6"),
+    re.compile(r"\bjoint[1-9]\b"),
+    re.compile(r"subplots\(\s*2\s*,\s*3\b"),
+    re.compile(
+        r"[\[(]\s*-?[\d.]+(?:e-?\d+)?(?:\s*,\s*-?[\d.]+(?:e-?\d+)?){5}\s*,?\s*[\])]"
+    ),
 ]
+
+#: The layers, lowest first: a module may import its own layer and the ones
+#: below, never one above.
+LAYERS = (
+    ("errors", "loader", "files"),
+    ("robots",),
+    ("config",),
+    ("design",),
+    ("systems",),
+    ("sim",),
+    ("output",),
+    ("export",),
+    ("studies",),
+    ("commands", "cli", "__main__", "__init__"),
+)
 
 
 def _outside_robots():
@@ -42,10 +67,17 @@ def test_sources_are_found():
     assert len(SOURCES) > 50 and len(_outside_robots()) > 40
 
 
+#: Marks a line whose 6-tuple is not one value per joint (a percentile list,
+#: a quintic's coefficients, ...).
+NOT_PER_JOINT = "# not per joint"
+
+
 def test_nothing_outside_robots_names_the_robot_or_its_joint_count():
     found = []
     for path in _outside_robots():
         for k, line in enumerate(path.read_text().splitlines(), start=1):
+            if NOT_PER_JOINT in line:
+                continue
             for pattern in ROBOT_NAMES:
                 if pattern.search(line):
                     found.append(f"{path.relative_to(ROOT)}:{k}: {line.strip()}")
@@ -53,8 +85,76 @@ def test_nothing_outside_robots_names_the_robot_or_its_joint_count():
 
 
 def test_the_check_would_see_a_robot_name():
-    assert any(p.search("see robots/puma560/plant.py") for p in ROBOT_NAMES)
-    assert any(p.search("for j in range(6):") for p in ROBOT_NAMES)
+    for line in (
+        "see robots/puma560/plant.py",
+        "for j in range(6):",
+        "poles = {'joint3': [-80.0]}",
+        "fig, axes = plt.subplots(2, 3, figsize=(12, 6))",
+        "GOAL = (0.5, 0.5, 0.3, 0.5, 0.5, 0.5)",
+    ):
+        assert any(p.search(line) for p in ROBOT_NAMES), line
+    assert not any(p.search("Multiplexer([3 * n, 3 * n, n])") for p in ROBOT_NAMES)
+
+
+def _layer(name: str) -> int:
+    for k, group in enumerate(LAYERS):
+        if name in group:
+            return k
+    raise AssertionError(f"drake_ff.{name} is in no layer of LAYERS")
+
+
+def _imports(path: Path):
+    """(line, drake_ff subpackage) of every import in a file, local ones too."""
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.module:
+            parts = node.module.split(".")
+            if parts[0] != "drake_ff":
+                continue
+            names = [a.name for a in node.names] if len(parts) == 1 else [parts[1]]
+            for name in names:
+                yield node.lineno, name
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                parts = a.name.split(".")
+                if parts[0] == "drake_ff" and len(parts) > 1:
+                    yield node.lineno, parts[1]
+
+
+def _upward_imports() -> list[str]:
+    found = []
+    for path in SOURCES:
+        parts = path.relative_to(PACKAGE).parts
+        src = parts[0] if len(parts) > 1 else path.stem
+        for line, dst in _imports(path):
+            if dst == src or dst == "__version__":
+                continue
+            if _layer(dst) > _layer(src):
+                found.append(f"{path.relative_to(ROOT)}:{line}: {src} -> {dst}")
+    return found
+
+
+def test_imports_run_one_way_through_the_layers():
+    found = _upward_imports()
+    assert found == [], "imports against the layers' order:\n" + "\n".join(found)
+
+
+def test_every_subpackage_is_in_a_layer():
+    names = {p.relative_to(PACKAGE).parts[0].removesuffix(".py") for p in SOURCES} - {
+        "models"
+    }
+    placed = set(itertools.chain(*LAYERS))
+    assert names <= placed, f"not in LAYERS: {sorted(names - placed)}"
+
+
+def test_the_paper_bound_is_defined_once():
+    pattern = re.compile(r"=\s*(0\.0014|1\.4e-3)\b")
+    found = [
+        f"{p.relative_to(ROOT)}:{k}"
+        for p in SOURCES
+        for k, line in enumerate(p.read_text().splitlines(), start=1)
+        if pattern.search(line)
+    ]
+    assert [f.split(":")[0] for f in found] == ["drake_ff/config/bounds.py"], found
 
 
 def test_no_module_is_named_like_the_standard_library():

@@ -174,8 +174,8 @@ CLAIMS = {
     "drake-ff summary": [check_summary],
     "drake-ff --help": [check_help],
     "drake-ff animate --out": [
-        "tests/test_output_animation.py::test_animate_command_writes_page_and_metadata",
-        "tests/test_output_animation.py::test_page_renders_the_robot_in_chromium",
+        "tests/test_studies_animation.py::test_animate_command_writes_page_and_metadata",
+        "tests/test_studies_animation.py::test_page_renders_the_robot_in_chromium",
     ],
     "drake-ff simulate --out DIR --plots": [check_simulate],
     "drake-ff diagram --out": [
@@ -230,7 +230,7 @@ PROSE = {
         "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
     "The test suite opens the exported animation in headless Chromium": [
-        "tests/test_output_animation.py::test_page_renders_the_robot_in_chromium",
+        "tests/test_studies_animation.py::test_page_renders_the_robot_in_chromium",
     ],
     "the message names the joint, the time and the likely causes, the best "
     "evidenced first": [
@@ -326,9 +326,9 @@ def shown(cell: str) -> float:
 def both_designs():
     """The paper runs and certificates of the robust default and the 0.1.0 design."""
     from drake_ff.config import load_config, replace
+    from drake_ff.sim.certificate import certificate_for
     from drake_ff.sim.closed_loop import design_for, motors_for, simulate
     from drake_ff.studies import paper
-    from drake_ff.studies.certificate import certificate_for
 
     cfg = load_config()
     motors = motors_for(cfg)

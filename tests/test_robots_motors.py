@@ -1,4 +1,4 @@
-"""Tests of the motor file and its loaders (robots.motors, config.loader)."""
+"""Tests of the motor file and its loaders (robots.motors, loader)."""
 
 from __future__ import annotations
 

@@ -106,7 +106,7 @@ def _fingerprint(command: str, out) -> list:
 
 def _run(folder, command: str, text: str):
     """Runs ``command`` on ``text`` (plus the short duration) in ``folder``."""
-    from drake_ff.config.loader import dump_yaml, parse_yaml
+    from drake_ff.loader import dump_yaml, parse_yaml
 
     data = parse_yaml(text) or {}
     data.setdefault("simulation", {})["duration"] = DURATION

@@ -47,7 +47,7 @@ CSV_START = [0.1, -0.2, 0.1, 0.0, 0.2, 0.0]
 
 N = 6
 #: The paper's reported tracking-error bound [rad] (Figs. 4-6).
-PAPER_ERROR_BOUND = 0.0014
+PAPER_BOUND = 0.0014
 
 
 def motor_columns(motors, *names):
@@ -68,7 +68,7 @@ def test_paper_scenario_bounds(paper_run, motors):
     assert not res.partial, f"run stopped early: {res.info.get('stop_message')}"
     assert res.t[-1] == pytest.approx(cfg.simulation.duration), f"ends at {res.t[-1]}"
     err = np.max(np.abs(res.tracking_error), axis=0)
-    assert np.all(err <= PAPER_ERROR_BOUND), f"max |theta - theta_d| per joint: {err}"
+    assert np.all(err <= PAPER_BOUND), f"max |theta - theta_d| per joint: {err}"
     v_lim, i_lim, s_lim, G = motor_columns(
         motors, "voltage_limit", "current_limit", "speed_limit", "gear_ratio"
     )
@@ -687,7 +687,7 @@ def test_every_controller_with_state_starts_held_at_theta_d0(motors, controller)
     voltage.
     """
     from drake_ff.config import config_from_data
-    from drake_ff.config.loader import parse_yaml
+    from drake_ff.loader import parse_yaml
 
     cfg = config_from_data(
         parse_yaml(

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from drake_ff.config import load_config, replace
+from drake_ff.sim import linearization
 from drake_ff.sim.closed_loop import design_for
 from drake_ff.studies import analysis
 
@@ -68,7 +69,7 @@ def test_numpy_joint_loop_matches_the_design(cfg):
     design = design_for(cfg)
     for d in design:
         sys = analysis.disturbance_system(d)
-        err, _ = analysis.match_poles(np.linalg.eigvals(sys.A), d.outer_poles)
+        err, _ = linearization.match_poles(np.linalg.eigvals(sys.A), d.outer_poles)
         assert err < 1e-2, f"{d.name}: closed loop of joint_loop misses by {err:.2e}"
 
 
@@ -101,7 +102,7 @@ def test_margins_sampling_costs_phase(cfg):
 
 
 def test_full_arm_moves_the_poles_but_stays_stable(cfg):
-    data = analysis.eigenvalues_along_trajectory(cfg, times=(0.0, 1.0))
+    data = linearization.eigenvalues_along_trajectory(cfg, times=(0.0, 1.0))
     for row in data["rows"]:
         assert len(row["eigenvalues"]) == 24, len(row["eigenvalues"])
         # The arm's inertia (up to 4x the rotor's on joint 1) is not in the

@@ -40,7 +40,7 @@ def compare_output(tmp_path_factory):
     import contextlib
     import io
 
-    import drake_ff.output.files as files
+    import drake_ff.files as files
 
     out = tmp_path_factory.mktemp("compare_short")
     cfg_file = out / "short.yaml"
@@ -142,7 +142,7 @@ def test_cases_table_and_study_lines_round_with_units():
 
 
 def test_study_plot_marks_divergence_above_every_finite_point(tmp_path, monkeypatch):
-    import drake_ff.output.files as files
+    import drake_ff.files as files
     from drake_ff.output.compare_plots import plot_study as _plot_study
 
     seen = []

@@ -271,8 +271,8 @@ def test_estimator_certificate_puts_the_observer_in_the_sampled_loop():
     42.0 deg on the exact state to 15.6 deg with the model observer at
     300 rad/s and 3.1 deg with the kinematic one at 1000 rad/s."""
     from drake_ff.config import load_config, replace
+    from drake_ff.sim.certificate import certificate_for
     from drake_ff.sim.closed_loop import design_for
-    from drake_ff.studies.certificate import certificate_for
     from drake_ff.studies.servo import estimator_certificate
 
     root = Path(__file__).resolve().parents[1]
@@ -356,7 +356,7 @@ def _observer_loop_by_python_control(law, obs, motor, arm):
     delay) as its own state space from the angle to the applied voltage."""
     import control
 
-    from drake_ff.studies.certificate import joint_plant
+    from drake_ff.sim.certificate import joint_plant
 
     A, B, _ = joint_plant(motor, arm)
     plant = control.c2d(control.ss(A, B, [[1.0, 0.0, 0.0]], [[0.0]]), 1e-3, "zoh")
@@ -403,8 +403,8 @@ def test_realistic_certificate_with_the_observer_in_the_loop():
 
     from drake_ff.config import load_config
     from drake_ff.design import Design
+    from drake_ff.sim.certificate import LoopResponse, loop_figures, sampled_loop
     from drake_ff.sim.closed_loop import design_for
-    from drake_ff.studies.certificate import LoopResponse, loop_figures, sampled_loop
     from drake_ff.studies.servo import estimator_certificate
     from drake_ff.systems.discrete_compensator import discrete_law, with_sampled_poles
     from drake_ff.systems.encoder import model_observer_matrices
@@ -460,9 +460,9 @@ def test_realistic_joint_1_law_against_python_control():
 
     from drake_ff.config import load_config
     from drake_ff.design import Design
+    from drake_ff.sim.certificate import Settings, certify_joint
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges
-    from drake_ff.studies.certificate import Settings, certify_joint
     from drake_ff.studies.servo import sampled_loop_gain
     from drake_ff.systems.discrete_compensator import (
         discrete_law,

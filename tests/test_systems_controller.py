@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from drake_ff.config import config_from_data
-from drake_ff.config.loader import parse_yaml
+from drake_ff.loader import parse_yaml
 from drake_ff.sim.closed_loop import build_closed_loop, make_simulator
 
 N = 6  # the shipped motor file's joints (tests may name it)

@@ -138,7 +138,7 @@ def test_model_observer_loop_separates_on_the_design_model():
     z-poles and the observer's (separation): characteristic polynomials
     within 1e-9 (scaled); the kinematic observer's loop does not."""
     from drake_ff.design import Design, charpoly, real_poly, scaled_mismatch
-    from drake_ff.studies.certificate import sampled_loop
+    from drake_ff.sim.certificate import sampled_loop
     from drake_ff.systems.discrete_compensator import discrete_joint_gains, discrete_law
     from drake_ff.systems.encoder import model_observer_matrices, model_observer_poles
 
@@ -202,9 +202,9 @@ def test_kalman_observer_recovers_the_loop_only_with_the_noise():
     from drake_ff.config import load_config
     from drake_ff.design import Design
     from drake_ff.errors import ConfigError
+    from drake_ff.sim import certificate as cert
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges
-    from drake_ff.studies import certificate as cert
     from drake_ff.studies.servo import current_noise_rms
     from drake_ff.systems.discrete_compensator import discrete_law
     from drake_ff.systems.encoder import (

@@ -41,11 +41,11 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from drake_ff import files as io
     from drake_ff.config import load_config, replace
-    from drake_ff.output import files as io
-    from drake_ff.output.animation import record_animation
     from drake_ff.sim.progress import ProgressBar
     from drake_ff.sim.runs import refuse_unused_sections
+    from drake_ff.studies.animation import record_animation
 
     cfg = load_config(args.config)
     if args.scenario:

@@ -59,7 +59,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff.output.files import package_versions, to_json_text
+    from drake_ff.files import package_versions, to_json_text
     from drake_ff.studies.bench import format_report, run_bench
 
     cfg = config_from_args(args)

@@ -116,7 +116,7 @@ def _emit(obj, indent: str = "") -> list[str]:
     A tagged-union field is written with its kind's tag, followed by every
     other kind (commented out) with its fields and their comments.
     """
-    from drake_ff.config.loader import to_dict, variant_choices
+    from drake_ff.loader import to_dict, variant_choices
 
     comments = field_comments(type(obj))
     out = []
@@ -203,7 +203,7 @@ def run(args) -> int:
         return 0
     from drake_ff.config import Config, config_to_data, load_config
     from drake_ff.config.legacy import layout_note
-    from drake_ff.config.loader import read_yaml
+    from drake_ff.loader import read_yaml
 
     cfg = load_config(args.check)
     changes = _differences(config_to_data(cfg), config_to_data(Config()))

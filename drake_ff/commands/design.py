@@ -6,7 +6,7 @@ range of the arm's M_jj(q) (workspace grid and trajectory, with and without
 payload), K, k0, mu (the p gains on y' and its derivatives first, then the
 three on z), p, and the inner and outer poles, each verified by its
 characteristic polynomial. Then the robustness certificate
-(drake_ff.studies.certificate): per joint the worst margins over the arm's
+(drake_ff.sim.certificate): per joint the worst margins over the arm's
 inertia range and the motor-parameter box, continuous and sampled, and
 Drake's linearization of the whole loop along the trajectory. --json
 carries all of it: ``motor`` is the simulated motor, ``design_motor`` the
@@ -49,9 +49,9 @@ def _poles(poles) -> str:
 
 def run(args) -> int:
     from drake_ff.design import default_poles, resolve_preset
-    from drake_ff.output.files import to_json_text
+    from drake_ff.files import to_json_text
+    from drake_ff.sim.certificate import certificate_for, summary_lines
     from drake_ff.sim.closed_loop import design_for
-    from drake_ff.studies.certificate import certificate_for, summary_lines
 
     cfg = config_from_args(args)
     design = design_for(cfg)

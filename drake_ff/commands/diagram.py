@@ -103,7 +103,7 @@ def render(dot_text: str, fmt: str, dot: str | None = None) -> bytes:
 
 
 def run(args) -> int:
-    from drake_ff.output import files as io
+    from drake_ff import files as io
 
     out = Path(args.out)
     if out.suffix.lower() not in FORMATS:

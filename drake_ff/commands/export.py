@@ -60,7 +60,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from drake_ff.output.files import to_json_text
+    from drake_ff.files import to_json_text
 
     cfg = config_from_args(args)
     design = None

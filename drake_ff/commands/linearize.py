@@ -5,7 +5,7 @@ rotors-only case and checks its eigenvalues against the designed outer poles
 of every joint; linearizes the full arm along the paper run and flags any
 eigenvalue in the right half-plane; computes per-joint gain, phase and delay
 margins (continuous and sampled compensator), the robustness certificate
-(drake_ff.studies.certificate: the margins over the arm's inertia range and
+(drake_ff.sim.certificate: the margins over the arm's inertia range and
 the motor-parameter box) and the Bode magnitude from a load torque to the
 tracking error.
 """
@@ -132,7 +132,7 @@ def table(data) -> str:
     )
     cert = data.get("certificate")
     if cert is not None:
-        from drake_ff.studies.certificate import summary_lines
+        from drake_ff.sim.certificate import summary_lines
 
         lines.append("")
         lines.extend(summary_lines(cert))
@@ -148,13 +148,13 @@ def table(data) -> str:
 
 def run(args) -> int:
     from drake_ff.config import load_config
-    from drake_ff.output.analysis_plots import plot_bode, plot_eigenvalues
-    from drake_ff.output.files import (
+    from drake_ff.files import (
         atomic_write_json,
         ensure_dir,
         run_metadata,
         to_json_text,
     )
+    from drake_ff.output.analysis_plots import plot_bode, plot_eigenvalues
     from drake_ff.studies.analysis import linearize_study
 
     cfg = load_config(args.config)

@@ -41,6 +41,7 @@ from drake_ff.commands._common import (
     config_from_args,
 )
 from drake_ff.commands.simulate import add_strict_option
+from drake_ff.config.bounds import PAPER_BOUND
 
 log = logging.getLogger("drake_ff")
 
@@ -96,7 +97,7 @@ def run(args) -> int:
     log.info(
         "paper scenario: max |theta - theta_d| = %.3e rad (paper: %.4f rad); open %s",
         done["worst"],
-        paper.PAPER_ERROR_BOUND,
+        PAPER_BOUND,
         done["out"] / "report.html",
     )
     return 0

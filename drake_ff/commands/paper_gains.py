@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_ff.commands._common import add_config_option, add_parser, config_from_args
+from drake_ff.config.bounds import PAPER_BOUND
 
 
 def register(sub) -> None:
@@ -39,7 +40,7 @@ def _fmt(poles) -> str:
 
 def run(args) -> int:
     from drake_ff.errors import DesignError
-    from drake_ff.output.files import to_json_text
+    from drake_ff.files import to_json_text
     from drake_ff.sim.closed_loop import motors_for
     from drake_ff.studies import paper
 
@@ -55,7 +56,7 @@ def run(args) -> int:
                 "max_abs_voltage": s["max_abs_voltage"],
                 "max_abs_current": s["max_abs_current"],
                 "meets_paper_bound": bool(
-                    max(s["max_abs_tracking_error"]) <= paper.PAPER_ERROR_BOUND
+                    max(s["max_abs_tracking_error"]) <= PAPER_BOUND
                 ),
             }
         except DesignError as e:
@@ -82,7 +83,7 @@ def run(args) -> int:
             print(
                 "simulated with these gains: max |theta - theta_d| = "
                 + ", ".join(f"{e:.3e}" for e in errs)
-                + f" rad (paper: {paper.PAPER_ERROR_BOUND})"
+                + f" rad (paper: {PAPER_BOUND})"
             )
         if refusal:
             print(f"not simulated: {refusal}")

@@ -4,8 +4,8 @@ The same study as ``drake-ff paper`` (drake_ff.studies.paper.reproduce) on
 the configuration's robot, trajectory and controller: the no-load and
 with-load runs, the realistic servo (--no-realistic skips it), the figures,
 the design and its certificate, the animation, report.md and report.html in
-DIR. Where the robot's design file has the 0.1.0 preset (the PUMA560's),
-that design runs beside the configured one (--no-compare skips it).
+DIR. Where the robot's design file has the 0.1.0 preset (the default
+robot's), that design runs beside the configured one (--no-compare skips it).
 """
 
 from __future__ import annotations

@@ -67,14 +67,13 @@ def add_strict_option(p) -> None:
 
 def run(args) -> int:
     from drake_ff.errors import SimulationError
-    from drake_ff.output.files import ensure_dir
+    from drake_ff.files import ensure_dir
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.runs import (
         PARTIAL_FILE,
         guarded_run,
         load_design_file,
         refuse_unused_sections,
-        write_plots,
         write_run,
     )
 
@@ -98,7 +97,9 @@ def run(args) -> int:
             f"{guard.stop['message']}; partial results in {out / PARTIAL_FILE}"
         )
     if args.plots:
-        write_plots(out, results, motors)
+        from drake_ff.output.plots import write_run_figures
+
+        write_run_figures(out, results, motors)
     errs = summary["max_abs_tracking_error"]
     log.info(
         "%s scenario: max |theta - theta_d| = %s rad; %d steps in %.3f s "

@@ -71,8 +71,8 @@ def run(args) -> int:
     from drake_ff.studies.sweep import run_sweep
 
     cfg = config_from_args(args)
+    from drake_ff.sim.certificate import pre_run_check
     from drake_ff.sim.closed_loop import design_for, motors_for
-    from drake_ff.studies.certificate import pre_run_check
 
     motors = motors_for(cfg)
     pre_run_check(cfg, design_for(cfg, motors), motors, strict=args.strict)

@@ -3,7 +3,7 @@
 :mod:`drake_ff.config.spec` defines the typed tree (:class:`LoopSpec`, also
 named :data:`Config`); a user's YAML file overrides any subset of its
 defaults. Unknown keys are an error that names the nearest valid key
-(:mod:`drake_ff.config.loader`); relative file paths in a configuration
+(:mod:`drake_ff.loader`); relative file paths in a configuration
 resolve against the folder of the file that names them; files in the 0.1.0
 layout are read through :mod:`drake_ff.config.legacy`. Print the full
 default file with ``drake-ff config --print-defaults``.
@@ -16,7 +16,6 @@ import typing
 from pathlib import Path
 
 from drake_ff.config import legacy
-from drake_ff.config.loader import _convert, from_dict, nearest, read_yaml, to_dict
 from drake_ff.config.spec import (
     ACCELERATION_SOURCES,
     CONTROLLER_NAMES,
@@ -53,6 +52,7 @@ from drake_ff.config.spec import (
 )
 from drake_ff.config.sweep import SweepConfig
 from drake_ff.errors import ConfigError
+from drake_ff.loader import _convert, from_dict, nearest, read_yaml, to_dict
 
 __all__ = [
     "ACCELERATION_SOURCES",
@@ -104,7 +104,7 @@ def config_from_data(data, *, source: str = "config", base_dir=None) -> LoopSpec
 
     Args:
         data: the parsed YAML document (mappings, lists, scalars; ``!Tag``
-            mappings as :class:`drake_ff.config.loader.Tagged`).
+            mappings as :class:`drake_ff.loader.Tagged`).
         source: names the document in error messages.
         base_dir: folder that relative file paths resolve against (the YAML
             file's folder); None leaves them relative to the working folder.

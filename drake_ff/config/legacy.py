@@ -119,7 +119,7 @@ def upgrade(data, *, source: str = "config"):
     """
     if not isinstance(data, dict) or not any(k in data for k in LEGACY_TOP):
         return data
-    from drake_ff.config.loader import nearest
+    from drake_ff.loader import nearest
 
     out = {k: v for k, v in data.items() if k not in LEGACY_TOP}
     old_keys = []

@@ -144,7 +144,7 @@ class RobotSpec:
 
     def validate(self, where: str = "robot") -> None:
         if self.plant not in PLANT_KINDS:
-            from drake_ff.config.loader import nearest
+            from drake_ff.loader import nearest
 
             raise ConfigError(
                 f"{where}.plant = {self.plant!r}{nearest(self.plant, PLANT_KINDS)}; "
@@ -588,7 +588,7 @@ class Sampling:
     # sampled, delayed plant: poles mapped z = exp(s h)).
     method: str = "emulated"
     # The discrete design's own outer poles [1/s] for the named joints
-    # ({joint1: [-280, -280, -60, -60]}: p + 3 poles each, numbers or [re,
+    # ({shoulder: [-280, -280, -60, -60]}: p + 3 poles each, numbers or [re,
     # im]): the sampled loop of that joint is placed at exp(s h) of these
     # instead of the controller's poles (the continuous design, the ideal
     # runs and the joints not named keep the controller's); null = none.
@@ -849,7 +849,7 @@ class SimulationConfig:
 
         schemes = ["auto", *GetIntegrationSchemes()]
         if self.integrator not in schemes:
-            from drake_ff.config.loader import nearest
+            from drake_ff.loader import nearest
 
             raise ConfigError(
                 f"{where}.integrator = {self.integrator!r}"
@@ -864,7 +864,7 @@ class SimulationConfig:
         if self.initial_offset is not None:
             _check_joint_list(self.initial_offset, n, f"{where}.initial_offset", "rad")
         if self.systems not in SYSTEM_KINDS:
-            from drake_ff.config.loader import nearest
+            from drake_ff.loader import nearest
 
             raise ConfigError(
                 f"{where}.systems = {self.systems!r}"

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.errors import ConfigError
 
 #: Shapes a :class:`Distribution` can take.
@@ -45,19 +46,29 @@ class Distribution:
     kind: str = "uniform"
     # Size of the deviation: a fraction of the nominal value [-] for motor
     # parameters and link masses, an angle [rad] for initial offsets (>= 0;
-    # 0 = no variation).
-    spread: float = 0.0
+    # 0 = no variation). null (motor parameters only) = each joint's
+    # relative uncertainty in the motor file (0 where it gives none).
+    spread: float | None = 0.0
 
-    def reach(self) -> float:
-        """The largest |deviation| this distribution can draw."""
-        return self.spread * (NORMAL_TRUNCATION if self.kind == "normal" else 1.0)
+    def reach(self, spread: float | None = None) -> float:
+        """The largest |deviation| this distribution can draw (with
+        ``spread`` in place of its own, e.g. a motor file's uncertainty)."""
+        spread = self.spread if spread is None else spread
+        return (spread or 0.0) * (NORMAL_TRUNCATION if self.kind == "normal" else 1.0)
 
-    def validate(self, where: str, *, relative: bool) -> None:
+    def validate(self, where: str, *, relative: bool, file_spread=False) -> None:
         """Raises ConfigError naming the field, the value and what is allowed."""
         if self.kind not in DISTRIBUTIONS:
             raise ConfigError(
                 f"{where}.kind = {self.kind!r}; allowed: {', '.join(DISTRIBUTIONS)}"
             )
+        if self.spread is None:
+            if not file_spread:
+                raise ConfigError(
+                    f"{where}.spread = null; allowed: a number >= 0 (null, the "
+                    "motor file's uncertainty, only for motor parameters)"
+                )
+            return
         if not self.spread >= 0.0:
             raise ConfigError(f"{where}.spread = {self.spread!r}; allowed: >= 0")
         if relative and self.reach() >= 1.0:
@@ -76,24 +87,30 @@ def _dist() -> Distribution:
     return Distribution()
 
 
+def _file_dist() -> Distribution:
+    return Distribution(spread=None)
+
+
 @dataclass
 class SweepConfig:
     """Parameter distributions of a Monte Carlo sweep.
 
     Relative distributions multiply the nominal value by ``1 + deviation``.
+    The motor parameters' default spread is the motor file's uncertainty of
+    each joint (``spread: null``; none where the file gives none).
     """
 
     # Armature resistance R of the simulated motors, relative [-].
-    resistance: Distribution = field(default_factory=_dist)
+    resistance: Distribution = field(default_factory=_file_dist)
     # Armature inductance L, relative [-].
-    inductance: Distribution = field(default_factory=_dist)
+    inductance: Distribution = field(default_factory=_file_dist)
     # Torque constant Km, relative [-]; the back-emf constant Kb gets the same
     # factor (Kb = Km in SI units for a permanent-magnet motor).
-    torque_constant: Distribution = field(default_factory=_dist)
+    torque_constant: Distribution = field(default_factory=_file_dist)
     # Rotor inertia Jm (so the reflected G^2 Jm in the plant), relative [-].
-    rotor_inertia: Distribution = field(default_factory=_dist)
+    rotor_inertia: Distribution = field(default_factory=_file_dist)
     # Viscous friction Bm (so the joint damping G^2 Bm), relative [-].
-    viscous_friction: Distribution = field(default_factory=_dist)
+    viscous_friction: Distribution = field(default_factory=_file_dist)
     # True: an independent factor per joint for each motor parameter; False:
     # one factor per parameter shared by all joints.
     per_joint: bool = True
@@ -113,12 +130,15 @@ class SweepConfig:
     initial_offset: Distribution = field(default_factory=_dist)
     # Tracking-error bound of the pass/fail fraction in the summary [rad]
     # (the paper reports errors within about 0.0014 rad).
-    error_bound: float = 0.0014
+    error_bound: float = PAPER_BOUND
 
     def validate(self, where: str = "sweep", plant: str = "arm", n=None) -> None:
         """Raises ConfigError naming the field, the value and what is allowed."""
-        for name in (*MOTOR_PARAMETERS, "link_mass"):
-            getattr(self, name).validate(f"{where}.{name}", relative=True)
+        for name in MOTOR_PARAMETERS:
+            getattr(self, name).validate(
+                f"{where}.{name}", relative=True, file_spread=True
+            )
+        self.link_mass.validate(f"{where}.link_mass", relative=True)
         self.initial_offset.validate(f"{where}.initial_offset", relative=False)
         pm = self.payload_mass
         if len(pm) != 2 or not (0.0 <= pm[0] <= pm[1]):

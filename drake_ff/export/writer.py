@@ -37,14 +37,14 @@ import numpy as np
 
 import drake_ff
 from drake_ff.config import Config
-from drake_ff.config.loader import to_dict
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.export import build
 from drake_ff.export.driver import DRIVER_C
 from drake_ff.export.emit_c import HEADER, SOURCE, emit
 from drake_ff.export.law import DiscreteLaw
-from drake_ff.output.files import atomic_write_text, ensure_dir, to_json_text
+from drake_ff.files import atomic_write_text, ensure_dir, to_json_text
+from drake_ff.loader import to_dict
 
 MANIFEST = ".drake_ff_export"
 JSON_FILE = "controller.json"
@@ -177,7 +177,7 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
 
     Two checks: the sampled nominal loop (:func:`sampled_loop_poles`) must
     be stable, and the robustness certificate of
-    ``drake_ff.studies.certificate`` must pass; while that module is not part
+    ``drake_ff.sim.certificate`` must pass; while that module is not part
     of drake_ff, a design counts as uncertified.
 
     Returns:
@@ -201,11 +201,11 @@ def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
         )
     certificate = None
     try:
-        from drake_ff.studies.certificate import certificate_for
+        from drake_ff.sim.certificate import certificate_for
     except ImportError:
         certified = False
         reasons.append(
-            "no robustness certificate: drake_ff.studies.certificate is not "
+            "no robustness certificate: drake_ff.sim.certificate is not "
             "part of this drake_ff"
         )
     else:

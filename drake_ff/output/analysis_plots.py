@@ -14,7 +14,7 @@ def plot_eigenvalues(data, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.output.files import atomic_savefig
+    from drake_ff.files import atomic_savefig
 
     fig, ax = plt.subplots(figsize=(7, 5))
     rows = data["rows"]
@@ -48,7 +48,7 @@ def plot_bode(bode, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.output.files import atomic_savefig
+    from drake_ff.files import atomic_savefig
 
     w = np.array(bode["omega_rad_s"])
     n = len(next(iter(bode["controllers"].values())))

@@ -12,7 +12,7 @@ def plot_comparison(data, runs, out):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.output.files import atomic_savefig
+    from drake_ff.files import atomic_savefig
 
     names = [e["name"] for e in data["controllers"]]
     metrics = [
@@ -69,9 +69,8 @@ def plot_study(result, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from drake_ff.output.files import atomic_savefig
+    from drake_ff.files import atomic_savefig
     from drake_ff.output.text import sig
-    from drake_ff.studies.robustness import STUDIES
 
     pts = np.array(result["points"], dtype=float)
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -92,7 +91,7 @@ def plot_study(result, path):
         )
     ax.legend(fontsize=8)
     ax.set_yscale("log")
-    if STUDIES[result["study"]].log_scale:
+    if result.get("log_scale"):
         ax.set_xscale("log")
     ax.set_xlabel(result["label"])
     ax.set_ylabel("max |tracking error| [rad]")

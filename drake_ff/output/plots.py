@@ -26,13 +26,20 @@ def _shown(results, joints) -> list:
     if joints is not None:
         return list(joints)
     return [j for j in DEFAULT_JOINTS if j < results.q.shape[1]]
+
+
 #: Line style of each joint: colour, dash pattern, marker, width [pt].
 JOINT_STYLES = (
     {"color": "C0", "ls": "-", "marker": None, "lw": 2.4},
     {"color": "C1", "ls": "--", "marker": "o", "lw": 2.0},
     {"color": "C2", "ls": ":", "marker": "^", "lw": 1.8},
     {"color": "C3", "ls": "-.", "marker": "s", "lw": 1.6},
-    {"color": "C4", "ls": (0, (6, 2, 1, 2, 1, 2)), "marker": "D", "lw": 1.4},
+    {
+        "color": "C4",
+        "ls": (0, (6, 2, 1, 2, 1, 2)),  # not per joint
+        "marker": "D",
+        "lw": 1.4,
+    },
     {"color": "C5", "ls": (0, (1, 2)), "marker": "v", "lw": 1.4},
 )
 #: Markers per curve (fraction of the axes' diagonal between two markers).
@@ -352,3 +359,15 @@ def plot_designs_claims(runs: dict, *, bound, voltage_limits, current_limits):
     fig.suptitle("the paper's claims per joint, the designs side by side", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def write_run_figures(out, results, motors) -> None:
+    """Writes a run's figures (:func:`run_figures`) as PNG files in ``out``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from drake_ff.files import atomic_savefig
+
+    for name, fig in run_figures(results, motors).items():
+        atomic_savefig(fig, out / name, dpi=120)
+        close(fig)

@@ -29,8 +29,8 @@ import math
 import re
 from dataclasses import dataclass, field
 
-from drake_ff.config.loader import from_dict, read_yaml
 from drake_ff.errors import ConfigError
+from drake_ff.loader import from_dict, read_yaml
 
 #: Keys of a parameter given as a mapping.
 VALUE_KEYS = ("value", "uncertainty", "source")

@@ -99,7 +99,7 @@ def load_presets(path) -> Presets:
     Raises:
         ConfigError: a missing or malformed file, naming the field.
     """
-    from drake_ff.config.loader import read_yaml
+    from drake_ff.loader import read_yaml
 
     source = str(path)
     data = read_yaml(source)

@@ -50,8 +50,8 @@ from typing import Any
 
 import numpy as np
 
-from drake_ff.config.loader import from_dict, read_yaml
 from drake_ff.errors import ConfigError
+from drake_ff.loader import from_dict, read_yaml
 from drake_ff.robots.motors import MotorSet, load_motor_data
 
 _log = logging.getLogger("drake_ff")
@@ -425,7 +425,7 @@ class Robot:
         minimum-jerk move of 1 s from ``q = 0`` (clipped into the limits) a
         fifth of the way to each joint's upper limit, at most 0.5 rad.
         """
-        from drake_ff.config.loader import Tagged
+        from drake_ff.loader import Tagged
 
         if self.descriptor.default_move is not None:
             return self.descriptor.default_move

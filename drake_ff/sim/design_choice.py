@@ -170,7 +170,7 @@ def unstable_on_arm(design, ranges, points: int = 9) -> list[dict]:
         per unstable joint ``{"joint", "arm_inertia", "eigenvalue"}`` at the
         inertia with the rightmost eigenvalue.
     """
-    from drake_ff.studies.certificate import continuous_loop, inertia_grid
+    from drake_ff.sim.certificate import continuous_loop, inertia_grid
 
     out = []
     for d, (lo, hi) in zip(design, ranges, strict=True):

@@ -52,7 +52,7 @@ class LimitViolation:
     """One limit the demanded motion exceeds, on one joint.
 
     Attributes:
-        joint: the joint's name (``joint1``..``joint6``).
+        joint: the joint's name (as in the model).
         quantity: ``"angle"`` [rad], ``"speed"`` [rad/s], ``"voltage"`` [V]
             or ``"current"`` [A].
         value: the worst demanded value, signed, in the quantity's unit.
@@ -126,7 +126,7 @@ def joint_lines(violations) -> list[str]:
     for v in violations:
         by_joint.setdefault(v.joint, []).append(v)
     lines = []
-    # In the joints' order (joint1 ... joint6), whatever was found first.
+    # In the joints' order (the model's), whatever was found first.
     order = sorted(by_joint, key=lambda name: (len(name), name))
     for joint, vs in ((name, by_joint[name]) for name in order):
         parts = []

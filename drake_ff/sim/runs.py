@@ -4,10 +4,10 @@
   apply (so no section is accepted and ignored);
 - :func:`guarded_run`: the pre-run limit check, then the run under the
   divergence guard (and a progress bar);
-- :func:`write_run`, :func:`write_plots`: ``results.npz`` (the logged arrays,
+- :func:`write_run`: ``results.npz`` (the logged arrays,
   SI units; ``t`` is (N,), the others N x n for n joints) or
   ``results_partial.npz``, ``summary.json`` (per-joint figures and the run's
-  metadata) and the PNG figures;
+  metadata) (the PNG figures: drake_ff.output.plots.write_run_figures);
 - :func:`load_design_file`: a design saved by ``drake-ff design --json``.
 """
 
@@ -23,7 +23,7 @@ import numpy as np
 from drake_ff import design as design_mod
 from drake_ff.config import Config
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.output.files import atomic_write_json, atomic_write_npz, run_metadata
+from drake_ff.files import atomic_write_json, atomic_write_npz, run_metadata
 from drake_ff.robots.motors import MotorSet
 from drake_ff.sim.closed_loop import Results, build_closed_loop, motors_for, simulate
 
@@ -237,7 +237,7 @@ def guarded_run(
             made it (then it is not repeated).
         meshcat: serve a live Meshcat view (localhost) and run at real time.
         check_certificate: check the design's robustness certificate first
-            (drake_ff.studies.certificate.pre_run_check: a warning, an error
+            (drake_ff.sim.certificate.pre_run_check: a warning, an error
             with ``strict``); False when the caller has checked it.
 
     Returns:
@@ -255,13 +255,13 @@ def guarded_run(
     if violations is None:
         violations = check_before_run(cfg, motors, strict=strict)
     if check_certificate:
-        from drake_ff.studies.certificate import pre_run_check
+        from drake_ff.sim.certificate import pre_run_check
 
         pre_run_check(cfg, design, motors, strict=strict)
 
     extend, viewer = None, None
     if meshcat:
-        from drake_ff.output.animation import live_meshcat_extend
+        from drake_ff.sim.meshcat import live_meshcat_extend
 
         viewer, extend = live_meshcat_extend()
         logging.getLogger("drake_ff").warning("Meshcat live view: %s", viewer.web_url())
@@ -272,7 +272,7 @@ def guarded_run(
             cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
         )
     if viewer is not None:
-        from drake_ff.output.animation import draw_paths
+        from drake_ff.sim.meshcat import draw_paths
 
         draw_paths(viewer, loop, results)
     if results.partial and guard.stop is None:
@@ -311,18 +311,6 @@ def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
     return summary
 
 
-def write_plots(out, results, motors) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from drake_ff.output import plots
-    from drake_ff.output.files import atomic_savefig
-
-    for name, fig in plots.run_figures(results, motors).items():
-        atomic_savefig(fig, out / name, dpi=120)
-        plots.close(fig)
-
-
 __all__ = [
     "PARTIAL_FILE",
     "RESULTS_FILE",
@@ -334,6 +322,5 @@ __all__ = [
     "refuse_unused_sections",
     "summary_data",
     "within_limits",
-    "write_plots",
     "write_run",
 ]

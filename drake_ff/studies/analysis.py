@@ -32,50 +32,18 @@ are well conditioned and match to about 1e-12.
 from __future__ import annotations
 
 import numpy as np
-from pydrake.systems.framework import InputPortSelection, OutputPortSelection
-from pydrake.systems.primitives import FirstOrderTaylorApproximation
-from scipy.optimize import linear_sum_assignment
 
 from drake_ff import design as design_mod
 from drake_ff.config import Config, replace
 from drake_ff.design import Design, JointDesign
-from drake_ff.sim.closed_loop import build_closed_loop, design_for, make_simulator
+from drake_ff.sim.closed_loop import build_closed_loop, design_for
+from drake_ff.sim.linearization import (
+    _pairs,
+    eigenvalues_along_trajectory,
+    linearization_A,
+    match_poles,
+)
 from drake_ff.systems.compensator import compensator_matrices
-
-#: Times [s] of the paper run at which the full arm is linearized.
-TRAJECTORY_TIMES = (0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
-
-
-def _pairs(z) -> list:
-    return [[float(np.real(v)), float(np.imag(v))] for v in np.asarray(z, complex)]
-
-
-def match_poles(found, wanted) -> tuple[float, np.ndarray]:
-    """Max relative distance of ``wanted`` poles to their matched ``found`` ones.
-
-    The matching is the assignment that minimizes the total relative distance
-    (Hungarian algorithm), so each found eigenvalue is used once.
-
-    Returns:
-        ``(max relative mismatch, found values in the order of wanted)``.
-    """
-    found = np.asarray(found, complex)
-    wanted = np.asarray(wanted, complex)
-    cost = np.abs(found[None, :] - wanted[:, None]) / np.maximum(
-        np.abs(wanted[:, None]), 1e-300
-    )
-    rows, cols = linear_sum_assignment(cost)
-    return float(cost[rows, cols].max()), found[cols]
-
-
-def _linearization_A(loop, context) -> np.ndarray:
-    lin = FirstOrderTaylorApproximation(
-        loop.diagram,
-        context,
-        input_port_index=InputPortSelection.kNoInput,
-        output_port_index=OutputPortSelection.kNoOutput,
-    )
-    return np.asarray(lin.A())
 
 
 def _joint_state_blocks(loop, A) -> list[np.ndarray]:
@@ -122,7 +90,7 @@ def linearize_rotors_only(cfg: Config, design: Design | None = None) -> dict:
     loop = build_closed_loop(cfg, design=design, with_load_torque=False)
     context = loop.diagram.CreateDefaultContext()
     loop.set_initial_conditions(context, "cold")
-    A = _linearization_A(loop, context)
+    A = linearization_A(loop, context)
     blocks = _joint_state_blocks(loop, A)
     joints = []
     for d, idx in zip(design, blocks, strict=True):
@@ -150,46 +118,6 @@ def linearize_rotors_only(cfg: Config, design: Design | None = None) -> dict:
         "expected_count": int((design.p + 3) * len(design)),
         "joints": joints,
     }
-
-
-def eigenvalues_along_trajectory(
-    cfg: Config, design: Design | None = None, times=TRAJECTORY_TIMES
-) -> dict:
-    """Eigenvalues of the full-arm closed loop linearized along the paper run.
-
-    At each time the state of the nominal simulation is taken and the diagram
-    linearized there (FirstOrderTaylorApproximation: the states are not
-    equilibria). The eigenvalues are matched to all joints' designed poles.
-
-    Returns:
-        ``{"designed_poles", "rows": [{"t", "q", "eigenvalues",
-        "max_relative_shift", "max_real_part"}]}``.
-    """
-    cfg = replace(cfg, scenario="paper")
-    design = design_for(cfg) if design is None else design
-    loop = build_closed_loop(cfg, design=design, with_load_torque=False)
-    simulator = make_simulator(loop, cfg)
-    simulator.Initialize()
-    designed = np.concatenate([d.outer_poles for d in design])
-    rows = []
-    for t in times:
-        if t > simulator.get_context().get_time():
-            simulator.AdvanceTo(t)
-        ctx = simulator.get_context()
-        A = _linearization_A(loop, ctx)
-        eig = np.linalg.eigvals(A)
-        shift, _ = match_poles(eig, designed)
-        q = loop.plant.GetPositions(loop.plant.GetMyContextFromRoot(ctx))
-        rows.append(
-            {
-                "t": float(ctx.get_time()),
-                "q": q.tolist(),
-                "eigenvalues": _pairs(eig),
-                "max_relative_shift": shift,
-                "max_real_part": float(np.max(eig.real)),
-            }
-        )
-    return {"designed_poles": _pairs(designed), "rows": rows}
 
 
 def inner_pole_equivalence(cfg: Config, factor: float = 0.6) -> dict:
@@ -478,7 +406,7 @@ def linearize_study(cfg: Config) -> tuple[dict, dict]:
     design_other = design_for(cfg_other)
     data["other_p"] = linearize_rotors_only(cfg_other)
     data["along_trajectory"] = eigenvalues_along_trajectory(cfg, design)
-    from drake_ff.studies.certificate import certificate_for
+    from drake_ff.sim.certificate import certificate_for
 
     data["certificate"] = certificate_for(
         cfg, design, along_trajectory=data["along_trajectory"]

@@ -42,8 +42,9 @@ def compare(cfg, *, repeats: int = 2000) -> tuple[dict, dict]:
     (:func:`drake_ff.config.controller_of_name`). Every other section of
     ``cfg`` applies to all of them.
     """
+    from drake_ff.config.bounds import PAPER_BOUND
     from drake_ff.sim.factories import control_law, design_for, nominal_motors
-    from drake_ff.studies.robustness import PAPER_BOUND, run_case, with_controller
+    from drake_ff.studies.robustness import run_case, with_controller
 
     motors = nominal_motors(cfg)
     design = design_for(cfg, motors)
@@ -93,9 +94,9 @@ def compare_realistic(cfg) -> dict:
     """Every controller on the realistic servo; the comparison data."""
     import dataclasses
 
+    from drake_ff.config.bounds import PAPER_BOUND
     from drake_ff.sim.factories import design_for
     from drake_ff.studies import servo
-    from drake_ff.studies.robustness import PAPER_BOUND
 
     design = design_for(cfg)
     entries, runs = [], {}
@@ -288,7 +289,7 @@ def run_compare(
 
     In order: the specification's sections that compare cannot apply are
     refused and the study names checked (before anything runs); the
-    certificate is checked (:func:`drake_ff.studies.certificate.pre_run_check`,
+    certificate is checked (:func:`drake_ff.sim.certificate.pre_run_check`,
     refusing with ``strict``); the controllers run (``scenario`` ``"ideal"``:
     :func:`compare` with ``repeats`` timed updates each; ``"realistic"``:
     :func:`compare_realistic`), plus the robustness matrix with ``cases``,
@@ -322,7 +323,7 @@ def run_compare(
     }
     if not presets:
         return _run_one(cfg, out_dir, **kwargs)
-    from drake_ff.output.files import atomic_write_json, ensure_dir, run_metadata
+    from drake_ff.files import atomic_write_json, ensure_dir, run_metadata
     from drake_ff.sim.runs import refuse_unused_sections
 
     # Everything that can be refused is, before anything runs.
@@ -408,16 +409,16 @@ def _run_one(
     on_part,
 ) -> dict:
     """One design's compare run (:func:`run_compare` without ``presets``)."""
-    from drake_ff.output.compare_plots import plot_comparison, plot_study
-    from drake_ff.output.files import (
+    from drake_ff.files import (
         atomic_write_json,
         atomic_write_text,
         ensure_dir,
         run_metadata,
     )
+    from drake_ff.output.compare_plots import plot_comparison, plot_study
+    from drake_ff.sim.certificate import pre_run_check
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.runs import refuse_unused_sections
-    from drake_ff.studies.certificate import pre_run_check
     from drake_ff.studies.robustness import find_breakpoint
 
     def report(kind, part):

@@ -14,8 +14,9 @@ import numpy as np
 
 from drake_ff import design as design_mod
 from drake_ff.config import Config
-from drake_ff.config.loader import read_yaml
+from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.errors import ConfigError, DesignError
+from drake_ff.loader import read_yaml
 from drake_ff.robots import model_file
 from drake_ff.sim.closed_loop import simulate
 from drake_ff.sim.runs import limits_of, within_limits
@@ -26,7 +27,6 @@ log = logging.getLogger("drake_ff")
 SCENARIOS = ("no-load", "paper")
 
 #: The paper's reported bound on the tracking error with load torques [rad].
-PAPER_ERROR_BOUND = 0.0014
 
 #: The 0.1.0 design (preset paper-rotor-only of the design file): all outer
 #: poles of a joint at one point, gains on the rotor alone. :func:`reproduce`
@@ -192,7 +192,7 @@ def make_figures(results: dict, motors, label: str = "configured design") -> dic
         made[COMPARED_FIGURES[0]] = plots.plot_designs_errors(ideal)
         made[COMPARED_FIGURES[1]] = plots.plot_designs_claims(
             runs,
-            bound=PAPER_ERROR_BOUND,
+            bound=PAPER_BOUND,
             voltage_limits=motors.column("voltage_limit"),
             current_limits=motors.column("current_limit"),
         )
@@ -220,8 +220,8 @@ def write_figures(
         {file name: {"caption": the figure's title, "png": the PNG bytes}},
         in the order of ``FIGURES`` (report.html embeds the same bytes).
     """
+    from drake_ff.files import atomic_write_bytes
     from drake_ff.output import plots
-    from drake_ff.output.files import atomic_write_bytes
     from drake_ff.output.report import png_of
 
     made = {}
@@ -252,7 +252,7 @@ def report_html(
         animation, margins, cfg, certificates, compared: as for
             :func:`report_sections`.
     """
-    from drake_ff.output.files import git_revision, package_versions
+    from drake_ff.files import git_revision, package_versions
     from drake_ff.output.report import render
 
     versions = package_versions()
@@ -286,10 +286,10 @@ def _claims_of(paper, no_load, motors) -> list[dict]:
         {
             "claim": "with load torques the tracking error stays within about "
             "0.0014 rad (Fig. 4)",
-            "paper": PAPER_ERROR_BOUND,
+            "paper": PAPER_BOUND,
             "measured": worst,
             "per_joint": sp["max_abs_tracking_error"],
-            "holds": bool(worst <= PAPER_ERROR_BOUND),
+            "holds": bool(worst <= PAPER_BOUND),
         },
         {
             "claim": "without disturbance the error is the start transient only "
@@ -704,7 +704,7 @@ def report_sections(
         cfg: the configuration that ran (for the trajectory and motor file
             named in the text); None: described generically.
         certificates: {design label: robustness certificate}
-            (:func:`drake_ff.studies.certificate.certificate_for`), shown
+            (:func:`drake_ff.sim.certificate.certificate_for`), shown
             side by side; None: no certificate section.
         compared: what :func:`reproduce` ran beside the configured design
             (``{"preset", "design"}`` or ``{"preset", "refused"}``), or None.
@@ -725,9 +725,9 @@ def report_sections(
     paper = results["paper"]
     worst = checked[0]["measured"]
     verdict = (
-        f"{PAPER_ERROR_BOUND / worst:.3g}x below the paper's {PAPER_ERROR_BOUND} rad"
+        f"{PAPER_BOUND / worst:.3g}x below the paper's {PAPER_BOUND} rad"
         if checked[0]["holds"]
-        else f"above the paper's {PAPER_ERROR_BOUND} rad"
+        else f"above the paper's {PAPER_BOUND} rad"
     )
     held = sum(1 for c in checked if c["holds"])
     real = checked[0].get("realistic")
@@ -957,7 +957,7 @@ def certificate_sections(certificates: dict) -> list[dict]:
     s = next(iter(certificates.values()))["settings"]
     box = ", ".join(f"{k} +-{100 * v:.0f} %" for k, v in s["box_relative"].items())
     text = (
-        "Robustness certificate (drake_ff.studies.certificate, as 'drake-ff design' "
+        "Robustness certificate (drake_ff.sim.certificate, as 'drake-ff design' "
         "prints it): per joint the worst case over the arm's inertia range (0 to "
         f"{s['payload_max_kg']:g} kg of payload) times the nominal motor and every "
         f"corner of {box}; the loop broken at the motor's voltage input. Targets: "
@@ -1095,11 +1095,11 @@ def reproduce(
     """
     from drake_ff.config import replace
     from drake_ff.errors import SimulationError
-    from drake_ff.output.files import atomic_write_json, atomic_write_text, ensure_dir
+    from drake_ff.files import atomic_write_json, atomic_write_text, ensure_dir
+    from drake_ff.sim.certificate import pre_run_check
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.limits import check_before_run
     from drake_ff.sim.runs import guarded_run, refuse_unused_sections, write_run
-    from drake_ff.studies.certificate import pre_run_check
 
     refuse_unused_sections(cfg, "paper")
     motors = motors_for(cfg)
@@ -1258,7 +1258,7 @@ def _run_compared(preset, configs, checks, motors, out, results, *, realistic):
 
 def _certificates(cfg, design, compared, motors) -> dict:
     """{design label: robustness certificate} of the configured and compared one."""
-    from drake_ff.studies.certificate import certificate_for
+    from drake_ff.sim.certificate import certificate_for
 
     out = {design_label(design): certificate_for(cfg, design, motors)}
     if compared and "design" in compared:
@@ -1270,7 +1270,7 @@ def _certificates(cfg, design, compared, motors) -> dict:
 
 def _record_animation(cfg, out) -> str:
     """Writes out/animation.html; returns its name, or why there is none."""
-    from drake_ff.output.animation import HTML_NAME, record_animation
+    from drake_ff.studies.animation import HTML_NAME, record_animation
 
     # The Meshcat server only records here: its "listening for connections"
     # line would invite the user to a page that closes with the command.

@@ -22,13 +22,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from drake_ff.config import Config, controller_of_name, replace
+from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.design import Design
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
 
 log = logging.getLogger(__name__)
 
 #: The paper's tracking-error claim [rad] (Figs. 4-6).
-PAPER_BOUND = 0.0014
 
 
 def with_controller(cfg: Config, controller: str) -> Config:
@@ -182,7 +182,7 @@ STUDIES = {
             )
             for way, grid in (
                 ("up", (1.0, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0)),
-                ("down", (1.0, 0.8, 0.6, 0.4, 0.2, 0.1)),
+                ("down", (1.0, 0.8, 0.6, 0.4, 0.2, 0.1)),  # not per joint
             )
         ),
         Study(
@@ -231,7 +231,7 @@ def find_breakpoint(
     last passing and the first failing value.
 
     Returns:
-        ``{"study", "field", "label", "last_passing", "first_failing",
+        ``{"study", "field", "label", "log_scale", "last_passing", "first_failing",
         "holds_over_grid", "points": [[value, max_error], ...]}``;
         ``last_passing`` is None when even the mildest value fails.
     """
@@ -268,6 +268,7 @@ def find_breakpoint(
         "study": study.name,
         "field": study.field,
         "label": study.label,
+        "log_scale": study.log_scale,
         "controller": controller,
         "bound_rad": bound,
         "last_passing": passing,

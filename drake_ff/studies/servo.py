@@ -57,7 +57,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drake_ff.design import Design
-from drake_ff.studies.certificate import joint_plant
+from drake_ff.sim.certificate import joint_plant
 from drake_ff.systems.discrete_compensator import discrete_law, zoh
 
 
@@ -93,7 +93,7 @@ def current_noise_rms(
 ) -> float:
     """The current's rms [A] from one count of white angle noise, linear loop.
 
-    One joint's sampled loop (:func:`drake_ff.studies.certificate.sampled_loop`,
+    One joint's sampled loop (:func:`drake_ff.sim.certificate.sampled_loop`,
     the law at ``law``, an observer or the exact state) closed, driven by
     white noise of std ``resolution * sqrt(1 + 1/12)`` [rad] (one count of
     noise plus the count's own quantization, taken as white) on the angle
@@ -103,8 +103,8 @@ def current_noise_rms(
     """
     import scipy.linalg as sla
 
-    from drake_ff.studies.certificate import joint_plant, sampled_loop
-    from drake_ff.studies.certificate import zoh as zoh_fast
+    from drake_ff.sim.certificate import joint_plant, sampled_loop
+    from drake_ff.sim.certificate import zoh as zoh_fast
 
     A, B, C = sampled_loop(law, motor, extra_inertia, observer)
     Acl = A + B @ C
@@ -658,7 +658,7 @@ def guarded_servo_run(cfg, opts: ServoOptions = None, *, design=None):
 
 def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     """The robustness certificate with the configured encoder's observer in
-    the sampled loop (:func:`drake_ff.studies.certificate.certify` with
+    the sampled loop (:func:`drake_ff.sim.certificate.certify` with
     ``Settings.estimator`` set from ``deviations.sensing``).
 
     The default certificate assumes the sampled law reads the exact state;
@@ -666,7 +666,7 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     quantization and noise left out), with the observer's model the
     design's while the plant varies over the box. The sampled law is the
     servo's: ``deviations.sampling.outer_poles`` applied by the settings
-    (:func:`~drake_ff.studies.certificate.settings_for`).
+    (:func:`~drake_ff.sim.certificate.settings_for`).
     Measured on the realistic servo (examples/realistic.yaml, default
     design): with its own sampled laws (the design file's) and the model
     observer at 600 rad/s every joint is box-stable (nominal PM / upper gain
@@ -687,9 +687,9 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     1's box stable at 2.5 A rms of current noise per count (README "Real
     servo").
     """
+    from drake_ff.sim.certificate import certify, settings_for
     from drake_ff.sim.closed_loop import design_for, motors_for
     from drake_ff.sim.design_choice import arm_ranges
-    from drake_ff.studies.certificate import certify, settings_for
 
     design = design_for(cfg) if design is None else design
     s = settings_for(cfg, inertia_points=inertia_points)

@@ -79,7 +79,7 @@ import numpy as np
 from drake_ff.config import Config, config_from_data, config_to_data
 from drake_ff.config.sweep import MOTOR_PARAMETERS, NORMAL_TRUNCATION, Distribution
 from drake_ff.errors import ConfigError, DrakeFFError
-from drake_ff.output.files import (
+from drake_ff.files import (
     atomic_savefig,
     atomic_write_json,
     atomic_write_text,
@@ -161,7 +161,7 @@ SUMMARY_METRICS = (
     "max_current_A",
     "steps",
 )
-PERCENTILES = (5, 25, 50, 75, 95, 99)
+PERCENTILES = (5, 25, 50, 75, 95, 99)  # not per joint
 
 
 # --------------------------------------------------------------------------
@@ -181,6 +181,28 @@ def _deviation(rng: np.random.Generator, dist: Distribution, size: int) -> np.nd
     return dist.spread * z
 
 
+def _motor_spreads(cfg: Config, n: int) -> dict:
+    """Per motor parameter the motor file's relative uncertainty per joint.
+
+    Raises:
+        ConfigError: a normal distribution whose 3 sigma of a file's
+            uncertainty reaches a factor <= 0.
+    """
+    motors = cfg.robot.load_motors()
+    out = {}
+    for name in MOTOR_PARAMETERS:
+        u = np.array([m.uncertainty.get(name, 0.0) for m in motors], dtype=float)
+        dist = getattr(cfg.sweep, name)
+        if dist.spread is None and u.size and dist.reach(float(u.max())) >= 1.0:
+            raise ConfigError(
+                f"sweep.{name}.spread = null ({dist.kind}) with the motor file's "
+                f"uncertainty {u.max():g}: 3 sigma reaches a factor <= 0; "
+                "allowed: a uniform distribution or a spread < 1/3"
+            )
+        out[name] = u if u.size == n else np.zeros(n)
+    return out
+
+
 def sample_parameters(cfg: Config, seed: int, index: int, n: int | None = None) -> dict:
     """The parameters of sample ``index`` of a sweep with ``seed``.
 
@@ -197,10 +219,21 @@ def sample_parameters(cfg: Config, seed: int, index: int, n: int | None = None) 
     sw = cfg.sweep
     rng = np.random.default_rng([int(seed), int(index)])
     out = {}
+    spreads = _motor_spreads(cfg, n)
     for name in MOTOR_PARAMETERS:
         dist = getattr(sw, name)
-        dev = _deviation(rng, dist, n if sw.per_joint else 1)
-        factors = 1.0 + (dev if sw.per_joint else np.repeat(dev, n))
+        if dist.spread is None:
+            # The motor file's uncertainty per joint: unit draws scaled per
+            # joint (the same stream as a number spread, so a file without
+            # uncertainties draws exactly factor 1).
+            unit = _deviation(
+                rng, Distribution(dist.kind, 1.0), n if sw.per_joint else 1
+            )
+            dev = (unit if sw.per_joint else np.repeat(unit, n)) * spreads[name]
+            factors = 1.0 + dev
+        else:
+            dev = _deviation(rng, dist, n if sw.per_joint else 1)
+            factors = 1.0 + (dev if sw.per_joint else np.repeat(dev, n))
         out.update(zip(_joint_cols(f"{name}_factor", n), factors.tolist(), strict=True))
     links = 1.0 + _deviation(rng, sw.link_mass, n)
     out.update({f"link_mass_factor_{k + 1}": float(v) for k, v in enumerate(links)})
@@ -389,7 +422,7 @@ def sweep_identity(cfg: Config, seed: int) -> dict:
 
 
 def _sidecar(cfg: Config, identity: dict) -> dict:
-    from drake_ff.output.files import package_versions
+    from drake_ff.files import package_versions
 
     return {
         **identity,
@@ -751,7 +784,7 @@ def _stats(values: np.ndarray) -> dict:
 
 def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
     """Statistics of a sweep's rows (the summary.json content)."""
-    from drake_ff.output.files import run_metadata
+    from drake_ff.files import run_metadata
 
     ok = [r for r in rows if r["status"] == "ok"]
     bound = cfg.sweep.error_bound

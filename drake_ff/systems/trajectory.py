@@ -266,7 +266,8 @@ def minimum_jerk(start, goal, move_time: float, start_time: float = 0.0):
     q0 = np.asarray(start, dtype=float)
     q1 = np.asarray(goal, dtype=float)
     T = float(move_time)
-    shape = np.array([0.0, 0.0, 0.0, 10.0, -15.0, 6.0]) / T ** np.arange(QUINTIC + 1)
+    coefficients = [0.0, 0.0, 0.0, 10.0, -15.0, 6.0]  # not per joint
+    shape = np.array(coefficients) / T ** np.arange(QUINTIC + 1)
     d = q1 - q0
     rows = [
         [Polynomial(np.concatenate([[q0[j]], np.zeros(5)]) + d[j] * shape)]

@@ -106,14 +106,23 @@ class Settings:
     estimator: str = "exact"
     observer_bandwidth: float = 1000.0
     sampled_poles: dict = field(default_factory=dict)
+    # Per joint name its own box (from the motor file's uncertainties, the
+    # default box's spread where the file gives none); a joint not named
+    # here has ``box``.
+    joint_boxes: dict = field(default_factory=dict)
 
-    def corners(self) -> list[dict]:
-        """The nominal point (``{}``) and every corner of the box."""
-        names = [k for k, v in self.box.items() if v]
+    def box_of(self, joint: str | None = None) -> dict:
+        """The relative spreads of ``joint``'s box."""
+        return self.joint_boxes.get(joint, self.box)
+
+    def corners(self, joint: str | None = None) -> list[dict]:
+        """The nominal point (``{}``) and every corner of ``joint``'s box."""
+        box = self.box_of(joint)
+        names = [k for k, v in box.items() if v]
         out = [{}]
         for signs in itertools.product((-1.0, 1.0), repeat=len(names)):
             pairs = zip(names, signs, strict=True)
-            out.append({k: 1.0 + s * self.box[k] for k, s in pairs})
+            out.append({k: 1.0 + s * box[k] for k, s in pairs})
         return out
 
     def to_json(self) -> dict:
@@ -127,6 +136,15 @@ class Settings:
             "targets": dict(self.targets),
             "estimator": self.estimator,
             "observer_bandwidth_rad_s": self.observer_bandwidth,
+            **(
+                {
+                    "joint_boxes_relative": {
+                        k: dict(v) for k, v in self.joint_boxes.items()
+                    }
+                }
+                if self.joint_boxes
+                else {}
+            ),
             "sampled_outer_poles": {
                 k: [[float(np.real(z)), float(np.imag(z))] for z in v]
                 for k, v in self.sampled_poles.items()
@@ -523,7 +541,7 @@ def certify_joint(
     own = d.design_inertia - rotor
     extra = [own] if arm_range[0] <= own <= arm_range[1] else []
     arms = inertia_grid(arm_range[0], arm_range[1], s.inertia_points, extra)
-    corners = s.corners()
+    corners = s.corners(d.name)
     cont = []
     for a in arms:
         for c in corners:
@@ -532,6 +550,7 @@ def certify_joint(
             cont.append(r | {"arm_inertia": float(a), "corner": _corner_text(c)})
     out = {
         "name": d.name,
+        "box_relative": dict(s.box_of(d.name)),
         "rotor_reflected_inertia": rotor,
         "design_inertia": d.design_inertia,
         "arm_inertia_range": [float(arms.min()), float(arms.max())],
@@ -662,7 +681,16 @@ def summary_lines(cert: dict) -> list[str]:
     (the count of its unstable cases, or its first problem), Drake's
     linearization along the trajectory when computed, and the verdict."""
     s = cert["settings"]
-    box = ", ".join(f"{k} +-{100 * v:.0f} %" for k, v in s["box_relative"].items())
+
+    def box_text(box: dict) -> str:
+        return ", ".join(f"{k} +-{100 * v:.0f} %" for k, v in box.items())
+
+    per_joint = s.get("joint_boxes_relative") or {}
+    box = (
+        "each joint's box of the motor file's uncertainties"
+        if per_joint
+        else box_text(s["box_relative"])
+    )
     t = s["targets"]
     lines = [
         f"certificate: worst case per joint over the arm's inertia "
@@ -677,6 +705,7 @@ def summary_lines(cert: dict) -> list[str]:
         w = j["continuous"]["worst"]
         text = (
             f"  {j['name']}: "
+            + (f"[{box_text(per_joint[j['name']])}] " if j["name"] in per_joint else "")
             + ("stable" if j["continuous"]["stable_everywhere"] else "UNSTABLE")
             + f", PM {w['phase_margin_deg']['value']:.1f} deg, GM up "
             f"{_fmt_db(w['gain_margin_up_db']['value'])} / down "
@@ -758,6 +787,21 @@ def _fmt_db(x: float) -> str:
 # From a configuration.
 
 
+def motor_boxes(motors) -> dict:
+    """Per joint the box of the motor file's uncertainties (``{}`` when the
+    file gives none): ``Km`` from ``torque_constant``, ``R``, ``Jm``, ``L``
+    from theirs, :data:`DEFAULT_BOX`'s spread where a joint has none."""
+    if not any(m.uncertainty for m in motors):
+        return {}
+    return {
+        m.name: {
+            k: float(m.uncertainty.get(fields[0], DEFAULT_BOX[k]))
+            for k, fields in BOX_FIELDS.items()
+        }
+        for m in motors
+    }
+
+
 def settings_for(cfg, *, inertia_points: int | None = None) -> Settings:
     """The certificate's settings for a configuration.
 
@@ -769,13 +813,14 @@ def settings_for(cfg, *, inertia_points: int | None = None) -> Settings:
     it in), with the discrete law at ``deviations.sampling.outer_poles``
     where the configuration gives a joint its own sampled poles (the law
     that runs is the one certified); the payload range is 0 to the larger
-    of 2.5 kg and the configured payload.
+    of 2.5 kg and the configured payload; each joint's motor box is the
+    motor file's uncertainties where it gives them (:func:`motor_boxes`).
     """
     rate = float(cfg.deviations.sampling.rate)
     payload = float(cfg.deviations.payload.mass)
     s = Settings(payload_max=max(2.5, payload), sample_rate_hz=rate or 1000.0)
     s.sampled_poles = dict(cfg.deviations.sampling.outer_poles or {})
-
+    s.joint_boxes = motor_boxes(cfg.robot.load_motors())
     if inertia_points is not None:
         s.inertia_points = inertia_points
     return s
@@ -787,7 +832,7 @@ def linearization_summary(cfg, design, data: dict | None = None) -> dict:
     Args:
         cfg, design: what to linearize.
         data: the result of
-            :func:`drake_ff.studies.analysis.eigenvalues_along_trajectory`,
+            :func:`drake_ff.sim.linearization.eigenvalues_along_trajectory`,
             when the caller has it (then it is not recomputed).
 
     Returns:
@@ -795,7 +840,7 @@ def linearization_summary(cfg, design, data: dict | None = None) -> dict:
         "rightmost_eigenvalue", "rightmost_time", "right_half_plane"}``.
     """
     if data is None:
-        from drake_ff.studies.analysis import eigenvalues_along_trajectory
+        from drake_ff.sim.linearization import eigenvalues_along_trajectory
 
         data = eigenvalues_along_trajectory(cfg, design)
     worst = (math.inf, None, None)

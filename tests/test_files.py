@@ -1,6 +1,6 @@
 """Nothing lost: an interrupted write never leaves a truncated file that looks complete.
 
-Every file drake_ff writes goes through ``drake_ff.output.files.atomic_write_bytes``: a
+Every file drake_ff writes goes through ``drake_ff.files.atomic_write_bytes``: a
 temporary file in the same folder, renamed into place. These tests interrupt
 it in three ways: an exception in the middle of the write (in-process), a
 SIGKILL of a process stopped inside the write (deterministic), and SIGKILLs
@@ -21,7 +21,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from drake_ff.output import files as dio
+from drake_ff import files as dio
 
 ARRAYS = ("t", "q", "qd", "qdd", "q_desired", "voltage", "current", "load_torque")
 
@@ -63,7 +63,7 @@ def test_sigkill_inside_the_write_never_exposes_the_final_name(tmp_path):
         f"""
         import os, sys, time
         import numpy as np
-        from drake_ff.output import files as dio
+        from drake_ff import files as dio
 
         def slow_fsync(fd):
             print("inside", flush=True)

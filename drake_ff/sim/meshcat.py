@@ -1,4 +1,4 @@
-"""3D views of a run with Meshcat: a live view and a standalone HTML replay.
+"""3D views of a run with Meshcat: the visualizer hook, the end-effector paths.
 
 Meshcat is Drake's browser visualizer; it serves the scene from a local web
 server (``http://localhost:7000`` or the next free port) and needs no network.
@@ -12,30 +12,17 @@ integrator stop at those instants, so a visualized run takes slightly
 different steps from a plain one; its logs match the plain run to the
 integrator's accuracy, not bit for bit.
 
-Typical use::
-
-    from drake_ff.output.animation import record_animation
-    out = record_animation(cfg, "results/anim")   # writes animation.html
+The standalone HTML replay of a run is
+:func:`drake_ff.studies.animation.record_animation`.
 """
 
 from __future__ import annotations
 
-import logging
-from dataclasses import dataclass
-from pathlib import Path
-
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
 
-from drake_ff.config import Config
-from drake_ff.errors import ConfigError
-from drake_ff.output import files as io
-from drake_ff.sim.closed_loop import ClosedLoop, Results, build_closed_loop, simulate
+from drake_ff.sim.closed_loop import ClosedLoop, Results
 
-log = logging.getLogger(__name__)
-
-#: File name of the exported page inside the output folder.
-HTML_NAME = "animation.html"
 #: Meshcat scene paths of the two end-effector paths.
 DESIRED_PATH = "/drake_ff/ee_desired"
 ACTUAL_PATH = "/drake_ff/ee_actual"
@@ -51,14 +38,6 @@ PUBLISH_PERIOD = 1.0 / 64.0
 #: above the shoulder, looking at the origin (Meshcat's orbit target), so the
 #: whole arm and its paths fit the default window.
 CAMERA_POSITION = (1.4, -1.5, 1.2)
-
-
-def _check_scenario(cfg: Config) -> None:
-    if cfg.scenario != "paper":
-        raise ConfigError(
-            f"scenario = {cfg.scenario!r} has no arm to show (the rotors have no "
-            "visual geometry); allowed: 'paper'"
-        )
 
 
 def _add_visualizer(meshcat: Meshcat, holder: dict):
@@ -173,70 +152,3 @@ def set_camera(meshcat: Meshcat, position=CAMERA_POSITION) -> None:
     """
     x, y, z = position
     meshcat.SetProperty("/Cameras/default/rotated/<object>", "position", [x, z, -y])
-
-
-@dataclass
-class Animation:
-    """What :func:`record_animation` made."""
-
-    #: The written page.
-    html_path: Path
-    #: The run's logs.
-    results: Results
-    #: End-effector paths [m], 3 x M each, as drawn.
-    desired_path: np.ndarray
-    actual_path: np.ndarray
-    #: Size of the page [bytes].
-    html_bytes: int
-
-
-def record_animation(
-    cfg: Config,
-    out_dir,
-    *,
-    meshcat: Meshcat | None = None,
-    monitors=(),
-) -> Animation:
-    """Simulates ``cfg`` with Meshcat recording and writes ``animation.html``.
-
-    The page shows the arm's visual geometry moving as simulated, plus
-    the desired (green) and actual (orange) end-effector paths as lines. It
-    is written atomically, replacing an earlier ``animation.html`` in
-    ``out_dir``.
-
-    Args:
-        cfg: the configuration (scenario "paper": the arm must be there).
-        out_dir: the output folder, created as needed.
-        meshcat: an existing Meshcat to record into; default a new one.
-        monitors: simulator monitors (e.g. a progress bar), as for
-            :func:`drake_ff.sim.closed_loop.simulate`.
-
-    Raises:
-        ConfigError: a scenario without the arm, or an unusable folder.
-    """
-    _check_scenario(cfg)
-    out_dir = io.ensure_dir(out_dir)
-    meshcat = Meshcat() if meshcat is None else meshcat
-    holder: dict = {}
-    loop = build_closed_loop(cfg, extend=_add_visualizer(meshcat, holder))
-    visualizer = holder["visualizer"]
-    visualizer.StartRecording()
-    results = simulate(cfg, loop=loop, monitors=monitors)
-    visualizer.StopRecording()
-    visualizer.PublishRecording()
-    # The recording holds only the bodies' poses; the paths and the camera
-    # are static scene objects, which StaticHtml() carries as well.
-    frame = cfg.robot.resolve().end_effector_frame(loop.plant)
-    desired, actual = draw_paths(meshcat, loop, results, frame)
-    set_camera(meshcat)
-    html = meshcat.StaticHtml()
-    path = io.atomic_write_text(out_dir / HTML_NAME, html)
-    # The caller (drake-ff animate) reports the file once; this is for -v.
-    log.debug("wrote %s (%.1f MB)", path, len(html) / 1e6)
-    return Animation(
-        html_path=path,
-        results=results,
-        desired_path=desired,
-        actual_path=actual,
-        html_bytes=len(html.encode()),
-    )

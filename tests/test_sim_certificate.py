@@ -1,4 +1,4 @@
-"""The robustness certificate (drake_ff.studies.certificate) and the robust default.
+"""The robustness certificate (drake_ff.sim.certificate) and the robust default.
 
 The certificate's margins are checked against an independent computation:
 the loop transfer function written here from the motor equations and the
@@ -18,10 +18,10 @@ import pytest
 from drake_ff import design as dm
 from drake_ff.config import load_config, replace
 from drake_ff.errors import DesignError
+from drake_ff.sim import certificate as cert
 from drake_ff.sim.closed_loop import design_for, motors_for, simulate
 from drake_ff.sim.design_choice import arm_ranges
 from drake_ff.sim.guard import DivergenceGuard
-from drake_ff.studies import certificate as cert
 
 # --- The independent loop: L(s) = C(s) P(s) from the equations -------------------
 

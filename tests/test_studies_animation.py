@@ -20,8 +20,9 @@ import pytest
 from drake_ff.cli import main
 from drake_ff.config import load_config, replace
 from drake_ff.errors import ConfigError
-from drake_ff.output.animation import HTML_NAME, end_effector_paths, record_animation
 from drake_ff.robots import make_plant, model_file
+from drake_ff.sim.meshcat import end_effector_paths
+from drake_ff.studies.animation import HTML_NAME, record_animation
 
 PUMA560_URDF = "puma560.urdf"
 
@@ -92,8 +93,8 @@ def test_page_is_standalone(animation):
 
 
 def test_live_view_hook_keeps_the_run(animation):
-    from drake_ff.output.animation import live_meshcat_extend
     from drake_ff.sim.closed_loop import build_closed_loop, simulate
+    from drake_ff.sim.meshcat import live_meshcat_extend
 
     cfg = replace(load_config(), **{"simulation.duration": DURATION})
     meshcat, extend = live_meshcat_extend()

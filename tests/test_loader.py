@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from drake_ff.config import Config, config_from_data, config_to_data
-from drake_ff.config.loader import parse_yaml
 from drake_ff.errors import DrakeFFError
+from drake_ff.loader import parse_yaml
 
 SETTINGS = settings(
     max_examples=200,

@@ -132,7 +132,7 @@ def package_versions() -> dict:
 
 def run_metadata(config=None, **extra) -> dict:
     """Metadata for a results file: configuration, versions, git revision."""
-    from drake_ff.config.loader import to_dict
+    from drake_ff.loader import to_dict
 
     meta = {
         "package_versions": package_versions(),
