@@ -308,3 +308,134 @@ def test_bad_arms_are_refused_in_one_line(case, tmp_path, capsys):
     assert not out.exists(), "nothing written"
     with pytest.raises(ConfigError):
         load_config(tmp_path / "c.yaml")
+
+
+def test_a_model_without_visuals_gets_simple_shapes(tmp_path):
+    from pydrake.systems.framework import DiagramBuilder
+
+    _arm3(tmp_path)
+    robot = robot_from_files(tmp_path / "arm3.urdf", tmp_path / "motors.yaml")
+    plant, scene_graph = robot.add_plant(DiagramBuilder())
+    inspector = scene_graph.model_inspector()
+    # A sphere per moving link and a cylinder to each joint a link (the base
+    # included) carries.
+    assert inspector.num_geometries() == 3 + 3, inspector.num_geometries()
+    puma = get_robot("puma560")
+    plant, scene_graph = puma.add_plant(DiagramBuilder())
+    text = puma.model_path.read_text()
+    assert scene_graph.model_inspector().num_geometries() == text.count("<visual"), (
+        "a model with visuals keeps its own, nothing added"
+    )
+
+
+OBJ = "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nf 1 2 3\n"
+
+
+def test_package_uris_resolve_through_a_package_xml_beside_the_model(tmp_path):
+    text = ARM3_URDF.replace(
+        '<link name="l3">',
+        '<link name="l3"><visual><geometry>'
+        '<mesh filename="package://arm3_description/meshes/l3.obj"/>'
+        "</geometry></visual>",
+    )
+    _arm3(tmp_path)
+    (tmp_path / "arm3.urdf").write_text(text)
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "l3.obj").write_text(OBJ)
+    from pydrake.systems.framework import DiagramBuilder
+
+    robot = robot_from_files(tmp_path / "arm3.urdf", tmp_path / "motors.yaml")
+    with pytest.raises(ConfigError, match="cannot be parsed"):
+        robot.add_plant(DiagramBuilder())
+    (tmp_path / "package.xml").write_text(
+        '<?xml version="1.0"?><package format="2"><name>arm3_description</name>'
+        "<version>0.0.0</version><description>test</description>"
+        '<maintainer email="a@b.c">x</maintainer><license>BSD</license></package>'
+    )
+    plant, scene_graph = robot.add_plant(DiagramBuilder())
+    assert plant.num_actuators() == 3
+    assert scene_graph.model_inspector().num_geometries() == 1, "the mesh, only"
+
+
+ARM2_SDF = """<?xml version="1.0"?>
+<sdf version="1.9">
+  <model name="arm2">
+    <link name="base"/>
+    <link name="a">
+      <pose>0 0 0.1 0 0 0</pose>
+      <inertial><mass>2.0</mass><pose>0.2 0 0 0 0 0</pose>
+        <inertia><ixx>0.002</ixx><iyy>0.03</iyy><izz>0.03</izz>
+          <ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia></inertial>
+    </link>
+    <link name="b">
+      <pose>0.4 0 0.1 0 0 0</pose>
+      <inertial><mass>1.0</mass><pose>0.15 0 0 0 0 0</pose>
+        <inertia><ixx>0.001</ixx><iyy>0.01</iyy><izz>0.01</izz>
+          <ixy>0</ixy><ixz>0</ixz><iyz>0</iyz></inertia></inertial>
+    </link>
+    <joint name="j_a" type="revolute">
+      <parent>base</parent><child>a</child>
+      <axis><xyz>0 1 0</xyz><limit><lower>-2</lower><upper>2</upper></limit></axis>
+    </joint>
+    <joint name="j_b" type="revolute">
+      <parent>a</parent><child>b</child>
+      <axis><xyz>0 1 0</xyz><limit><lower>-2</lower><upper>2</upper></limit></axis>
+    </joint>
+  </model>
+</sdf>
+"""
+
+
+def test_an_sdformat_arm_and_its_link_scaling(tmp_path):
+    (tmp_path / "arm2.sdf").write_text(ARM2_SDF)
+    (tmp_path / "motors.yaml").write_text(
+        yaml.safe_dump({"joints": [_motor("j_b"), _motor("j_a")]})
+    )
+    robot = robot_from_files(tmp_path / "arm2.sdf", tmp_path / "motors.yaml")
+    assert robot.joint_names == ("j_a", "j_b") and robot.base_name() == "base"
+    bare = robot.make_plant(kind="bare")
+    heavy = robot.make_plant(kind="bare", mass_scale=[1.0, 2.0])
+    assert heavy.GetBodyByName("b").default_mass() == 2.0, "link b scaled in SDF"
+    assert heavy.GetBodyByName("a").default_mass() == 2.0, "link a not"
+    # Joint a (axis +y), the arm horizontal along +x: gravity turns it about
+    # +y with m g x_com of both links, so the holding torque is minus that.
+    g = -bare.CalcGravityGeneralizedForces(bare.CreateDefaultContext())
+    assert g[0] == pytest.approx(-9.81 * (2.0 * 0.2 + 1.0 * 0.55), rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar2", "iiwa14"])
+def test_shipped_arms_run_design_simulate_servo_and_export(name, tmp_path, capsys):
+    from pathlib import Path
+
+    examples = Path(__file__).resolve().parents[1] / "examples"
+    cont, servo = examples / f"{name}.yaml", examples / f"{name}_servo.yaml"
+    assert main(["design", "--config", str(cont)]) == 0
+    capsys.readouterr()
+    from drake_ff.sim.closed_loop import simulate
+
+    n = get_robot(name).joint_count
+    for path in (cont, servo):
+        res = simulate(load_config(path))
+        err = np.abs(res.q - res.q_desired).max()
+        assert res.q.shape[1] == n and err < BOUND, f"{path.name}: {err:.3g} rad"
+    # The motor rule certifies the planar arm, not the iiwa (the tuner's job).
+    extra = [] if name == "planar2" else ["--allow-uncertified"]
+    out = tmp_path / "c"
+    code = main(["export", "--config", str(servo), "--out", str(out), "--json", *extra])
+    report = json.loads(capsys.readouterr().out)
+    assert code == 0 and report["certification"]["certified"] == (name == "planar2")
+    if shutil.which("cc") or shutil.which("gcc"):
+        check = report["open_loop_check"]
+        assert check["differing"] == 0 and check["max_abs_diff"] == 0.0, check
+    # drake_ff_init against the state the Drake servo started from: the same
+    # bits on the planar arm; on the iiwa the Drake start reads the plant's
+    # acceleration at the held start, which rounds to ~1e-19 rad/s^2 instead
+    # of 0 (the C init assumes rest exactly).
+    from drake_ff.export.runs import controller_and_law, record_run
+
+    exported = controller_and_law(load_config(servo))
+    run = record_run(exported)
+    state = exported.law.initial_state(run.q0, run.v_hold)
+    flat = np.concatenate([np.ravel(state[s.name]) for s in exported.law.states])
+    gap = np.abs(flat - run.state0).max()
+    assert gap == 0.0 if name == "planar2" else gap < 1e-15, gap

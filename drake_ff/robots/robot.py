@@ -180,6 +180,50 @@ def scaled_model_text(path: Path, links: Sequence[str], scales) -> str:
     return ET.tostring(tree.getroot(), encoding="unicode")
 
 
+#: Radius [m] of the simple shapes drawn for a model without visual geometry.
+SHAPE_RADIUS = 0.03
+
+
+def _add_simple_shapes(plant, instance, joints) -> None:
+    """Visual shapes for a model that has none, so that it still animates.
+
+    Only with a SceneGraph (``add_plant``) and only when no body of the model
+    has visual geometry: a sphere at each moving link's frame and a cylinder
+    from it to each joint it carries. Visual geometry plays no part in the
+    dynamics.
+    """
+    from pydrake.geometry import Cylinder, Sphere
+    from pydrake.math import RigidTransform, RotationMatrix
+
+    if not plant.geometry_source_is_registered():
+        return
+    bodies = [plant.get_body(b) for b in plant.GetBodyIndices(instance)]
+    if any(plant.GetVisualGeometriesForBody(b) for b in bodies):
+        return
+    color = np.array([0.55, 0.6, 0.7, 1.0])
+    for joint in joints:
+        body = joint.child_body()
+        plant.RegisterVisualGeometry(
+            body, RigidTransform(), Sphere(SHAPE_RADIUS), f"{body.name()}_sphere", color
+        )
+    for joint in joints:
+        parent = joint.parent_body()
+        if parent.index() == plant.world_body().index():
+            continue
+        p = joint.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+        length = float(np.linalg.norm(p))
+        if length < 1e-9:
+            continue
+        pose = RigidTransform(RotationMatrix.MakeFromOneVector(p / length, 2), p / 2)
+        plant.RegisterVisualGeometry(
+            parent,
+            pose,
+            Cylinder(0.6 * SHAPE_RADIUS, length),
+            f"{parent.name()}_to_{joint.name()}",
+            color,
+        )
+
+
 def _actuators_of(plant, instance) -> list:
     """The joint actuators of a model instance (before Finalize, where
     ``GetJointActuatorIndices(instance)`` returns none)."""
@@ -442,6 +486,15 @@ class Robot:
             },
         )
 
+    def base_name(self) -> str:
+        """The frame welded to the world (the descriptor's, or the root link)."""
+        if self.descriptor.base_frame:
+            return self.descriptor.base_frame
+        from pydrake.multibody.plant import MultibodyPlant
+
+        plant = MultibodyPlant(0.0)
+        return self._root_link(plant, self._parse(plant))
+
     def end_effector_name(self) -> str:
         return self.descriptor.end_effector_frame or self.joints[-1].child
 
@@ -628,6 +681,7 @@ class Robot:
                     RigidTransform(),
                 )
             plant.mutable_gravity_field().set_gravity_vector(list(GRAVITY))
+            _add_simple_shapes(plant, instance, joints)
 
         for j, joint in enumerate(joints):
             actuator = plant.AddJointActuator(joint.name(), joint, math.inf)
