@@ -38,8 +38,9 @@ def add_scenario_option(p) -> None:
         "--scenario",
         choices=(*SCENARIOS, REALISTIC_SCENARIO),
         default=None,
-        help="override the configuration's scenario; 'realistic': the paper run "
-        "on a realistic servo (examples/realistic.yaml)",
+        help="the base the configuration overrides field by field: 'no-load' "
+        "or 'paper' (robot.plant), 'realistic' (the run on a realistic servo, "
+        "examples/realistic.yaml)",
     )
 
 
@@ -61,14 +62,24 @@ def add_systems_option(p) -> None:
     )
 
 
+def scenario_base(scenario: str | None):
+    """The function that makes ``--scenario NAME``'s base of a robot's
+    default specification (None without a scenario); the configuration file
+    then overrides it field by field."""
+    if scenario is None:
+        return None
+    if scenario == REALISTIC_SCENARIO:
+        return realistic
+    return lambda cfg: replace(cfg, scenario=scenario)
+
+
 def config_from_args(args):
-    cfg = load_config(args.config)
+    """The configuration of ``--config`` on the base of ``--scenario``; then
+    ``--systems``, an option given on the command line, over both."""
+    cfg = load_config(
+        args.config, scenario=scenario_base(getattr(args, "scenario", None))
+    )
     systems = getattr(args, "systems", None)
     if systems is not None and systems != cfg.simulation.systems:
         cfg = replace(cfg, **{"simulation.systems": systems})
-    scenario = getattr(args, "scenario", None)
-    if scenario == REALISTIC_SCENARIO:
-        return realistic(cfg)
-    if scenario is not None and scenario != cfg.scenario:
-        cfg = replace(cfg, scenario=scenario)
     return cfg

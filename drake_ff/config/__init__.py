@@ -99,8 +99,14 @@ __all__ = [
 _TOP_KEYS = [f.name for f in dataclasses.fields(LoopSpec)]
 
 
-def config_from_data(data, *, source: str = "config", base_dir=None) -> LoopSpec:
+def config_from_data(
+    data, *, source: str = "config", base_dir=None, scenario=None
+) -> LoopSpec:
     """A validated LoopSpec from plain data; missing keys keep their defaults.
+
+    ``scenario``, a function of the robot's default specification (e.g. the
+    realistic servo's settings), makes the base that ``data`` overrides field
+    by field: a scenario never resets a field the data sets.
 
     Args:
         data: the parsed YAML document (mappings, lists, scalars; ``!Tag``
@@ -123,12 +129,10 @@ def config_from_data(data, *, source: str = "config", base_dir=None) -> LoopSpec
         else:
             raise ConfigError(f"Config: expected a mapping of sections, got {data!r}")
         upgraded = legacy.upgrade(data, source=source)
-        cfg = from_dict(
-            LoopSpec,
-            upgraded,
-            defaults=defaults_for(upgraded.get("robot"), base_dir=base_dir),
-            base_dir=base_dir,
-        )
+        base = defaults_for(upgraded.get("robot"), base_dir=base_dir)
+        if scenario is not None:
+            base = scenario(base)
+        cfg = from_dict(LoopSpec, upgraded, defaults=base, base_dir=base_dir)
         cfg.validate()
     except ConfigError as e:
         message = str(e)
@@ -162,20 +166,24 @@ def defaults_for(robot_data=None, *, base_dir=None) -> LoopSpec:
     return spec
 
 
-def load_config(path=None) -> LoopSpec:
+def load_config(path=None, *, scenario=None) -> LoopSpec:
     """Loads a YAML configuration (None: the defaults) and validates it.
 
     Relative paths inside the file (``robot.motor_file``, ``robot.model_file``,
     a CSV trajectory's ``path``) resolve against the file's folder.
+    ``scenario`` as for :func:`config_from_data`: the base the file overrides.
     """
     if path is None:
-        cfg = LoopSpec()
-        cfg.validate()
-        return cfg
+        if scenario is None:
+            cfg = LoopSpec()
+            cfg.validate()
+            return cfg
+        return config_from_data({}, source="scenario", scenario=scenario)
     return config_from_data(
         read_yaml(path),
         source=f"config '{path}'",
         base_dir=Path(path).resolve().parent,
+        scenario=scenario,
     )
 
 

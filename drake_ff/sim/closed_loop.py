@@ -259,7 +259,7 @@ def build_closed_loop(
             f"the design has {len(design)} joints but the motor file {len(nominal)}"
         )
     # The design's motors are the nominal ones (a saved design carries its own).
-    nominal = MotorSet(joints=[d.motor for d in design])
+    nominal = MotorSet(joints=[d.motor for d in design], robot=cfg.robot.resolve())
     simulated = factories.plant_motors(cfg, nominal)
     n = len(simulated)
     builder = DiagramBuilder()

@@ -56,13 +56,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_ff.design import Design
+from drake_ff.design import Design, zoh_discretize
 from drake_ff.sim.certificate import joint_plant
-from drake_ff.systems.discrete_compensator import discrete_law, zoh
+from drake_ff.systems.discrete_law import SampledLaw, discrete_law
 
 
-def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
-    """``L(z) = -u / v`` of a one-joint law (``law["n"] == 1``), control.ss.
+def sampled_loop_gain(law: SampledLaw, motor, *, extra_inertia: float = 0.0):
+    """``L(z) = -u / v`` of a one-joint law (``law.n == 1``), control.ss.
 
     State ``[x_plant (3), w (p), r (1)]``: the injected voltage ``v`` drives
     the ZOH plant, the law computes ``u_k = C w + D_x x + F r`` and for d = 1
@@ -70,17 +70,17 @@ def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
     """
     import control
 
-    h, p, d = law["period"], law["p"], law["delay"]
+    h, p, d = law.period, law.p, law.delay
     A, B, Cm = joint_plant(motor, extra_inertia)
-    Phi, Gam = zoh(A, B, h)
-    Dx = law["D"][:, :3] @ Cm
-    Bx = law["Bd"][:, :3] @ Cm
+    Phi, Gam = zoh_discretize(A, B, h)
+    Dx = law.D[:, :3] @ Cm
+    Bx = law.Bd[:, :3] @ Cm
     ns = 3 + p + 1
     M = np.zeros((ns, ns))
     M[:3, :3] = Phi
     M[3 : 3 + p, :3] = Bx
-    M[3 : 3 + p, 3 : 3 + p] = law["Ad"]
-    u_row = np.hstack([Dx, law["C"], law["F"]])
+    M[3 : 3 + p, 3 : 3 + p] = law.Ad
+    u_row = np.hstack([Dx, law.C, law.F])
     M[ns - 1] = u_row
     Bl = np.zeros((ns, 1))
     Bl[:3] = Gam
@@ -89,7 +89,12 @@ def sampled_loop_gain(law: dict, motor, *, extra_inertia: float = 0.0):
 
 
 def current_noise_rms(
-    law: dict, motor, resolution: float, *, extra_inertia: float = 0.0, observer=None
+    law: SampledLaw,
+    motor,
+    resolution: float,
+    *,
+    extra_inertia: float = 0.0,
+    observer=None,
 ) -> float:
     """The current's rms [A] from one count of white angle noise, linear loop.
 
@@ -104,7 +109,6 @@ def current_noise_rms(
     import scipy.linalg as sla
 
     from drake_ff.sim.certificate import joint_plant, sampled_loop
-    from drake_ff.sim.certificate import zoh as zoh_fast
 
     A, B, C = sampled_loop(law, motor, extra_inertia, observer)
     Acl = A + B @ C
@@ -113,7 +117,9 @@ def current_noise_rms(
     # Column 0 of the closed loop is what the angle does: through the plant's
     # own dynamics (Phi's first column) and through the measurement read by
     # the law and the observer; the noise enters by the second part only.
-    Phi, _ = zoh_fast(*joint_plant(motor, extra_inertia)[:2], law["period"])
+    Phi, _ = zoh_discretize(
+        *joint_plant(motor, extra_inertia)[:2], law.period, method="series"
+    )
     b = Acl[:, 0].copy()
     b[:3] -= Phi[:, 0]
     sigma = float(resolution) * np.sqrt(1.0 + 1.0 / 12.0)
@@ -374,7 +380,7 @@ def build_servo_kwargs(
     design = factories.design_for(spec_cfg, nominal) if design is None else design
     from drake_ff.robots.motors import MotorSet
 
-    nominal = MotorSet(joints=[d.motor for d in design])
+    nominal = MotorSet(joints=[d.motor for d in design], robot=cfg.robot.resolve())
     spec = controller_of_name(controller, spec_cfg.controller)
     ctrl = factories.make_controller(spec_cfg, design, nominal, spec=spec)
     return {
