@@ -828,19 +828,29 @@ class Robot:
                 f"{m.inductance:8.2e}  {m.voltage_limit:6.1f}  "
                 f"{m.current_limit:6.2f}"
             )
-        assumed = motors.assumed_fields()
+        assumed = {
+            name: ", ".join(fields) if fields else "none"
+            for name, fields in motors.assumed_fields().items()
+        }
         lines.append("  assumed (not sourced) values, per the motor file:")
-        for name, fields in assumed.items():
-            lines.append(f"    {name}: {', '.join(fields) if fields else 'none'}")
-        uncertain = {m.name: m.uncertainty for m in motors if m.uncertainty}
+        lines += _grouped(assumed)
+        uncertain = {
+            m.name: ", ".join(f"{k} +-{100 * v:g} %" for k, v in m.uncertainty.items())
+            for m in motors
+            if m.uncertainty
+        }
         if uncertain:
             lines.append("  relative uncertainties of the motor file:")
-            for name, u in uncertain.items():
-                lines.append(
-                    f"    {name}: "
-                    + ", ".join(f"{k} +-{100 * v:g} %" for k, v in u.items())
-                )
+            lines += _grouped(uncertain)
         return "\n".join(lines)
+
+
+def _grouped(by_joint: dict) -> list[str]:
+    """Lines ``joints: text``, the joints with the same text on one line."""
+    groups: dict = {}
+    for name, text in by_joint.items():
+        groups.setdefault(text, []).append(name)
+    return [f"    {', '.join(names)}: {text}" for text, names in groups.items()]
 
 
 # --------------------------------------------------------------------------
