@@ -39,7 +39,7 @@ import drake_ff
 from drake_ff.config import Config
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError, DesignError
-from drake_ff.export import build
+from drake_ff.export import build, target
 from drake_ff.export.driver import DRIVER_C
 from drake_ff.export.emit_c import HEADER, SOURCE, emit
 from drake_ff.export.law import DiscreteLaw
@@ -50,7 +50,18 @@ MANIFEST = ".drake_ff_export"
 JSON_FILE = "controller.json"
 VECTORS = "test_vectors.csv"
 README = "README.md"
-FILES = (HEADER, SOURCE, JSON_FILE, VECTORS, build.DRIVER, README, MANIFEST)
+FILES = (
+    HEADER,
+    SOURCE,
+    JSON_FILE,
+    VECTORS,
+    build.DRIVER,
+    target.TARGET_HEADER,
+    target.TARGET_SOURCE,
+    target.MAIN_LOOP,
+    README,
+    MANIFEST,
+)
 #: Relative difference the open-loop proof allows (the issue's bound).
 REL_TOL = 1e-12
 
@@ -406,6 +417,32 @@ Build: `cc -std=c99 -O2 -ffp-contract=off -c drake_ff_controller.c`.
 - **Limits**: the law clips at {lim} V (from the motor file). Your amplifier,
   current limits, joint limits and an emergency stop are your safety, not
   this code.
+- **Encoder counters wrap**: a hardware counter of b bits wraps modulo 2^b.
+  `drake_ff_encoder_update` (`drake_ff_target.h`) takes the raw counter
+  values every sample and keeps the unwrapped count: the difference modulo
+  2^b taken as signed, right for any motion of less than half the counter's
+  range per sample.
+- **v_hold, measured on the arm**: hold the arm still at `q0` with any slow
+  position loop (a PI on the angle is enough), read each joint's steady
+  armature current `i_j`; then
+  `v_hold_j = R_j i_j` (R from the motor file, or measured at stall: the
+  voltage over the current with the rotor blocked). The model's value is
+  `R_j g_j(q0) / (|G_j| Km_j)` with the gravity torque `g(q0)`; both should
+  agree within the friction's share. Zeros (a start without load) are safe
+  but the first samples then pull the arm down until the integrator catches
+  up.
+
+## On the target
+
+- `drake_ff_target.h` / `.c`: `drake_ff_desired(k, desired)` gives the
+  configured trajectory at sample k from a table (the same doubles the
+  Drake servo read; beyond the table the last angles held at rest), and the
+  encoder unwrapping above.
+- `main_loop_example.c`: a fixed-rate loop on `CLOCK_MONOTONIC` absolute
+  deadlines: read the encoders, step the law, write the voltages, kick the
+  watchdog; a step that ends after its deadline is an overrun (counted,
+  three in a row stop the amplifiers). Replace its four stubs with your
+  hardware's calls; it compiles with the strict flags below and runs as is.
 
 ## Proof
 
@@ -437,6 +474,7 @@ def run_check(folder: Path, law: DiscreteLaw) -> dict:
         exe = build.build_driver(folder, Path(tmp))
         with open(folder / VECTORS, "rb") as f:
             proc = subprocess.run([str(exe)], stdin=f, capture_output=True, timeout=120)
+        main_loop = target.run_main_loop(folder, Path(tmp))
     if proc.returncode == 2:
         raise build.CompilerError(f"check_vectors: {proc.stderr.decode().strip()}")
     computed = np.loadtxt(io.StringIO(proc.stdout.decode()), delimiter=",", ndmin=2)
@@ -465,6 +503,7 @@ def run_check(folder: Path, law: DiscreteLaw) -> dict:
         "max_abs_diff": float(diff.max()) if diff.size else 0.0,
         "max_rel_diff": float(rel.max()) if rel.size else 0.0,
         "driver_status": proc.returncode,
+        "main_loop_example": main_loop,
     }
 
 
@@ -519,6 +558,7 @@ def export_folder(
     def write_all(check_result):
         texts = emit(law, preamble(law, design, cert, check_result, overridden))
         texts[build.DRIVER] = DRIVER_C
+        texts |= target.target_files(law, run)
         data = law.to_json()
         data |= {
             "generator": f"drake-ff export (drake_ff {drake_ff.__version__})",
