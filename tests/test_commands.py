@@ -29,7 +29,7 @@ from drake_ff.config import Config, load_config
 from drake_ff.errors import ConfigError
 from drake_ff.loader import parse_yaml
 from drake_ff.robots import load_motors
-from drake_ff.studies import paper
+from drake_ff.studies import paper_gains
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 #: Simulated time of the command runs [s].
@@ -168,8 +168,8 @@ def test_paper_command_report_and_figures(tmp_path, capsys):
 
 def test_paper_gains_joint5_misprint_handled():
     motors = load_motors()
-    corrected = paper.paper_gains_analysis(motors)
-    literal = paper.paper_gains_analysis(motors, literal_joint5=True)
+    corrected = paper_gains.paper_gains_analysis(motors)
+    literal = paper_gains.paper_gains_analysis(motors, literal_joint5=True)
     assert corrected["joint5_mu4_used"] == 0.0105
     assert literal["joint5_mu4_used"] == 10.5
     assert corrected["all_stable"], (
@@ -426,10 +426,13 @@ def test_comments_come_from_the_dataclass_source():
     from drake_ff.config import SimulationConfig
 
     comments = field_comments(SimulationConfig)
-    assert comments["duration"] == "Simulated time [s] (> 0).", comments["duration"]
+    first, *rest = comments["duration"].splitlines()
+    assert first.startswith("Simulated time [s] (> 0)."), comments["duration"]
+    assert "TRAJECTORY_HOLD" in rest[-1], rest
     names = {f.name for f in dataclasses.fields(SimulationConfig)}
     assert set(comments) == names, f"fields without comment: {names - set(comments)}"
-    assert f"# {comments['duration']}\n  duration: 2.0\n" in defaults_yaml()
+    text = defaults_yaml()
+    assert f"# {rest[-1]}\n  duration: 2.0\n" in text, text[:2000]
 
 
 def test_print_defaults_then_simulate_reproduces_the_default_run(

@@ -26,6 +26,7 @@ from drake_ff.config.spec import (
     SCENARIOS,
     SYSTEM_KINDS,
     TRAJECTORIES,
+    TRAJECTORY_HOLD,
     ComputedTorque,
     Config,
     CsvFile,
@@ -49,6 +50,7 @@ from drake_ff.config.spec import (
     controller_name,
     controller_of_name,
     parse_poles,
+    trajectory_length,
 )
 from drake_ff.config.sweep import SweepConfig
 from drake_ff.errors import ConfigError
@@ -64,6 +66,7 @@ __all__ = [
     "SCENARIOS",
     "SYSTEM_KINDS",
     "TRAJECTORIES",
+    "TRAJECTORY_HOLD",
     "ComputedTorque",
     "Config",
     "CsvFile",
@@ -93,6 +96,7 @@ __all__ = [
     "load_config",
     "parse_poles",
     "replace",
+    "trajectory_length",
 ]
 
 #: The top-level keys a file may hold (the 0.1.0 ones too, for the hints).
@@ -131,7 +135,10 @@ def config_from_data(
         upgraded = legacy.upgrade(data, source=source)
         base = defaults_for(upgraded.get("robot"), base_dir=base_dir)
         if scenario is not None:
+            # A scenario validates its base (and so fixes its duration to the
+            # default trajectory's): the file's trajectory sets it again.
             base = scenario(base)
+            base.simulation.duration = None
         cfg = from_dict(LoopSpec, upgraded, defaults=base, base_dir=base_dir)
         cfg.validate()
     except ConfigError as e:
@@ -146,12 +153,15 @@ def defaults_for(robot_data=None, *, base_dir=None) -> LoopSpec:
     """The default specification of the robot a ``robot`` section names.
 
     Its trajectory is the robot's default move (its descriptor's, or a short
-    move inside the joint limits); every other field is the plain default.
+    move inside the joint limits) and its duration null (the trajectory's own
+    length, resolved by validation); every other field is the plain default.
     """
     robot = from_dict(
         RobotSpec, robot_data, where="robot", defaults=RobotSpec(), base_dir=base_dir
     )
     spec = LoopSpec(robot=robot)
+    # A file that sets no duration runs its trajectory's own length.
+    spec.simulation.duration = None
     if robot == RobotSpec():
         return spec
     resolved = robot.resolve()

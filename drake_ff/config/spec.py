@@ -300,6 +300,31 @@ class Piecewise:
 
 #: The trajectory kinds, by tag.
 TRAJECTORIES = (PaperCosine, Waypoints, CsvFile, MinimumJerk, Piecewise)
+#: The hold after a move's end that a run of the trajectory's own length
+#: adds [s]: long enough to see the error settle at the goal.
+TRAJECTORY_HOLD = 0.5
+
+
+def trajectory_length(spec, n: int) -> float:
+    """The trajectory's own length [s]: eq. (32)'s 2 T (one cycle, back at
+    rest), or the move's end plus :data:`TRAJECTORY_HOLD`."""
+    if isinstance(spec, PaperCosine):
+        return 2.0 * max(float(t) for t in spec.period)
+    if isinstance(spec, MinimumJerk):
+        end = spec.start_time + spec.move_time
+    elif isinstance(spec, Waypoints):
+        end = float(spec.times[-1])
+    elif isinstance(spec, CsvFile):
+        from drake_ff.config.csv_trajectory import read_trajectory_csv
+
+        end = float(read_trajectory_csv(spec.path, n)[0][-1])
+    elif isinstance(spec, Piecewise):
+        end = float(spec.polynomial.end_time())
+    else:
+        raise ConfigError(f"trajectory {spec!r} has no length")
+    return end + TRAJECTORY_HOLD
+
+
 Trajectory = Union[PaperCosine, Waypoints, CsvFile, MinimumJerk, Piecewise]  # noqa: UP007
 
 
@@ -772,8 +797,11 @@ class Deviations:
 class SimulationConfig:
     """Drake Simulator settings and the initial condition."""
 
-    # Simulated time [s] (> 0).
-    duration: float = 2.0
+    # Simulated time [s] (> 0). A file that leaves it out (or sets null)
+    # runs the trajectory's own length: eq. (32)'s period 2 T (it ends at
+    # rest), or a move's end (a CSV file's or the waypoints' last time, the
+    # minimum-jerk move's start plus its time) plus TRAJECTORY_HOLD.
+    duration: float | None = 2.0
     # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()),
     # or "auto": radau3 for a continuous loop, runge_kutta3 (max step <= 2 ms)
     # for one with discrete events (sampled compensator, noise samples), where
@@ -906,6 +934,10 @@ class LoopSpec:
         self.robot.validate()
         n = self.joint_count()
         self._check_preset()
+        if self.simulation.duration is None:
+            if isinstance(self.trajectory, TRAJECTORIES):
+                self.trajectory.validate(n)
+            self.simulation.duration = trajectory_length(self.trajectory, n)
         if not isinstance(self.trajectory, TRAJECTORIES):
             raise ConfigError(
                 f"trajectory = {self.trajectory!r}; allowed: "

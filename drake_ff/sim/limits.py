@@ -457,15 +457,64 @@ def report(violations, *, strict: bool = False, logger=None) -> list[str]:
     return messages
 
 
+#: A trajectory whose fastest joint stays this many times below its speed
+#: limit, or goes this many times above it, is implausible for the robot.
+IMPLAUSIBLE_SPEED_RATIO = 100.0
+
+
+def speed_warnings(cfg: Config, motors: MotorSet) -> list[str]:
+    """Desired speeds far from the robot's: a slip of units, most likely.
+
+    Each joint's peak desired speed over the run against its limit (the
+    motor's speed limit over ``|G|``, or the model's joint velocity limit if
+    lower): all moving joints :data:`IMPLAUSIBLE_SPEED_RATIO` times below
+    (times in milliseconds read as seconds, e.g. a CSV whose last time is
+    2000 for 2 s) or one of them that many times above (seconds read as
+    milliseconds, or degrees as radians) gets one line naming the joint.
+    """
+    n = len(motors)
+    traj = trajectory_system(cfg, n)
+    t = _times(cfg, traj)
+    values = traj.values(t)
+    q, qd = np.asarray(values[0]), np.asarray(values[1])
+    limit = np.array(motors.column("speed_limit")) / np.array(
+        motors.column("gear_ratio")
+    )
+    model = np.array([j.velocity_limit for j in cfg.robot.resolve().joints])
+    limit = np.where(np.isfinite(model) & (model > 0), np.minimum(limit, model), limit)
+    peak = np.max(np.abs(qd), axis=0)
+    moving = np.ptp(q, axis=0) > 0
+    if not np.any(moving):
+        return []
+    ratio = peak / limit
+    names = motors.names
+    out = []
+    j = int(np.argmax(np.where(moving, ratio, -np.inf)))
+    if ratio[j] * IMPLAUSIBLE_SPEED_RATIO < 1.0:
+        out.append(
+            f"trajectory: the fastest joint, {names[j]}, peaks at {peak[j]:.3g} "
+            f"rad/s, {1 / ratio[j]:.3g}x below its speed limit {limit[j]:.3g} "
+            f"rad/s over the run's {cfg.simulation.duration:g} s: times that look "
+            "like milliseconds (a time of 2000 for 2 s)? times are in seconds"
+        )
+    if ratio[j] > IMPLAUSIBLE_SPEED_RATIO:
+        out.append(
+            f"trajectory: {names[j]} peaks at {peak[j]:.3g} rad/s, {ratio[j]:.3g}x "
+            f"its speed limit {limit[j]:.3g} rad/s: angles in degrees, or times "
+            "in seconds meant as minutes? angles are in rad, times in s"
+        )
+    return out
+
+
 def check_before_run(
     cfg: Config, motors: MotorSet, *, strict: bool = False, estimate: bool = True
 ) -> list[LimitViolation]:
     """:func:`check_trajectory` then :func:`report`; returns the violations.
 
-    Also warns of :func:`input_warnings` (never an error: such inputs are
-    allowed, only unlikely).
+    Also warns of :func:`input_warnings` and :func:`speed_warnings` (never
+    an error: such inputs are allowed, only unlikely).
     """
-    for line in input_warnings(cfg):
+    for line in input_warnings(cfg) + speed_warnings(cfg, motors):
         log.warning("warning: %s", line)
     found = check_trajectory(cfg, motors, estimate=estimate)
     report(found, strict=strict)
