@@ -753,8 +753,9 @@ def test_fixed_explicit_steps_outside_the_electrical_mode_are_named(caplog):
     motor (wrist mode about -3880 1/s, h |lambda| = 1.94), but at the box
     corner R +40 %, L -20 % the wrist's mode (about -5230 1/s) is beyond
     RK3's real-axis bound 2.5127 (|1 + z + z^2/2 + z^3/6| = 1 there): the
-    warning names the joint, the mode and the largest step, the run at 0.5
-    ms blows up and the same run at 0.25 ms tracks."""
+    warning names the joint, the mode and the largest step, and the run at
+    0.5 ms takes 0.25 ms steps instead and tracks (it used to blow up and be
+    blamed on the loop)."""
     import logging
     from pathlib import Path
 
@@ -789,13 +790,16 @@ def test_fixed_explicit_steps_outside_the_electrical_mode_are_named(caplog):
     assert f"{b / lam.max():.3g}" in text
     assert explicit_step_problem("runge_kutta3", 5e-4, True, loop.plant_motors) is None
     assert explicit_step_problem("radau3", 5e-4, False, loop.plant_motors) is None
+    # The run does not blow up: it divides the step until RK3 can follow the
+    # mode (0.5 ms / 2 = 0.25 ms here) and says so; it then tracks as the
+    # same run configured at 0.25 ms does, bit for bit.
     with caplog.at_level(logging.WARNING, logger="drake_ff"):
-        try:
-            bad = simulate(corner, loop=loop)
-            blown = not np.all(np.abs(bad.tracking_error) < 1e-2)
-        except RuntimeError:
-            blown = True
-    assert blown
-    assert any("stability region" in r.getMessage() for r in caplog.records)
+        run = simulate(corner, loop=loop)
+    messages = [r.getMessage() for r in caplog.records]
+    assert any(
+        "stability region" in m and "takes steps of 0.00025 s instead" in m
+        for m in messages
+    ), messages
+    assert np.abs(run.tracking_error).max() < 1.4e-3
     ok = simulate(replace(corner, **{"simulation.max_step": 2.5e-4}))
-    assert np.abs(ok.tracking_error).max() < 1.4e-3
+    assert np.array_equal(ok.q, run.q), "the divided step is the 0.25 ms run"

@@ -51,6 +51,7 @@ loop flat).
 from __future__ import annotations
 
 import logging
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -399,15 +400,24 @@ def simulator_for(diagram, cfg: Config, motors: MotorSet | None = None) -> Simul
     """A Simulator of any diagram with the configuration's integrator settings.
 
     With the simulated ``motors``, fixed explicit steps outside their
-    electrical modes' stability region (:func:`explicit_step_problem`) get a
-    warning on the ``drake_ff`` logger.
+    electrical modes' stability region (:func:`explicit_step_problem`) are
+    divided (:func:`stable_explicit_step`) until they can integrate them, and
+    the ``drake_ff`` logger says so: the integration's blow-up is never run
+    and reported as the loop's.
     """
     s = cfg.simulation
     scheme, max_step = integration_settings(diagram, cfg)
     if motors is not None:
         problem = explicit_step_problem(scheme, max_step, s.error_control, motors)
         if problem:
-            logging.getLogger("drake_ff").warning("%s", problem)
+            step = stable_explicit_step(scheme, max_step, motors)
+            logging.getLogger("drake_ff").warning(
+                "%s; this run takes steps of %.4g s instead (max_step / %d)",
+                problem,
+                step,
+                round(max_step / step),
+            )
+            max_step = step
     simulator = Simulator(diagram)
     ApplySimulatorConfig(
         SimulatorConfig(
@@ -477,6 +487,21 @@ def explicit_step_problem(scheme: str, step: float, error_control: bool, motors)
         f"diverges, not the loop; allowed: max_step <= {bound / lam[j]:.3g} s, "
         "error control, or an implicit scheme"
     )
+
+
+#: Fraction of the stability bound a divided step keeps to (a margin for the
+#: closed loop's modes beside the motor's own).
+STEP_MARGIN = 0.9
+
+
+def stable_explicit_step(scheme: str, step: float, motors) -> float:
+    """``step / k`` for the smallest integer k that brings every motor's
+    electrical mode within :data:`STEP_MARGIN` of the scheme's stability
+    bound (a divisor keeps the steps aligned with the samples)."""
+    bound = EXPLICIT_REAL_BOUND[scheme] * STEP_MARGIN
+    lam = float(np.max(fastest_electrical_modes(motors)))
+    k = max(1, math.ceil(step * lam / bound))
+    return step / k
 
 
 def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
