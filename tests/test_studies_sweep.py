@@ -243,12 +243,15 @@ def test_other_seed_or_config_is_refused_unless_forced(tmp_path, capsys):
     assert main([*base, "--seed", "2"]) == 2, "another seed must be refused"
     err = capsys.readouterr().err
     assert "another sweep" in err and "--force" in err, f"message: {err!r}"
+    # Only the seed differs, and the message says so (not the configuration).
+    assert "seed 1 (this run: 2)" in err and "configuration:" not in err, err
     assert (out / sw.SAMPLES_FILE).read_text() == first, "refusal must not touch it"
     other = tmp_path / "other.yaml"
     other.write_text(yaml_path.read_text().replace("spread: 0.10", "spread: 0.05", 1))
     changed = [a if a != str(yaml_path) else str(other) for a in base]
     assert main([*changed, "--seed", "1"]) == 2, "another config must be refused"
-    capsys.readouterr()
+    err = capsys.readouterr().err
+    assert "another configuration: sweep." in err and "0.1 (this run: 0.05)" in err, err
     assert main([*base, "--seed", "2", "--force"]) == 0
     meta = json.loads((out / sw.META_FILE).read_text())
     assert meta["seed"] == 2, f"forced run should start over: {meta['seed']}"
@@ -258,6 +261,8 @@ def test_other_seed_or_config_is_refused_unless_forced(tmp_path, capsys):
     assert 0.0 <= summary["fraction_within_bound"]["after_start"] <= 1.0
     stats = summary["metrics"]["max_error_rad"]
     assert stats["min"] <= stats["p50"] <= stats["max"], f"percentiles {stats}"
+    assert summary["worst_error_rad"] == stats["max"]
+    assert set(summary["limit_excesses"]) == {"samples", "voltage", "current", "speed"}
 
 
 def test_summary_plots_and_wall_columns(tmp_path):
@@ -401,3 +406,21 @@ def test_columns_follow_the_models_joint_count(tmp_path):
     assert rows == {4: row} and valid == path.stat().st_size, rows
     with pytest.raises(ConfigError, match="columns"):
         sw.read_samples(path, n)
+
+
+def test_console_summary_gives_both_fractions_and_the_limit_excesses(tmp_path, caplog):
+    import logging
+
+    yaml_path = short_yaml(tmp_path, duration=0.2)
+    out = tmp_path / "run"
+    argv = ["sweep", "--samples", "3", "--out", str(out), "--workers", "1"]
+    with caplog.at_level(logging.INFO, logger="drake_ff"):
+        assert main([*argv, "--config", str(yaml_path), "--no-plots"]) == 0
+    line = next(r.getMessage() for r in caplog.records if "samples (" in r.getMessage())
+    summary = json.loads((out / sw.SUMMARY_FILE).read_text())
+    within = summary["fraction_within_bound"]
+    assert f"worst error {summary['worst_error_rad']:.3g} rad" in line, line
+    assert f"{100 * within['whole_run']:.1f} % over the whole run" in line, line
+    assert f"{100 * within['after_start']:.1f} % after the start" in line, line
+    n = summary["limit_excesses"]["samples"]
+    assert f"; {n} above a motor limit (voltage" in line, line

@@ -72,9 +72,9 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     from drake_ff.sim.certificate import pre_run_check
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
 
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     pre_run_check(cfg, design_for(cfg, motors), motors, strict=args.strict)
     s = run_sweep(
         cfg,
@@ -86,19 +86,29 @@ def run(args) -> int:
         force=args.force,
         plots=not args.no_plots,
     )
-    frac = s["fraction_within_bound"]["after_start"]
+    within = s["fraction_within_bound"]
     counts = s["status_counts"]
+    excess = s["limit_excesses"]
+    worst = s["worst_error_rad"]
     log.info(
         "%d samples (%d computed now in %.1f s): %d ok, %d diverged, %d failed; "
-        "%.1f %% within %.4g rad after the start -> %s",
+        "worst error %s rad; within %.4g rad: %.1f %% over the whole run, "
+        "%.1f %% after the start; %d above a motor limit (voltage %d, current "
+        "%d, speed %d) -> %s",
         s["samples"],
         s["wall"]["computed_now"],
         s["wall"]["wall_total_s"],
         counts["ok"],
         counts["diverged"],
         counts["failed"],
-        100.0 * (frac or 0.0),
+        "n/a" if worst is None else f"{worst:.3g}",
         s["error_bound_rad"],
+        100.0 * (within["whole_run"] or 0.0),
+        100.0 * (within["after_start"] or 0.0),
+        excess["samples"],
+        excess["voltage"],
+        excess["current"],
+        excess["speed"],
         args.out,
     )
     return 0

@@ -76,7 +76,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_ff.config import Config, config_from_data, config_to_data
+from drake_ff.config import LoopSpec, config_from_data, config_to_data
 from drake_ff.config.sweep import MOTOR_PARAMETERS, NORMAL_TRUNCATION, Distribution
 from drake_ff.errors import ConfigError, DrakeFFError
 from drake_ff.files import (
@@ -181,7 +181,7 @@ def _deviation(rng: np.random.Generator, dist: Distribution, size: int) -> np.nd
     return dist.spread * z
 
 
-def _motor_spreads(cfg: Config, n: int) -> dict:
+def _motor_spreads(cfg: LoopSpec, n: int) -> dict:
     """Per motor parameter the motor file's relative uncertainty per joint.
 
     Raises:
@@ -203,7 +203,9 @@ def _motor_spreads(cfg: Config, n: int) -> dict:
     return out
 
 
-def sample_parameters(cfg: Config, seed: int, index: int, n: int | None = None) -> dict:
+def sample_parameters(
+    cfg: LoopSpec, seed: int, index: int, n: int | None = None
+) -> dict:
     """The parameters of sample ``index`` of a sweep with ``seed``.
 
     Every distribution is drawn for every sample, in the order of
@@ -252,18 +254,18 @@ def sample_parameters(cfg: Config, seed: int, index: int, n: int | None = None) 
 _NOMINAL: dict = {}
 
 
-def _nominal(cfg: Config, key: str):
+def _nominal(cfg: LoopSpec, key: str):
     """The nominal motors and design, computed once per worker process."""
     if key not in _NOMINAL:
-        from drake_ff.sim.closed_loop import design_for, motors_for
+        from drake_ff.sim.closed_loop import design_for, nominal_motors
 
-        motors = motors_for(cfg)
+        motors = nominal_motors(cfg)
         _NOMINAL.clear()
         _NOMINAL[key] = (motors, design_for(cfg, motors))
     return _NOMINAL[key]
 
 
-def sample_spec(cfg: Config, params: dict) -> Config:
+def sample_spec(cfg: LoopSpec, params: dict) -> LoopSpec:
     """The specification of one sample: ``cfg`` with the sample's deviations.
 
     The sample's factors multiply the configuration's own mismatch factors,
@@ -391,7 +393,7 @@ def _metrics(res, n: int) -> dict:
 # The samples file.
 
 
-def config_hash(cfg: Config, seed: int) -> str:
+def config_hash(cfg: LoopSpec, seed: int) -> str:
     """sha256 of the configuration, the motor and model files' bytes, the seed
     and FORMAT."""
     robot = cfg.robot.resolve()
@@ -412,7 +414,7 @@ def config_hash(cfg: Config, seed: int) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
-def sweep_identity(cfg: Config, seed: int) -> dict:
+def sweep_identity(cfg: LoopSpec, seed: int) -> dict:
     """What a samples file belongs to: format, seed and configuration hash."""
     return {
         "format": FORMAT,
@@ -421,7 +423,7 @@ def sweep_identity(cfg: Config, seed: int) -> dict:
     }
 
 
-def _sidecar(cfg: Config, identity: dict) -> dict:
+def _sidecar(cfg: LoopSpec, identity: dict) -> dict:
     from drake_ff.files import package_versions
 
     return {
@@ -521,26 +523,61 @@ def _check_identity(out: Path, identity: dict) -> None:
         )
     try:
         found = json.loads(path.read_text(encoding="utf-8"))
-        found = {k: found[k] for k in identity}
+        found = {k: found[k] for k in identity if not k.startswith("_")}
     except (OSError, ValueError, KeyError, TypeError) as e:
         raise ConfigError(
             f"'{path}' cannot be read ({e}); allowed: a {META_FILE} written by "
             "drake-ff sweep, --force to start over, or another --out"
         ) from None
-    if found != identity:
-        differ = ", ".join(
-            f"{k} {found[k]!r} (this run: {identity[k]!r})"
-            for k in identity
-            if found[k] != identity[k]
-        )
+    if found != {k: v for k, v in identity.items() if not k.startswith("_")}:
         raise ConfigError(
-            f"'{out}' belongs to another sweep: its {META_FILE} has {differ}; "
-            "allowed: the same configuration and seed to resume, --force to start "
-            "over, or another --out"
+            f"'{out}' belongs to another sweep: its {META_FILE} has "
+            f"{_what_differs(path, found, identity)}; allowed: the same "
+            "configuration and seed to resume, --force to start over, or another "
+            "--out"
         )
 
 
-def _open_samples(out: Path, cfg: Config, identity: dict, force: bool) -> dict:
+def _leaf_items(data, prefix=""):
+    if isinstance(data, dict):
+        for k, v in data.items():
+            yield from _leaf_items(v, f"{prefix}.{k}" if prefix else k)
+    else:
+        yield prefix, data
+
+
+def _what_differs(path: Path, found: dict, identity: dict) -> str:
+    """The format, the seed, or the configuration's fields that differ (the
+    configuration's hash also covers the seed and the robot's files)."""
+    if found["format"] != identity["format"]:
+        return f"format {found['format']!r} (this run: {identity['format']!r})"
+    if found["seed"] != identity["seed"]:
+        return f"seed {found['seed']!r} (this run: {identity['seed']!r})"
+    try:
+        stored = dict(_leaf_items(json.loads(path.read_text())["config"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        stored = None
+    mine = dict(_leaf_items(identity.get("_config", {})))
+    if stored is not None and mine:
+        fields = [
+            f"{k} {stored.get(k)!r} (this run: {mine.get(k)!r})"
+            for k in sorted(set(stored) | set(mine))
+            if stored.get(k) != mine.get(k)
+        ]
+        if fields:
+            return (
+                "another configuration: "
+                + ", ".join(fields[:5])
+                + (f" (+{len(fields) - 5} more)" if len(fields) > 5 else "")
+            )
+    return (
+        "the same configuration but other motor or model file contents "
+        f"(config_sha256 {found['config_sha256'][:12]}..., this run "
+        f"{identity['config_sha256'][:12]}...)"
+    )
+
+
+def _open_samples(out: Path, cfg: LoopSpec, identity: dict, force: bool) -> dict:
     """Prepares samples.csv for appending; returns the rows already done."""
     path = out / SAMPLES_FILE
     if force or not path.exists():
@@ -549,7 +586,7 @@ def _open_samples(out: Path, cfg: Config, identity: dict, force: bool) -> dict:
         atomic_write_json(out / META_FILE, _sidecar(cfg, identity))
         atomic_write_text(path, ",".join(columns(cfg.joint_count())) + "\n")
         return {}
-    _check_identity(out, identity)
+    _check_identity(out, identity | {"_config": config_to_data(cfg)})
     rows, valid = read_samples(path, cfg.joint_count())
     if valid < path.stat().st_size:
         # Drop a row cut short by an interruption; it is computed again.
@@ -639,7 +676,7 @@ def _dask_results(cfg_data, seed, indices, address: str):
 
 
 def run_sweep(
-    cfg: Config,
+    cfg: LoopSpec,
     *,
     samples: int,
     seed: int,
@@ -782,7 +819,19 @@ def _stats(values: np.ndarray) -> dict:
     return out
 
 
-def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
+def _excess_counts(ok: list[dict]) -> dict:
+    """How many samples exceeded a motor-file limit, per quantity (the one
+    closest to or beyond its limit of each sample: ``limit_ratio > 1``)."""
+    out = {"samples": 0, "voltage": 0, "current": 0, "speed": 0}
+    for r in ok:
+        ratio = r.get("limit_ratio")
+        if isinstance(ratio, float) and ratio > 1.0:
+            out["samples"] += 1
+            out[r["limit_quantity"]] = out.get(r["limit_quantity"], 0) + 1
+    return out
+
+
+def summarize(rows: list[dict], cfg: LoopSpec, *, seed: int, extra=None) -> dict:
     """Statistics of a sweep's rows (the summary.json content)."""
     from drake_ff.files import run_metadata
 
@@ -807,6 +856,11 @@ def summarize(rows: list[dict], cfg: Config, *, seed: int, extra=None) -> dict:
             for s in ("ok", "diverged", "failed")
         },
         "error_bound_rad": bound,
+        "worst_error_rad": max(
+            (r["max_error_rad"] for r in ok if math.isfinite(r["max_error_rad"])),
+            default=None,
+        ),
+        "limit_excesses": _excess_counts(ok),
         "fraction_within_bound": {
             "after_start": fraction("max_error_after_start_rad"),
             "whole_run": fraction("max_error_rad"),
