@@ -168,3 +168,28 @@ def test_waypoints_run_without_a_unit_warning(tmp_path, capsys):
     )
     assert status == 0, lines
     assert not any("warning" in line for line in lines), lines
+
+
+def test_designs_why_line_agrees_with_its_certificate_for_a_users_motor(
+    tmp_path, capsys
+):
+    """The design file's reasons ("PM >= 52 deg") were measured on the robot's
+    own motors: for a user's motor (joint 2: R x2, Km -30 %) the why line
+    defers to the certificate, which measures this motor."""
+    data = yaml.safe_load(model_file(MOTOR_FILE).read_text())
+    j2 = data["joints"][1]
+    j2["resistance"] *= 2.0
+    j2["torque_constant"] *= 0.7
+    j2["back_emf_constant"] = j2["torque_constant"]
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "c.yaml").write_text("robot: {motor_file: m.yaml}\n")
+    assert main(["design", "--config", str(tmp_path / "c.yaml")]) == 0
+    out = capsys.readouterr().out
+    block = out[out.index("\njoint2:") : out.index("\njoint3:")]
+    why = next(line for line in block.splitlines() if "why:" in line)
+    assert "PM >=" not in why and "see the certificate" in why, why
+    pm = re.search(r"  joint2: .*?PM ([\d.]+) deg", out)
+    assert pm and float(pm[1]) < 45.0, "the certificate measures the change"
+    # Joint 1 keeps the robot's own motor: its reason stands.
+    first = out[out.index("\njoint1:") : out.index("\njoint2:")]
+    assert "PM >= 47 deg" in first, first

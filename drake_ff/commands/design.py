@@ -70,6 +70,10 @@ def run(args) -> int:
         f"mu order: {design.to_json()['mu_order']}"
     )
     arm = {j["name"]: j for j in (cert or {}).get("arm_inertia") or []}
+    nominal = cfg.robot.load_motors()
+    named = cfg.robot.named()
+    same_model = named.model_path == cfg.robot.resolve().model_path
+    own = named.load_motors() if same_model else nominal
     for j, d in enumerate(design):
         m = d.motor
         print(
@@ -99,9 +103,18 @@ def run(args) -> int:
             f"  outer poles {_poles(d.outer_poles)}  (mismatch {d.outer_mismatch:.1e})"
         )
         if getattr(cfg.controller, "outer_poles", None) is None:
-            preset = resolve_preset(cfg.robot.load_motors(), design.info.get("preset"))
+            preset = resolve_preset(nominal, design.info.get("preset"))
             why = default_poles(m, design.p, joint=j, preset=preset)
-            print(f"  why: {why.reason}")
+            if preset is not None and nominal[j] != own[j]:
+                # The design file's reasons were measured on the robot's own
+                # motors; this motor differs, so only its certificate speaks.
+                print(
+                    f"  why: the poles of preset {preset.name!r}, chosen for the "
+                    "robot's own motor file (its reasons do not hold for this "
+                    "motor: see the certificate below)"
+                )
+            else:
+                print(f"  why: {why.reason}")
         else:
             print("  why: the configuration's controller.outer_poles")
     if cert is not None:

@@ -104,17 +104,9 @@ class RobotSpec:
         Raises:
             ConfigError: an unknown name, a missing or unparsable file.
         """
-        from drake_ff.robots import (
-            get_robot,
-            robot_from_files,
-            robot_from_folder,
-        )
+        from drake_ff.robots import robot_from_files
 
-        base = (
-            robot_from_folder(self.folder)
-            if self.folder
-            else get_robot(self.name or None)
-        )
+        base = self.named()
         if not self.model_file and not self.motor_file:
             return base
         return robot_from_files(
@@ -122,6 +114,16 @@ class RobotSpec:
             self.motor_file or base.motor_path,
             like=base,
         )
+
+    def named(self):
+        """The robot that ``name`` or ``folder`` names, before ``model_file``
+        and ``motor_file`` replace its files (its design file's reasons were
+        measured on its own motors)."""
+        from drake_ff.robots import get_robot, robot_from_folder
+
+        if self.folder:
+            return robot_from_folder(self.folder)
+        return get_robot(self.name or None)
 
     def load_motors(self):
         """The MotorSet of the robot's motor file, matched to its model.
@@ -1000,10 +1002,6 @@ class LoopSpec:
                     f"continuous paper law; allowed: no deviations.{name}, or "
                     "simulation.systems: compiled"
                 )
-
-
-#: The name the rest of the package (and 0.1.0) uses.
-Config = LoopSpec
 
 
 # --------------------------------------------------------------------------
