@@ -102,3 +102,40 @@ def test_guard_catches_non_finite_state():
     breach = guard.check(ctx)
     assert breach is not None and breach["joint"] == "joint5", f"breach {breach}"
     assert breach["quantity"] == "speed" and "nan" in breach["message"], breach
+
+
+def test_a_start_step_through_a_large_inductance_is_named_not_an_instability(
+    tmp_path, capsys
+):
+    """L = 4 H on joint 3: eq. (32)'s acceleration steps from rest at t = 0,
+    the current must step by J a w^2 / (|G| Km) through 4 H: the guard stops
+    at the start on the voltage and names that demand first (it used to
+    blame the design's stability on the arm)."""
+    import yaml
+
+    from drake_ff.robots import model_file
+
+    data = yaml.safe_load(model_file("motors.yaml").read_text())
+    data["joints"][2]["inductance"] = 4.0
+    (tmp_path / "m.yaml").write_text(yaml.safe_dump(data))
+    (tmp_path / "c.yaml").write_text("robot: {motor_file: m.yaml}\n")
+    status, lines = run_cli(
+        capsys,
+        [
+            "simulate",
+            "--config",
+            str(tmp_path / "c.yaml"),
+            "--out",
+            str(tmp_path / "o"),
+        ],
+    )
+    assert status != 0
+    text = lines[-1]
+    cause = text[text.index("likely cause: ") :]
+    assert cause.startswith(
+        "likely cause: the feedforward's voltage demand at the start"
+    ), cause
+    assert "joint3" in cause and "L = 4 H" in cause and "less likely:" in cause
+    # The millisecond figure is L di / V of the design's own numbers.
+    ms = float(cause.split(" takes ")[1].split(" ms")[0])
+    assert 10.0 < ms < 50.0, ms

@@ -40,6 +40,11 @@ from pydrake.systems.framework import EventStatus
 
 from drake_ff import design as design_mod
 
+#: A current step at the start that needs longer than this at the voltage
+#: limit [s] is a demand the loop cannot meet at once (a sample's time) ...
+START_STEP_TIME = 1e-3
+#: ... and names the cause of a voltage breach within this many such times.
+START_STEP_WINDOW = 5.0
 #: Width of the envelope, as a multiple of the motor file's limits [-].
 ENVELOPE_FACTOR = 10.0
 #: Margin of the angle envelope beyond the model's joint limits [rad].
@@ -159,7 +164,7 @@ class DivergenceGuard:
         return None
 
     def _breach(self, j, t, quantity, value, limit, unit):
-        cause = self.likely_cause(j)
+        cause = self.likely_cause(j, t, quantity)
         name = self._names[j]
         if limit == "finite":
             what = f"{quantity} became {value!r}"
@@ -187,18 +192,50 @@ class DivergenceGuard:
             "message": message,
         }
 
-    def likely_cause(self, j: int) -> str:
+    def likely_cause(self, j: int, t: float = math.inf, quantity: str = "") -> str:
         """Why joint ``j`` most likely diverged, the best-evidenced cause first.
 
-        A demand beyond ``EVIDENCE_RATIO`` x a limit (on any joint) is named
-        first with its number, and the design's verdict follows as the less
-        likely alternative; otherwise the design's verdict alone.
+        A voltage breach at the start that the step of the trajectory's
+        acceleration explains (:meth:`_start_step_evidence`) comes first; then
+        a demand beyond ``EVIDENCE_RATIO`` x a limit (on any joint), with its
+        number; the design's verdict follows as the less likely alternative,
+        or stands alone.
         """
         design_cause = self._design_cause(j)
+        step = self._start_step_evidence(j, t) if quantity == "voltage" else None
+        if step is not None:
+            return f"{step}; less likely: {design_cause}"
         demand = self._demand_evidence()
         if demand is None:
             return design_cause
         return f"{demand}; less likely: {design_cause}"
+
+    def _start_step_evidence(self, j: int, t: float) -> str | None:
+        """The feedforward's demand at the start, when it explains a breach at t.
+
+        The held start is at rest, so a trajectory whose acceleration is not 0
+        at t = 0 (eq. 32's a w^2) asks the current to step by ``J theta_d''(0)
+        / (|G| Km)`` at once; through the inductance that takes ``L di / V``
+        at the voltage limit ``V``. When that time is over
+        :data:`START_STEP_TIME` and the breach comes within a few of it, the
+        voltage demand of the step, not an instability, is the cause.
+        """
+        loop = self.loop
+        d = loop.design[j]
+        m = loop.plant_motors[j]
+        acc = float(np.asarray(loop.trajectory.values([0.0])[2]).reshape(-1)[j])
+        di = abs(d.design_inertia * acc) / (m.gear_ratio * m.torque_constant)
+        needed = m.inductance * di / m.voltage_limit
+        if needed < START_STEP_TIME or t > START_STEP_WINDOW * needed:
+            return None
+        return (
+            f"the feedforward's voltage demand at the start, not an instability: "
+            f"{d.name}'s desired acceleration steps from rest to {acc:.4g} rad/s^2 "
+            f"at t = 0, so its current must step by {di:.3g} A, which through "
+            f"L = {m.inductance:.4g} H takes {1e3 * needed:.3g} ms even at the "
+            f"{m.voltage_limit:g} V limit; start the move at rest (a minimum-jerk "
+            "move or waypoints), or check L (the motor file's inductance in H)"
+        )
 
     def _demand_evidence(self) -> str | None:
         """The worst pre-run demand beyond EVIDENCE_RATIO x a limit, or None."""
