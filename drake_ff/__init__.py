@@ -20,7 +20,6 @@ __version__ = "0.1.0"
 _API = {
     "drake_ff.config": (
         "LoopSpec",
-        "Config",
         "load_config",
         "config_from_data",
         "config_to_data",

@@ -724,16 +724,53 @@ def design_all(
     return Design(joints=joints)
 
 
-def zoh_discretize(A, B, period: float):
+#: The methods of :func:`zoh_discretize`.
+ZOH_METHODS = ("expm", "series")
+
+
+def zoh_discretize(A, B, period: float, *, method: str = "expm"):
     """``(Ad, Bd)`` of ``x' = A x + B u`` for ``u`` held over ``period`` [s].
 
-    Exact for piecewise-constant inputs (zero-order hold), by
-    ``scipy.signal.cont2discrete``.
-    """
-    from scipy.signal import cont2discrete
+    Exact for piecewise-constant inputs (zero-order hold): the exponential of
+    the augmented matrix ``[[A, B], [0, 0]] period``, whose top blocks are
+    ``Ad = exp(A h)`` and ``Bd = int_0^h exp(A s) ds B``.
 
-    A = np.asarray(A, dtype=float)
-    Ad, Bd, *_ = cont2discrete(
-        (A, np.asarray(B, dtype=float), np.eye(A.shape[0]), 0.0), period, method="zoh"
-    )
-    return Ad, Bd
+    Args:
+        A, B: the continuous system (``B`` is reshaped to ``A``'s rows, so a
+            single input may be given as a vector).
+        period: the hold period h [s].
+        method: "expm": ``scipy.signal.cont2discrete`` (scipy's Pade
+            ``expm``; the sampled law and the analysis use it); "series":
+            scaling and squaring of the Taylor series (order 16; about 1e-16
+            relative for these small matrices), for the certificate's many
+            small calls: on a loaded machine scipy's routine costs 1-8 ms per
+            4 x 4 call, this one 30 microseconds.
+
+    Raises:
+        DesignError: an unknown method.
+    """
+    A = np.atleast_2d(np.asarray(A, dtype=float))
+    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
+    if method == "expm":
+        from scipy.signal import cont2discrete
+
+        Ad, Bd, *_ = cont2discrete(
+            (A, B, np.eye(A.shape[0]), 0.0), period, method="zoh"
+        )
+        return Ad, Bd
+    if method != "series":
+        raise DesignError(
+            f"zero-order hold method = {method!r}; allowed: {', '.join(ZOH_METHODS)}"
+        )
+    ns, nu = A.shape[0], B.shape[1]
+    M = np.zeros((ns + nu, ns + nu))
+    M[:ns, :ns], M[:ns, ns:] = A * period, B * period
+    norm = float(np.max(np.sum(np.abs(M), axis=0)))
+    squarings = max(0, int(math.ceil(math.log2(norm))) + 1) if norm > 0 else 0
+    X = M / 2.0**squarings
+    E = np.eye(ns + nu)
+    for k in range(16, 0, -1):
+        E = np.eye(ns + nu) + (X @ E) / k
+    for _ in range(squarings):
+        E = E @ E
+    return E[:ns, :ns], E[:ns, ns:]

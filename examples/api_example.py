@@ -19,14 +19,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_ff.config import Config, replace  # noqa: E402
+from drake_ff.config import LoopSpec, replace  # noqa: E402
 from drake_ff.output import plots  # noqa: E402
 from drake_ff.sim import closed_loop  # noqa: E402
 
 
 def simulate(*, duration: float = 2.0, scenario: str = "paper"):
     """Designs, builds and runs the loop; returns (design, Results)."""
-    cfg = replace(Config(), scenario=scenario, **{"simulation.duration": duration})
+    cfg = replace(LoopSpec(), scenario=scenario, **{"simulation.duration": duration})
     design = closed_loop.design_for(cfg)
     loop = closed_loop.build_closed_loop(cfg, design=design)
     # The diagram is an ordinary Drake diagram: its systems are named.

@@ -25,7 +25,7 @@ import pytest
 
 from drake_ff.cli import main
 from drake_ff.commands.config import defaults_yaml, field_comments
-from drake_ff.config import Config, load_config
+from drake_ff.config import LoopSpec, load_config
 from drake_ff.errors import ConfigError
 from drake_ff.loader import parse_yaml
 from drake_ff.robots import load_motors
@@ -409,9 +409,9 @@ def test_print_defaults_round_trips_to_the_defaults(tmp_path, capsys):
     text = capsys.readouterr().out
     f = tmp_path / "f.yaml"
     f.write_text(text)
-    assert load_config(f) == Config(), "the printed defaults load as other values"
+    assert load_config(f) == LoopSpec(), "the printed defaults load as other values"
     keys = sorted(_flatten(parse_yaml(text)))
-    assert keys == sorted(_leaf_fields(Config())), f"printed keys: {keys}"
+    assert keys == sorted(_leaf_fields(LoopSpec())), f"printed keys: {keys}"
 
 
 def test_every_printed_field_has_a_comment():
@@ -419,7 +419,7 @@ def test_every_printed_field_has_a_comment():
     keyed = [i for i, ln in enumerate(lines) if ln.strip() and ln.lstrip()[0] != "#"]
     uncommented = [lines[i] for i in keyed if not lines[i - 1].lstrip().startswith("#")]
     assert uncommented == [], f"keys without a comment above: {uncommented}"
-    assert len(keyed) >= len(_leaf_fields(Config())), f"{len(keyed)} key lines"
+    assert len(keyed) >= len(_leaf_fields(LoopSpec())), f"{len(keyed)} key lines"
 
 
 def test_comments_come_from_the_dataclass_source():
@@ -500,7 +500,7 @@ def test_misspelled_key_stops_simulate(tmp_path, capsys):
 
 
 def test_check_lists_the_changes(tmp_path, capsys):
-    default = Config().simulation
+    default = LoopSpec().simulation
     f = tmp_path / "mine.yaml"
     f.write_text(
         f"simulation:\n  duration: 0.75\n  accuracy: {default.accuracy / 10}\n"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from drake_ff.cli import main
-from drake_ff.config import Config, load_config
+from drake_ff.config import LoopSpec, load_config
 from drake_ff.loader import dump_yaml, parse_yaml
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -74,7 +74,7 @@ def test_example_file_is_valid(name):
 
 
 def test_paper_example_is_the_default_run():
-    assert load_config(EXAMPLES / "paper.yaml") == Config(), "paper.yaml drifted"
+    assert load_config(EXAMPLES / "paper.yaml") == LoopSpec(), "paper.yaml drifted"
 
 
 @pytest.mark.parametrize("name, scenario", sorted(SCENARIO_EXAMPLES.items()))

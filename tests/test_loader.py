@@ -4,7 +4,7 @@ Three generators feed the loader: arbitrary nested plain data (what any YAML
 document can be), the default configuration with one leaf replaced by an
 arbitrary value or one key renamed (near misses, the common user mistake),
 and arbitrary text through the YAML parser. Whatever comes in, the loader must
-either return a validated Config or raise a DrakeFFError subclass: never a
+either return a validated LoopSpec or raise a DrakeFFError subclass: never a
 TypeError, KeyError, OverflowError or the like, which the command line would
 show as a traceback.
 """
@@ -17,7 +17,7 @@ import math
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from drake_ff.config import Config, config_from_data, config_to_data
+from drake_ff.config import LoopSpec, config_from_data, config_to_data
 from drake_ff.errors import DrakeFFError
 from drake_ff.loader import parse_yaml
 
@@ -94,14 +94,14 @@ documents = st.recursive(
 
 
 def _load(data):
-    """config_from_data; returns the Config or the DrakeFFError raised."""
+    """config_from_data; returns the LoopSpec or the DrakeFFError raised."""
     try:
         cfg = config_from_data(data)
     except DrakeFFError as e:
         message = str(e)
         assert message and "\n" not in message, f"message not one line: {message!r}"
         return e
-    assert isinstance(cfg, Config), f"loader returned {type(cfg).__name__}"
+    assert isinstance(cfg, LoopSpec), f"loader returned {type(cfg).__name__}"
     return cfg
 
 
@@ -116,7 +116,7 @@ def _leaf_paths(node, prefix=()):
         yield prefix
 
 
-DEFAULT = config_to_data(Config())
+DEFAULT = config_to_data(LoopSpec())
 LEAVES = [p for p in _leaf_paths(DEFAULT) if p]
 SECTIONS = [p for p in _leaf_paths(DEFAULT)] + [(k,) for k in DEFAULT]
 
@@ -125,7 +125,7 @@ SECTIONS = [p for p in _leaf_paths(DEFAULT)] + [(k,) for k in DEFAULT]
 @given(documents)
 def test_random_documents_give_a_config_or_a_project_error(data):
     result = _load(data)
-    if isinstance(result, Config):
+    if isinstance(result, LoopSpec):
         assert result.simulation.duration > 0, "an accepted config has duration > 0"
         assert math.isfinite(result.simulation.accuracy), "accepted accuracy finite"
 
@@ -144,7 +144,7 @@ def _with_leaf(document, path, value):
 @given(st.sampled_from(LEAVES), documents)
 def test_default_with_one_leaf_replaced(path, value):
     result = _load(_with_leaf(DEFAULT, path, value))
-    if isinstance(result, Config):
+    if isinstance(result, LoopSpec):
         assert len(result.trajectory.amplitude) == 6, "accepted amplitude has 6 entries"
         assert all(t > 0 for t in result.trajectory.period), "accepted periods > 0"
 

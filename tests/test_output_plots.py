@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from drake_ff.config import load_config, replace
-from drake_ff.output import plots
+from drake_ff.output import paper_report, plots
 from drake_ff.robots import load_motors
 from drake_ff.studies import paper
 
@@ -38,7 +38,7 @@ def scenario_results():
 @pytest.fixture(scope="module")
 def paper_figures(scenario_results):
     motors, results = scenario_results
-    figs = paper.make_figures(results, motors)
+    figs = paper_report.make_figures(results, motors)
     yield figs
     for fig in figs.values():
         plots.close(fig)

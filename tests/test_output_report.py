@@ -19,6 +19,7 @@ import re
 import pytest
 
 from drake_ff.cli import main
+from drake_ff.output import paper_report
 from drake_ff.studies import paper
 
 #: Simulated time [s]: enough for the figures to have content.
@@ -80,7 +81,7 @@ def test_report_is_self_contained(paper_out):
             )
         assert tag not in ("script", "iframe", "link"), f"<{tag}> in the report"
     images = [a["src"] for t, a in page.tags if t == "img"]
-    names = [n for n, *_ in paper.FIGURES] + list(paper.COMPARED_FIGURES)
+    names = [n for n, *_ in paper_report.FIGURES] + list(paper_report.COMPARED_FIGURES)
     assert len(images) == len(names), f"{len(images)} images, {len(names)} figures"
     for src, name in zip(images, names, strict=True):
         assert src.startswith("data:image/png;base64,"), src[:40]
@@ -131,9 +132,9 @@ def test_report_holds_the_claims_scenarios_design_and_margins(paper_out):
 
     get_preset = get_robot().presets.get
 
-    want = paper._poles_text(get_preset().poles(1)[0])
+    want = paper_report._poles_text(get_preset().poles(1)[0])
     assert design[1][2] == want, f"joint 1's default poles: {design[1][2]} != {want}"
-    old = paper._poles_text(get_preset(paper.PAPER_PRESET).poles(1)[0])
+    old = paper_report._poles_text(get_preset(paper.PAPER_PRESET).poles(1)[0])
     assert compared[1][2] == old, f"the 0.1.0 poles: {compared[1][2]} != {old}"
     assert len(margins) == 7 and all(re.fullmatch(r"[\d.]+", r[1]) for r in margins[1:])
 
@@ -207,7 +208,9 @@ def test_report_opens_in_chromium(paper_out, browser, tmp_path):
     (tmp_path / "report.png").write_bytes(report.png)
     assert report.errors == [], f"JavaScript errors: {report.errors}"
     images = report.value
-    assert len(images) == len(paper.FIGURES) + len(paper.COMPARED_FIGURES), images
+    assert len(images) == len(paper_report.FIGURES) + len(
+        paper_report.COMPARED_FIGURES
+    ), images
     bad = [i["alt"] for i in images if i["width"] <= 0]
     assert bad == [], f"images not decoded: {bad}"
     assert report.png[:8] == b"\x89PNG\r\n\x1a\n" and len(report.png) > 20_000, (
@@ -224,7 +227,7 @@ def test_paper_writes_what_the_readme_says(paper_out):
     figs = sorted(p.name for p in paper_out.glob("fig*.png"))
     assert [f[:4] for f in figs] == ["fig2", "fig3", "fig4", "fig5", "fig6"], figs
     names = ("report.html", "report.md", "animation.html", "claims.json")
-    for name in (*names, "certificates.json", *paper.COMPARED_FIGURES):
+    for name in (*names, "certificates.json", *paper_report.COMPARED_FIGURES):
         assert (paper_out / name).stat().st_size > 500, name
 
 
@@ -262,7 +265,7 @@ def test_compared_preset_is_the_other_named_design():
 def test_a_refused_compared_design_is_named_not_run(tmp_path):
     """p = 2: the 0.1.0 poles are unstable on the arm; the report says so."""
     from drake_ff.config import load_config, replace
-    from drake_ff.sim.closed_loop import motors_for
+    from drake_ff.sim.closed_loop import nominal_motors
 
     cfg = replace(load_config(), **{"controller.p": 2})
     configs = {
@@ -273,7 +276,7 @@ def test_a_refused_compared_design_is_named_not_run(tmp_path):
         paper.PAPER_PRESET,
         configs,
         {s: [] for s in configs},
-        motors_for(cfg),
+        nominal_motors(cfg),
         tmp_path,
         results,
         realistic=True,
@@ -282,5 +285,5 @@ def test_a_refused_compared_design_is_named_not_run(tmp_path):
     assert got["preset"] == paper.PAPER_PRESET
     assert "joint1 is unstable on the arm (eigenvalue" in got["refused"], got
     checked = [{"claim": "x", "measured": 1e-5, "holds": True}]
-    text = paper._compared_text(checked, got)
+    text = paper_report._compared_text(checked, got)
     assert "not run beside it (refused by the arm check)" in text, text

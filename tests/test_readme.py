@@ -105,7 +105,7 @@ def check_simulate_saved_design(tmp_path, capsys):
 
 def check_paper_gains(tmp_path, capsys):
     """'the paper's own Tables 1-2 under our motors'."""
-    from drake_ff.studies.paper import paper_tables
+    from drake_ff.studies.paper_gains import paper_tables
 
     text, _ = run(capsys, ["paper-gains"])
     for j in range(1, 7):
@@ -327,11 +327,11 @@ def both_designs():
     """The paper runs and certificates of the robust default and the 0.1.0 design."""
     from drake_ff.config import load_config, replace
     from drake_ff.sim.certificate import certificate_for
-    from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+    from drake_ff.sim.closed_loop import design_for, nominal_motors, simulate
     from drake_ff.studies import paper
 
     cfg = load_config()
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     out = {}
     for preset in ("robust", paper.PAPER_PRESET):
         c = replace(cfg, **{"controller.preset": preset})
@@ -368,9 +368,9 @@ def test_readme_results_table_is_both_presets_paper_runs(both_designs):
 
 def test_readme_certificate_table_is_the_certificates(both_designs):
     """'The robust default and its certificate': certificate_table of both."""
-    from drake_ff.studies import paper
+    from drake_ff.output import paper_report
 
-    table = paper.certificate_table(
+    table = paper_report.certificate_table(
         {p: d["certificate"] for p, d in both_designs.items()}
     )
     head, rows = readme_table("| joint | design | stable on the box |")

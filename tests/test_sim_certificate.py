@@ -19,7 +19,7 @@ from drake_ff import design as dm
 from drake_ff.config import load_config, replace
 from drake_ff.errors import DesignError
 from drake_ff.sim import certificate as cert
-from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+from drake_ff.sim.closed_loop import design_for, nominal_motors, simulate
 from drake_ff.sim.design_choice import arm_ranges
 from drake_ff.sim.guard import DivergenceGuard
 
@@ -152,9 +152,9 @@ def test_sampled_margins_agree_with_an_independent_loop(designs):
     A, B, Cm = cert.joint_plant(d.motor, arm)
     Pz = control.c2d(control.ss(A, B, Cm, np.zeros((3, 1))), h, "zoh")
     # u_k = C w_k + Dx y_k + F r_k, w_{k+1} = Ad w_k + Bx y_k, r_{k+1} = u_k.
-    Dx, Bx = law["D"][:, :3], law["Bd"][:, :3]
-    W = control.ss(law["Ad"], Bx, law["C"], Dx, h)  # y -> u without F
-    F = float(law["F"][0, 0])
+    Dx, Bx = law.D[:, :3], law.Bd[:, :3]
+    W = control.ss(law.Ad, Bx, law.C, Dx, h)  # y -> u without F
+    F = float(law.F[0, 0])
     # u = W y + F u / z, applied one sample later: v = u / z, so
     # L = -(W P) / z / (1 - F / z) = -(W P) / (z - F).
     pipe = control.ss(control.tf([1.0], [1.0, -F], h))
@@ -179,7 +179,7 @@ def test_stability_verdicts_agree_with_simulation():
         without_arm(load_config()),
         **{"controller.preset": "paper-rotor-only", "simulation.duration": 0.3},
     )
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     design = design_for(cfg, motors)
     scales = {
         "Km": "torque_constant_scale",

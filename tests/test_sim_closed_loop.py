@@ -28,8 +28,8 @@ from scipy.optimize import linear_sum_assignment
 from drake_ff import design as D
 from drake_ff.config import (
     SYSTEM_KINDS,
-    Config,
     FeedforwardOnly,
+    LoopSpec,
     MinimumJerk,
     Piecewise,
     load_config,
@@ -57,7 +57,7 @@ def motor_columns(motors, *names):
 @pytest.fixture(scope="module")
 def paper_run(default_run):
     """The default configuration: the paper scenario, 2 s, RK3 at 1e-2, held."""
-    return Config(), default_run
+    return LoopSpec(), default_run
 
 
 # --- a. the paper scenario ------------------------------------------------------
@@ -130,7 +130,10 @@ NO_LOAD = {
     # (integrator, accuracy): allowed |e_sim - e_ref| / peak |e_ref|.
     "tight": (("runge_kutta5", 1e-8), 1e-4),
     "rk3_1e-3": (("runge_kutta3", 1e-3), 1e-2),
-    "default": ((Config().simulation.integrator, Config().simulation.accuracy), 1e-2),
+    "default": (
+        (LoopSpec().simulation.integrator, LoopSpec().simulation.accuracy),
+        1e-2,
+    ),
 }
 
 
@@ -138,7 +141,7 @@ NO_LOAD = {
 def test_no_load_error_is_the_linear_response(case):
     (integrator, accuracy), tol = NO_LOAD[case]
     cfg = replace(
-        Config(),
+        LoopSpec(),
         scenario="no-load",
         **{"simulation.integrator": integrator, "simulation.accuracy": accuracy},
     )
@@ -235,7 +238,7 @@ def ivp_closed_loop(design, motors, toolbox, amplitude, period, duration):
 
 def test_independent_integration_agrees(motors, default_design, puma_toolbox):
     cfg = replace(
-        Config(),
+        LoopSpec(),
         **{
             "simulation.duration": IVP_DURATION,
             "simulation.integrator": "runge_kutta5",
@@ -320,7 +323,7 @@ def linearize_no_load(cfg, design):
 
 def zero_amplitude_no_load(p):
     return replace(
-        Config(),
+        LoopSpec(),
         scenario="no-load",
         **{"trajectory.amplitude": [0.0] * N, "design.p": p},
     )
@@ -414,7 +417,7 @@ def test_leaf_systems_give_the_compiled_run(controller):
     test_commands.py; the whole 2 s in the slow test below.)
     """
     change = {"controller.p": 2} if controller == "p2" else {}
-    cfg = replace(Config(), **TIGHT, **change, **{"simulation.duration": 0.1})
+    cfg = replace(LoopSpec(), **TIGHT, **change, **{"simulation.duration": 0.1})
     if controller == "feedforward_only":
         cfg = replace(cfg, controller=FeedforwardOnly())
     compiled, leaf = both_kinds(cfg)
@@ -448,7 +451,7 @@ def test_leaf_systems_give_the_compiled_run(controller):
 @pytest.mark.slow
 def test_leaf_systems_give_the_compiled_paper_run():
     """The whole paper run (2 s, held start) both ways at RK5 1e-10."""
-    compiled, leaf = both_kinds(replace(Config(), **TIGHT))
+    compiled, leaf = both_kinds(replace(LoopSpec(), **TIGHT))
     assert compiled.t[-1] == pytest.approx(2.0), f"ends at {compiled.t[-1]}"
     assert_same_run(compiled, leaf, "paper, 2 s")
 

@@ -159,16 +159,17 @@ def test_animate_says_each_thing_once(tmp_path):
 
 def test_bench_logs_each_phase_into_a_pipe(monkeypatch, capsys):
     """``drake-ff bench`` into a file: one line per phase, with the time."""
+    import drake_ff.output.bench_report as bench_report
     import drake_ff.studies.bench as bench
     from drake_ff.cli import main
 
-    def fake_bench(cfg, *, runs, scaling, progress):
+    def fake_bench(cfg, *, runs, scaling, arms, progress):
         for phase in ("building", "warm-up", "timed run 1/1"):
             progress(phase)
         return {"fake": True}
 
     monkeypatch.setattr(bench, "run_bench", fake_bench)
-    monkeypatch.setattr(bench, "format_report", lambda out: "report")
+    monkeypatch.setattr(bench_report, "format_report", lambda out: "report")
     assert main(["bench", "--runs", "1"]) == 0
     captured = capsys.readouterr()
     lines = captured.err.splitlines()

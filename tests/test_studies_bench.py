@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 
 from drake_ff.cli import main
-from drake_ff.config import Config, load_config, replace
+from drake_ff.config import LoopSpec, load_config, replace
 from drake_ff.errors import ConfigError
-from drake_ff.studies import bench
+from drake_ff.output.bench_report import arm_lines, format_report
+from drake_ff.studies import bench, bench_floor, bench_reference
 
 
 @pytest.fixture(scope="module")
@@ -20,8 +21,8 @@ def short_cfg():
 
 def test_scipy_rhs_equals_the_native_floor_derivatives(short_cfg):
     """At random states and times the numpy equations equal the C++ diagram's."""
-    model = bench.scipy_closed_loop(short_cfg)
-    floor = bench.build_native_floor(short_cfg)
+    model = bench_reference.scipy_closed_loop(short_cfg)
+    floor = bench_floor.build_native_floor(short_cfg)
     n = model.n
     ctx = floor.diagram.CreateDefaultContext()
     rng = np.random.default_rng(4)
@@ -69,6 +70,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
         durations=(0.25, 0.5),
         accuracies=(1e-2, 1e-3),
         max_steps=(0.004, 0.01),
+        arms=False,
     )
     for key in (
         "drake_ff_s",
@@ -120,7 +122,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
         f"leaf {out['leaf_steps']} steps vs compiled {c['drake_ff_steps']}"
     )
     s = out["settings"]
-    default = Config().simulation
+    default = LoopSpec().simulation
     assert (s["integrator"], s["accuracy"], s["log_period_s"]) == (
         default.integrator,
         default.accuracy,
@@ -145,7 +147,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
         coarse["tracking_error_error"],
     )
     assert cap["realtime_factor"] == pytest.approx(0.5 / cap["drake_ff_s"], rel=1e-12)
-    text = bench.format_report(out)
+    text = format_report(out)
     assert "ratio_to_floor" in text and "speedup_vs_scipy" in text
     assert "max step [ms]" in text, "the report shows the step-cap table"
     assert "leaf systems" in text, "the report shows the leaf path's time"
@@ -155,7 +157,7 @@ def test_run_bench_reports_one_simulation_and_sound_ratios(short_cfg):
 def test_wall_clock_ratios(short_cfg):
     """Wall-clock ratios: only with ``-m bench`` (a shared machine's load moves
     them; the default run checks counts and deviations only)."""
-    out = bench.run_bench(short_cfg, runs=3, scaling=False)
+    out = bench.run_bench(short_cfg, runs=3, scaling=False, arms=False)
     # A generous bound that still catches a Python callback per step (~3x).
     assert out["ratio_to_floor"] < 2.0, f"ratio_to_floor {out['ratio_to_floor']:.2f}"
     assert out["python_compensator_ratio"] > 1.0, "Python per step costs time"
@@ -166,7 +168,8 @@ def test_bench_json_command(tmp_path, capsys):
     cfg = tmp_path / "short.yaml"
     cfg.write_text("simulation:\n  duration: 0.3\n")
     code = main(
-        ["bench", "--json", "--runs", "1", "--no-scaling", "--config", str(cfg)]
+        ["bench", "--json", "--runs", "1", "--no-scaling", "--no-arms"]
+        + ["--config", str(cfg)]
     )
     out = capsys.readouterr().out
     assert code == 0, "bench must succeed"
@@ -186,3 +189,34 @@ def test_bench_json_command(tmp_path, capsys):
 def test_bad_runs_are_refused(runs):
     with pytest.raises(ConfigError, match="runs = .*allowed: a whole number >= 1"):
         bench.run_bench(runs=runs)
+
+
+def test_arm_figures_give_each_arms_derivative_cost():
+    """N = 2, 6, 7: the derivative cost of each arm's diagram and its floor."""
+    out = bench.arm_figures(runs=0, evaluations=2)
+    assert {name: r["joints"] for name, r in out.items()} == {
+        "planar2": 2,
+        "puma560": 6,
+        "iiwa14": 7,
+    }
+    for name, r in out.items():
+        assert r["drake_ff_derivative_us"] > 0, name
+        assert r["native_floor_derivative_us"] > 0, name
+        assert r["derivative_ratio"] == pytest.approx(
+            r["drake_ff_derivative_us"] / r["native_floor_derivative_us"], rel=1e-12
+        )
+    text = "\n".join(arm_lines({"arms": out}))
+    assert "iiwa14" in text and "planar2" in text, text
+
+
+def test_a_spline_moves_native_floor_is_the_same_simulation():
+    """The floor of a minimum-jerk move (planar arm) starts as the project's
+    run and follows it: the same steps, q within 1e-12 rad."""
+    from drake_ff.config import defaults_for
+
+    cfg = replace(defaults_for({"name": "planar2"}), **{"simulation.duration": 0.3})
+    d = bench.run_drake_ff(cfg)
+    f = bench_floor.run_native_floor(cfg)
+    assert d["steps"] == f["steps"]
+    assert d["q"].shape == f["q"].shape
+    assert np.max(np.abs(d["q"] - f["q"])) < 1e-12

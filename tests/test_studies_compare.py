@@ -16,7 +16,7 @@ import pytest
 from drake_ff.cli import main
 from drake_ff.config import load_config
 from drake_ff.robots import make_plant
-from drake_ff.sim.closed_loop import design_for, motors_for, simulate
+from drake_ff.sim.closed_loop import design_for, nominal_motors, simulate
 from drake_ff.studies.robustness import PAPER_BOUND
 from drake_ff.systems import baselines
 
@@ -187,8 +187,8 @@ def test_computed_torque_is_limited_by_its_current_loop(comparison, cfg):
     assert e["max_error_rad"] < 0.05 * PAPER_BOUND, e["max_error_rad"]
     design = design_for(cfg)
     slow = baselines.ComputedTorqueController(
-        make_plant(motors_for(cfg), kind="actuated"),
-        motors_for(cfg),
+        make_plant(nominal_motors(cfg), kind="actuated"),
+        nominal_motors(cfg),
         current_bandwidth=200.0,
     )
     r = simulate(cfg, design=design, controller=slow)
@@ -223,7 +223,7 @@ def test_pd_error_is_the_back_emf_ramp_error(comparison, cfg):
 
 
 def test_voltages_within_the_motor_file_limit(comparison, cfg):
-    limit = min(motors_for(cfg).column("voltage_limit"))
+    limit = min(nominal_motors(cfg).column("voltage_limit"))
     for name, e in comparison[0].items():
         v = max(e["metrics"]["max_abs_voltage"])
         assert v < limit, f"{name}: {v:.1f} V over the {limit} V limit"

@@ -6,7 +6,12 @@ import pytest
 from drake_ff.config import Deviations, load_config, replace
 from drake_ff.config.legacy import new_key
 from drake_ff.errors import ConfigError
-from drake_ff.sim.closed_loop import build_closed_loop, design_for, motors_for, simulate
+from drake_ff.sim.closed_loop import (
+    build_closed_loop,
+    design_for,
+    nominal_motors,
+    simulate,
+)
 from drake_ff.studies.robustness import PAPER_BOUND, find_breakpoint, run_case
 from drake_ff.systems import RobustFeedforwardCompensator
 from drake_ff.systems.compensator_variant import CompensatorVariant
@@ -49,7 +54,7 @@ def test_defaults_leave_the_run_unchanged(cfg, nominal, default_run):
     loop = build_closed_loop(cfg)
     assert isinstance(loop.controller, RobustFeedforwardCompensator), loop.controller
     assert not loop.plant.HasBodyNamed("payload"), "no payload by default"
-    assert loop.plant_motors == motors_for(cfg), "plant motors must be nominal"
+    assert loop.plant_motors == nominal_motors(cfg), "plant motors must be nominal"
     plain = default_run
     got = max(plain.summary()["max_abs_tracking_error"])
     assert got == pytest.approx(nominal.max_error, rel=1e-12), (got, nominal.max_error)
@@ -119,7 +124,7 @@ def test_slower_sampling_more_error(cfg_010, nominal_010):
 
 
 def test_saturation_never_exceeds_the_limit_and_antiwindup_helps(cfg):
-    limit = 0.5 * min(motors_for(cfg).column("voltage_limit"))
+    limit = 0.5 * min(nominal_motors(cfg).column("voltage_limit"))
     saturated = with_robustness(cfg, voltage_saturation=True, voltage_limit_scale=0.5)
     for name in ("robust_feedforward", "computed_torque"):
         r = run_case(saturated, name)

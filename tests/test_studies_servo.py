@@ -69,11 +69,11 @@ POLES_010 = [[-300.0] * 4, [-200.0] * 4, [-200.0] * 4] + [[-150.0] * 4] * 3
 
 def test_run_case_flags_a_run_that_leaves_the_current_envelope():
     """0.1.0 poles sampled at 300 Hz: flagged by the guard, not only by |q|."""
-    from drake_ff.config import Config, replace
+    from drake_ff.config import LoopSpec, replace
     from drake_ff.studies.robustness import run_case
 
     cfg = replace(
-        Config(),
+        LoopSpec(),
         **{"design.outer_poles": POLES_010, "robustness.sample_rate": 300.0},
     )
     r = run_case(cfg)
@@ -83,10 +83,10 @@ def test_run_case_flags_a_run_that_leaves_the_current_envelope():
 
 def test_servo_run_flags_voltage_divergence():
     """Emulated 0.1.0 poles at 300 Hz, one sample of delay, no clip: stopped."""
-    from drake_ff.config import Config, replace
+    from drake_ff.config import LoopSpec, replace
     from drake_ff.studies.servo import REALISTIC, run_servo_case
 
-    cfg = replace(Config(), **{"design.outer_poles": POLES_010})
+    cfg = replace(LoopSpec(), **{"design.outer_poles": POLES_010})
     opts = REALISTIC.replace(
         sample_rate=300.0,
         method="emulated",
@@ -201,7 +201,7 @@ def test_sampled_poles_name_a_joint_and_count_p_plus_3():
     from drake_ff.config import LoopSpec
     from drake_ff.errors import ConfigError
     from drake_ff.sim.closed_loop import design_for
-    from drake_ff.systems.discrete_compensator import with_sampled_poles
+    from drake_ff.systems.discrete_law import with_sampled_poles
 
     design = design_for(LoopSpec())
     names = [jd.name for jd in design]
@@ -361,9 +361,9 @@ def _observer_loop_by_python_control(law, obs, motor, arm):
     A, B, _ = joint_plant(motor, arm)
     plant = control.c2d(control.ss(A, B, [[1.0, 0.0, 0.0]], [[0.0]]), 1e-3, "zoh")
     # Controller state [w (p), r (1), z (4)], input q, output r (applied).
-    p = law["p"]
-    Dq, Dv, Da = law["D"][0, 0], law["D"][0, 1], law["D"][0, 2]
-    Bq, Bv, Ba = law["Bd"][:, 0], law["Bd"][:, 1], law["Bd"][:, 2]
+    p = law.p
+    Dq, Dv, Da = law.D[0, 0], law.D[0, 1], law.D[0, 2]
+    Bq, Bv, Ba = law.Bd[:, 0], law.Bd[:, 1], law.Bd[:, 2]
     oc, od = obs["C"], obs["D"][:, 0]
     n = p + 1 + 4
     Ak, Bk = np.zeros((n, n)), np.zeros((n, 1))
@@ -373,10 +373,10 @@ def _observer_loop_by_python_control(law, obs, motor, arm):
     Y[1:, p + 1 : n] = oc
     Y[1:, n] = od
     u = np.zeros(n + 1)
-    u[:p] = law["C"][0]
-    u[p] = law["F"][0, 0]
+    u[:p] = law.C[0]
+    u[p] = law.F[0, 0]
     u += np.array([Dq, Dv, Da]) @ Y
-    w = np.hstack([law["Ad"], np.zeros((p, n + 1 - p))])
+    w = np.hstack([law.Ad, np.zeros((p, n + 1 - p))])
     w += np.column_stack([Bq, Bv, Ba]) @ Y
     z = np.zeros((4, n + 1))
     z[:, p + 1 : n] = obs["A"]
@@ -406,7 +406,7 @@ def test_realistic_certificate_with_the_observer_in_the_loop():
     from drake_ff.sim.certificate import LoopResponse, loop_figures, sampled_loop
     from drake_ff.sim.closed_loop import design_for
     from drake_ff.studies.servo import estimator_certificate
-    from drake_ff.systems.discrete_compensator import discrete_law, with_sampled_poles
+    from drake_ff.systems.discrete_law import discrete_law, with_sampled_poles
     from drake_ff.systems.encoder import model_observer_matrices
 
     root = Path(__file__).resolve().parents[1]
@@ -461,13 +461,10 @@ def test_realistic_joint_1_law_against_python_control():
     from drake_ff.config import load_config
     from drake_ff.design import Design
     from drake_ff.sim.certificate import Settings, certify_joint
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
     from drake_ff.sim.design_choice import arm_ranges
     from drake_ff.studies.servo import sampled_loop_gain
-    from drake_ff.systems.discrete_compensator import (
-        discrete_law,
-        with_sampled_poles,
-    )
+    from drake_ff.systems.discrete_law import discrete_law, with_sampled_poles
 
     root = Path(__file__).resolve().parents[1]
     cfg = load_config(root / "examples" / "realistic.yaml")
@@ -475,7 +472,7 @@ def test_realistic_joint_1_law_against_python_control():
     jd = design[0]
     assert np.allclose(jd.outer_poles, [-200, -200, -25, -25])
     s = Settings(methods=("discrete",), delays=(1,))
-    rng = arm_ranges(cfg, motors_for(cfg), s.payload_max)[0]
+    rng = arm_ranges(cfg, nominal_motors(cfg), s.payload_max)[0]
     cert = certify_joint(jd, rng, s)
     row = cert["sampled"][0]
     assert row["box"]["stable_everywhere"]

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from drake_ff.config import load_config
-from drake_ff.sim.closed_loop import design_for, motors_for
+from drake_ff.sim.closed_loop import design_for, nominal_motors
 from drake_ff.systems import baselines
 
 
@@ -22,7 +22,7 @@ def cfg():
 
 
 def test_current_loop_holds_steady_state(cfg):
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     A, B, C, D = baselines.current_loop_matrices(motors)
     R = np.array(motors.column("resistance"))
     Km = np.array(motors.column("torque_constant"))

@@ -16,7 +16,7 @@ from pydrake.systems.primitives import Demultiplexer, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 from scipy.linalg import expm
 
-from drake_ff.config import Config, replace
+from drake_ff.config import LoopSpec, replace
 from drake_ff.design import Design, design_all, real_poly, scaled_mismatch
 from drake_ff.errors import DesignError
 from drake_ff.sim.closed_loop import (
@@ -26,11 +26,8 @@ from drake_ff.sim.closed_loop import (
     make_simulator,
     simulate,
 )
-from drake_ff.systems.discrete_compensator import (
-    DiscreteCompensator,
-    discrete_law,
-    step_law,
-)
+from drake_ff.systems.discrete_compensator import DiscreteCompensator
+from drake_ff.systems.discrete_law import SampledLaw, discrete_law, step_law
 
 N = 6
 #: Wrist outer poles with a well-damped loop (the 0.1.0 default wrist loop
@@ -62,14 +59,14 @@ def _plant_zoh(motor, h):
 def _sampled_closed_loop(law, motor, h):
     """The sampled loop of one joint on its rotor, zero desired trajectory."""
     Phi, Gam, Cm = _plant_zoh(motor, h)
-    p, d = law["p"], law["delay"]
-    Dx = law["D"][:, :3] @ Cm  # u_raw from the plant state
-    Bx = law["Bd"][:, :3] @ Cm
-    C, F = law["C"], law["F"]
+    p, d = law.p, law.delay
+    Dx = law.D[:, :3] @ Cm  # u_raw from the plant state
+    Bx = law.Bd[:, :3] @ Cm
+    C, F = law.C, law.F
     ns = 3 + p + d
     A = np.zeros((ns, ns))
     A[3 : 3 + p, :3] = Bx
-    A[3 : 3 + p, 3 : 3 + p] = law["Ad"]
+    A[3 : 3 + p, 3 : 3 + p] = law.Ad
     if d:
         # xp+ = Phi xp + Gam r;  r+ = u_raw
         A[:3, :3] = Phi
@@ -194,9 +191,9 @@ def test_bad_law_arguments_name_the_field(default_design):
         discrete_law(default_design, 1e-3, anti_windup_time_constant=0.0)
 
 
-def _well_damped() -> Config:
+def _well_damped() -> LoopSpec:
     poles = [[-300.0] * 4, [-200.0] * 4, [-200.0] * 4] + [WRIST_POLES] * 3
-    return replace(Config(), **{"design.outer_poles": poles})
+    return replace(LoopSpec(), **{"design.outer_poles": poles})
 
 
 def test_converges_to_the_continuous_compensator():
@@ -208,7 +205,7 @@ def test_converges_to_the_continuous_compensator():
     # The continuous reference at RK3 with 2 ms steps (q within 1e-7 rad of a
     # tight run; the default radau3 at 4 ms steps is within 1.2e-6 here).
     cfg = replace(
-        Config(),
+        LoopSpec(),
         **{"simulation.integrator": "runge_kutta3", "simulation.max_step": 0.002},
     )
     design = design_for(cfg)
@@ -222,11 +219,11 @@ def test_converges_to_the_continuous_compensator():
 
 def _run_windup(design, limit, anti_windup):
     """Max |error| [rad], max |C w| and max |D y + F r| [V] of a saturated run."""
-    cfg = replace(Config(), **{"design.p": design.p})
+    cfg = replace(LoopSpec(), **{"design.p": design.p})
     comp = DiscreteCompensator(
         design, 1e-3, voltage_limit=limit, anti_windup=anti_windup
     )
-    C = comp.discrete_law()["C"]
+    C = comp.discrete_law().C
     loop = build_closed_loop(cfg, design=design, controller=comp)
     sim = make_simulator(loop)
     raw = comp.GetSubsystemByName("raw_voltage")
@@ -289,7 +286,7 @@ def test_on_its_trajectory_the_delayed_law_applies_the_feedforward(motors, frict
         method="discrete",
         friction=(T_up, T_down, 0.01) if friction else None,
     )
-    assert np.all(np.abs(np.diag(law["F"])) > 0.15)  # the pipe feeds back
+    assert np.all(np.abs(np.diag(law.F)) > 0.15)  # the pipe feeds back
 
     c, a, om = 0.5, 0.02, 4 * np.pi  # theta_d = c t + a sin(om t): speed > 0
 
@@ -333,3 +330,30 @@ def test_on_its_trajectory_the_delayed_law_applies_the_feedforward(motors, frict
     assert np.all(w == 0.0)  # no error, nothing integrated
     # The preview's Taylor remainder (jerk held over 1.5 h) is ~2e-4 V here.
     assert worst <= 1e-3
+
+
+def test_law_is_a_typed_object_and_copies_its_arrays(default_design):
+    """discrete_law returns a SampledLaw; the system hands out a copy."""
+    comp = DiscreteCompensator(default_design, 1e-3, delay=1, method="discrete")
+    law = comp.discrete_law()
+    assert isinstance(law, SampledLaw)
+    n, p = len(default_design), default_design.p
+    assert (law.n, law.p, law.delay, law.method) == (n, p, 1, "discrete")
+    assert law.Ad.shape == (p * n, p * n) and law.D.shape == (n, 7 * n)
+    assert not law.has_friction
+    law.Ad[0, 0] = np.nan  # the copy only
+    assert np.isfinite(comp.discrete_law().Ad[0, 0])
+
+
+def test_one_zero_order_hold_both_methods_agree():
+    """design.zoh_discretize: scipy's expm and the Taylor series agree."""
+    from drake_ff.design import zoh_discretize
+
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-2e5, -3e4, -900.0]])
+    B = np.array([0.0, 0.0, 5e3])
+    Ad, Bd = zoh_discretize(A, B, 1e-3)
+    As, Bs = zoh_discretize(A, B, 1e-3, method="series")
+    np.testing.assert_allclose(As, Ad, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(Bs, Bd, rtol=1e-12, atol=1e-14)
+    with pytest.raises(DesignError, match="allowed: expm, series"):
+        zoh_discretize(A, B, 1e-3, method="tustin")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_ff.config import Config, replace
+from drake_ff.config import LoopSpec, replace
 from drake_ff.errors import ConfigError
 from drake_ff.robots import MotorSet, load_motors
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, make_simulator
@@ -74,7 +74,7 @@ def _sensed_run(cfg, noise_std, seed=3):
 @pytest.fixture(scope="module")
 def well_damped():
     poles = [[-300.0] * 4, [-200.0] * 4, [-200.0] * 4] + [WRIST_POLES] * 3
-    return replace(Config(), **{"design.outer_poles": poles})
+    return replace(LoopSpec(), **{"design.outer_poles": poles})
 
 
 def test_every_measured_angle_is_a_whole_number_of_counts(well_damped):
@@ -120,7 +120,7 @@ def test_model_observer_keeps_fast_modes_and_places_the_rest():
     from drake_ff.design import real_poly
     from drake_ff.systems.encoder import model_observer_matrices, model_observer_poles
 
-    design = design_for(Config())
+    design = design_for(LoopSpec())
     for jd in (design[0], design[3]):
         o = model_observer_matrices(jd.model, H, 300.0)
         want = model_observer_poles(jd.model, H, 300.0)
@@ -139,10 +139,10 @@ def test_model_observer_loop_separates_on_the_design_model():
     within 1e-9 (scaled); the kinematic observer's loop does not."""
     from drake_ff.design import Design, charpoly, real_poly, scaled_mismatch
     from drake_ff.sim.certificate import sampled_loop
-    from drake_ff.systems.discrete_compensator import discrete_joint_gains, discrete_law
+    from drake_ff.systems.discrete_law import discrete_joint_gains, discrete_law
     from drake_ff.systems.encoder import model_observer_matrices, model_observer_poles
 
-    design = design_for(Config())
+    design = design_for(LoopSpec())
     for jd in design:
         law = discrete_law(Design(joints=[jd]), H, delay=1, method="discrete")
         arm = jd.design_inertia - jd.motor.gear_ratio**2 * jd.motor.rotor_inertia
@@ -203,10 +203,10 @@ def test_kalman_observer_recovers_the_loop_only_with_the_noise():
     from drake_ff.design import Design
     from drake_ff.errors import ConfigError
     from drake_ff.sim import certificate as cert
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
     from drake_ff.sim.design_choice import arm_ranges
     from drake_ff.studies.servo import current_noise_rms
-    from drake_ff.systems.discrete_compensator import discrete_law
+    from drake_ff.systems.discrete_law import discrete_law
     from drake_ff.systems.encoder import (
         encoder_resolutions,
         kalman_observer_matrices,
@@ -216,7 +216,7 @@ def test_kalman_observer_recovers_the_loop_only_with_the_noise():
     cfg = load_config()
     jd = design_for(cfg)[0]
     m = jd.motor
-    res = encoder_resolutions(motors_for(cfg), 4000.0)[0]
+    res = encoder_resolutions(nominal_motors(cfg), 4000.0)[0]
     law = discrete_law(Design(joints=[jd]), 1e-3, delay=1, method="discrete")
     ltr = kalman_observer_matrices(
         jd.model,
@@ -227,7 +227,7 @@ def test_kalman_observer_recovers_the_loop_only_with_the_noise():
     )
     luen = model_observer_matrices(jd.model, 1e-3, 300.0)
     s = cert.Settings()
-    lo, hi = arm_ranges(cfg, motors_for(cfg), s.payload_max)[0]
+    lo, hi = arm_ranges(cfg, nominal_motors(cfg), s.payload_max)[0]
     own = jd.design_inertia - m.gear_ratio**2 * m.rotor_inertia
     arms = cert.inertia_grid(lo, hi, s.inertia_points, [own])
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from drake_ff.config import load_config
-from drake_ff.sim.closed_loop import motors_for
+from drake_ff.sim.closed_loop import nominal_motors
 from drake_ff.systems.friction import coulomb_friction_system, coulomb_torques
 
 
@@ -21,7 +21,7 @@ def cfg():
 
 
 def test_coulomb_sign_rule(cfg):
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     up, down = coulomb_torques(motors)
     m1, m2 = motors[0], motors[1]
     # Joint 1 turns its motor backwards (motor_direction -1): Tc- opposes qdot > 0.

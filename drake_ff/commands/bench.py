@@ -19,6 +19,13 @@ cap costs in the tracking error's accuracy), and the processor time of one
 call of the exported C controller's step (drake-ff export's full sampled
 servo; median of 5 loops of 200000 calls).
 
+Per shipped arm (N = 2, 6 and 7 joints, each on its default move): the cost
+of one derivative evaluation of the project's diagram and of the arm's own
+native floor, and a run of each with their ratio; and each arm's realistic
+servo's real-time factor beside the default robot's (as the example
+configurations of the servo run them), measured interleaved in the same run.
+--no-arms skips them.
+
 Each phase logs one line on stderr as it starts (with the seconds elapsed),
 also into a file or a pipe, so a run of about a minute is never silent; -q
 hides them.
@@ -55,12 +62,18 @@ def register(sub) -> None:
         action="store_true",
         help="skip the duration, accuracy and step-cap scaling tables",
     )
+    p.add_argument(
+        "--no-arms",
+        action="store_true",
+        help="skip the per-arm figures (N = 2, 6, 7) and their servos",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from drake_ff.files import package_versions, to_json_text
-    from drake_ff.studies.bench import format_report, run_bench
+    from drake_ff.output.bench_report import format_report
+    from drake_ff.studies.bench import run_bench
 
     cfg = config_from_args(args)
     log = logging.getLogger("drake_ff")
@@ -69,7 +82,13 @@ def run(args) -> int:
     def say(message):
         log.info("bench [%5.1f s]: %s", time.monotonic() - start, message)
 
-    out = run_bench(cfg, runs=args.runs, scaling=not args.no_scaling, progress=say)
+    out = run_bench(
+        cfg,
+        runs=args.runs,
+        scaling=not args.no_scaling,
+        arms=not args.no_arms,
+        progress=say,
+    )
     if args.json:
         out["package_versions"] = package_versions()
         sys.stdout.write(to_json_text(out))

@@ -178,9 +178,9 @@ def _alternatives(name: str, value, kinds, indent: str) -> list[str]:
 def defaults_yaml() -> str:
     """The full default configuration as commented YAML text."""
     import drake_ff
-    from drake_ff.config import Config
+    from drake_ff.config import LoopSpec
 
-    body = "\n".join(_emit(Config()))
+    body = "\n".join(_emit(LoopSpec()))
     return HEADER.format(version=drake_ff.__version__) + "\n" + body + "\n"
 
 
@@ -201,12 +201,12 @@ def run(args) -> int:
     if args.print_defaults:
         sys.stdout.write(defaults_yaml())
         return 0
-    from drake_ff.config import Config, config_to_data, load_config
+    from drake_ff.config import LoopSpec, config_to_data, load_config
     from drake_ff.config.legacy import layout_note
     from drake_ff.loader import read_yaml
 
     cfg = load_config(args.check)
-    changes = _differences(config_to_data(cfg), config_to_data(Config()))
+    changes = _differences(config_to_data(cfg), config_to_data(LoopSpec()))
     print(f"{args.check}: valid")
     note = layout_note(read_yaml(args.check), "  it")
     if note:

@@ -65,10 +65,10 @@ def run(args) -> int:
     cfg = config_from_args(args)
     design = None
     if args.design:
-        from drake_ff.sim.closed_loop import motors_for
+        from drake_ff.sim.closed_loop import nominal_motors
         from drake_ff.sim.runs import load_design_file
 
-        design = load_design_file(args.design, motors_for(cfg))
+        design = load_design_file(args.design, nominal_motors(cfg))
     from drake_ff.export.writer import export_folder
 
     summary = export_folder(

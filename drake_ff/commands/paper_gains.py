@@ -41,15 +41,17 @@ def _fmt(poles) -> str:
 def run(args) -> int:
     from drake_ff.errors import DesignError
     from drake_ff.files import to_json_text
-    from drake_ff.sim.closed_loop import motors_for
-    from drake_ff.studies import paper
+    from drake_ff.sim.closed_loop import nominal_motors
+    from drake_ff.studies import paper_gains
 
     cfg = config_from_args(args)
-    analysis = paper.paper_gains_analysis(motors_for(cfg), literal_joint5=args.literal)
+    analysis = paper_gains.paper_gains_analysis(
+        nominal_motors(cfg), literal_joint5=args.literal
+    )
     sim, refusal = None, None
     if not args.no_simulate:
         try:
-            res = paper.simulate_paper_gains(cfg, analysis)
+            res = paper_gains.simulate_paper_gains(cfg, analysis)
             s = res.summary()
             sim = {
                 "max_abs_tracking_error": s["max_abs_tracking_error"],

@@ -68,7 +68,7 @@ def add_strict_option(p) -> None:
 def run(args) -> int:
     from drake_ff.errors import SimulationError
     from drake_ff.files import ensure_dir
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
     from drake_ff.sim.runs import (
         PARTIAL_FILE,
         guarded_run,
@@ -79,7 +79,7 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     refuse_unused_sections(cfg, "simulate")
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     design = (
         load_design_file(args.design, motors)
         if args.design

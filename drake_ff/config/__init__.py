@@ -1,12 +1,12 @@
 """The loop specification and its strict loader.
 
-:mod:`drake_ff.config.spec` defines the typed tree (:class:`LoopSpec`, also
-named :data:`Config`); a user's YAML file overrides any subset of its
-defaults. Unknown keys are an error that names the nearest valid key
-(:mod:`drake_ff.loader`); relative file paths in a configuration
-resolve against the folder of the file that names them; files in the 0.1.0
-layout are read through :mod:`drake_ff.config.legacy`. Print the full
-default file with ``drake-ff config --print-defaults``.
+:mod:`drake_ff.config.spec` defines the typed tree (:class:`LoopSpec`); a
+user's YAML file overrides any subset of its defaults. Unknown keys are an
+error that names the nearest valid key (:mod:`drake_ff.loader`); relative
+file paths in a configuration resolve against the folder of the file that
+names them; files in the 0.1.0 layout are read through
+:mod:`drake_ff.config.legacy`. Print the full default file with
+``drake-ff config --print-defaults``.
 """
 
 from __future__ import annotations
@@ -28,7 +28,6 @@ from drake_ff.config.spec import (
     TRAJECTORIES,
     TRAJECTORY_HOLD,
     ComputedTorque,
-    Config,
     CsvFile,
     Deviations,
     FeedforwardOnly,
@@ -68,7 +67,6 @@ __all__ = [
     "TRAJECTORIES",
     "TRAJECTORY_HOLD",
     "ComputedTorque",
-    "Config",
     "CsvFile",
     "Deviations",
     "FeedforwardOnly",

@@ -23,6 +23,7 @@ from drake_ff.export.law import (
     Program,
     Vector,
 )
+from drake_ff.systems.discrete_law import SampledLaw
 
 DESIGN_SRC = "drake_ff.design (pole placement of the configured design)"
 MOTOR_SRC = "the motor file (the robot's shipped one unless configured)"
@@ -37,7 +38,7 @@ def _desired_vector(n: int) -> Vector:
     )
 
 
-def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
+def _friction_ops(law: SampledLaw, n: int) -> tuple[list, list, list]:
     """Consts, temporaries and ops of the Coulomb feedforward ``f(y)``.
 
     As the Drake system's C++ blocks evaluate it: ``x = (1/v_s) theta_d' +
@@ -46,14 +47,14 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
     ``f = (g T_up) max(s, 0) + (g T_down) min(s, 0)`` (a MatrixGain on the
     two clipped copies).
     """
-    tau = law["preview_s"]
-    vs = float(law["friction_velocity"])
+    tau = law.preview_s
+    vs = float(law.friction_velocity)
     ramp = np.zeros((n, 4 * n))
     for j in range(n):
         ramp[j, n + j] = 1.0 / vs
         ramp[j, 2 * n + j] = tau / vs
         ramp[j, 3 * n + j] = 0.5 * tau**2 / vs
-    g = np.asarray(law["friction_gain"], dtype=float)
+    g = np.asarray(law.friction_gain, dtype=float)
     src = "the motor file's Coulomb friction (Tc+, Tc-) and R / (|G| Km)"
     consts = [
         Const(
@@ -72,14 +73,14 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
         ),
         Const(
             "friction_up_v",
-            g * np.asarray(law["friction_up"], dtype=float),
+            g * np.asarray(law.friction_up, dtype=float),
             "R T_up / (|G| Km) [V]: voltage against Coulomb friction for "
             "positive joint speed",
             src,
         ),
         Const(
             "friction_down_v",
-            g * np.asarray(law["friction_down"], dtype=float),
+            g * np.asarray(law.friction_down, dtype=float),
             "R T_down / (|G| Km) [V]: the same for negative joint speed",
             src,
         ),
@@ -106,7 +107,7 @@ def _friction_ops(law: dict, n: int) -> tuple[list, list, list]:
 
 
 def discrete_compensator_law(
-    law: dict, design: Design, sensing=None, desired_start=None
+    law: SampledLaw, design: Design, sensing=None, desired_start=None
 ) -> DiscreteLaw:
     """The C law of the sampled servo (issue 12): observer and compensator.
 
@@ -134,22 +135,22 @@ def discrete_compensator_law(
     the continuous holding state: ``v = k0 (voltage / k0)``, ``w_1 = ((1 -
     F_jj) v) / C_j1``, ``r = a = v``; the observer starts at rest at ``q0``.
     """
-    n, p, h, delay = law["n"], law["p"], law["period"], law["delay"]
-    limit = np.asarray(law["limit"], dtype=float)
+    n, p, h, delay = law.n, law.p, law.period, law.delay
+    limit = np.asarray(law.limit, dtype=float)
     saturate = bool(np.all(np.isfinite(limit)))
-    friction = "friction_gain" in law and bool(np.any(law["friction_gain"]))
+    friction = law.has_friction
     src = (
         f"drake_ff.systems.discrete_compensator.discrete_law (method "
-        f"{law['method']!r}, h = {h:g} s, delay {delay})"
+        f"{law.method!r}, h = {h:g} s, delay {delay})"
     )
     k0 = np.array([d.k0 for d in design])
     one_minus_f = np.zeros(n)
     c_first = np.ones(n)
     scatter = np.zeros((p * n, n))
     for j in range(n):
-        c = law["C"][j, p * j]
+        c = law.C[j, p * j]
         if c != 0.0:
-            one_minus_f[j] = 1.0 - law["F"][j, j]
+            one_minus_f[j] = 1.0 - law.F[j, j]
             c_first[j] = c
             scatter[p * j, j] = 1.0
     states = [
@@ -161,19 +162,19 @@ def discrete_compensator_law(
     # f_{k-1} (state fh) leaves the pipe's feedback with the friction (d = 1).
     friction_pipe = friction and bool(delay)
     gains = (
-        [law["C"], law["D"], law["F"]]
+        [law.C, law.D, law.F]
         + ([np.eye(n)] if friction else [])
-        + ([-law["F"]] if friction_pipe else [])
+        + ([-law.F] if friction_pipe else [])
     )
     consts = [
         Const("sample_period", h, "sample period h [s]", "configuration"),
-        Const("ad", law["Ad"], "integrators' state matrix Ad", src),
+        Const("ad", law.Ad, "integrators' state matrix Ad", src),
         Const(
             "bd_ed",
-            np.hstack([law["Bd"], law["Ed"], -law["Ed"]]),
+            np.hstack([law.Bd, law.Ed, -law.Ed]),
             "[Bd, Ed, -Ed]: integrators' input matrix on [y (7n); u (n); u_raw "
             "(n)] (Ed: back-calculation anti-windup on every integrator state, "
-            f"T_t = {law['anti_windup_time_constant']:g} s)",
+            f"T_t = {law.anti_windup_time_constant:g} s)",
             src,
         ),
         Const(
@@ -186,7 +187,7 @@ def discrete_compensator_law(
             + (" + f" if friction else "")
             + (" - F fh" if friction_pipe else "")
             + " [V] (D holds the state feedback and the previewed "
-            f"model-inverse feedforward, tau = {law.get('preview_s', 0.0):g} s)",
+            f"model-inverse feedforward, tau = {law.preview_s:g} s)",
             src,
         ),
         Const(
@@ -474,7 +475,7 @@ def discrete_compensator_law(
         step=step,
         description=(
             "The paper's robust feedforward compensator as a sampled-data law "
-            f"(drake_ff.systems.discrete_compensator, {law['method']} design) at "
+            f"(drake_ff.systems.discrete_compensator, {law.method} design) at "
             f"h = {h:g} s with a computation delay of {delay} sample(s)"
             + (": " + ", ".join(parts) if parts else "")
             + "."
@@ -482,10 +483,10 @@ def discrete_compensator_law(
         facts={
             "joint_names": [d.name for d in design],
             "p": p,
-            "method": law["method"],
+            "method": law.method,
             "delay_samples": delay,
-            "preview_s": law.get("preview_s", 0.0),
-            "anti_windup_time_constant_s": law["anti_windup_time_constant"],
+            "preview_s": law.preview_s,
+            "anti_windup_time_constant_s": law.anti_windup_time_constant,
             **facts,
         },
     )

@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Demultiplexer
 
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError
 from drake_ff.export.bindings import discrete_compensator_law
@@ -29,7 +29,7 @@ from drake_ff.sim.closed_loop import build_closed_loop, make_simulator, simulate
 from drake_ff.systems.c_controller import CController, SampleProbe
 
 
-def sample_period_of(cfg: Config) -> float:
+def sample_period_of(cfg: LoopSpec) -> float:
     """The configured sample period h [s]; refuses a continuous-time loop."""
     rate = cfg.deviations.sampling.rate
     if not rate > 0:
@@ -55,7 +55,7 @@ class Servo:
         sensing: its EncoderSensing, or None.
     """
 
-    cfg: Config
+    cfg: LoopSpec
     kwargs: dict
     law: DiscreteLaw
     make_sensing: object = None
@@ -95,7 +95,7 @@ class Servo:
         return np.concatenate(parts)
 
 
-def controller_and_law(cfg: Config, design: Design | None = None) -> Servo:
+def controller_and_law(cfg: LoopSpec, design: Design | None = None) -> Servo:
     """The configuration's sampled servo and its law, as a :class:`Servo`.
 
     The servo is the controller the loop's factories build for the
@@ -225,7 +225,7 @@ class Run:
     state0: np.ndarray | None = None
 
 
-def _start(loop, cfg: Config) -> tuple[np.ndarray, np.ndarray]:
+def _start(loop, cfg: LoopSpec) -> tuple[np.ndarray, np.ndarray]:
     """The held start's q0 and R i, as set_initial_conditions computes them
     (q0 = theta_d(0) plus the configured offset, not necessarily 0)."""
     plant_ctx = loop.plant.CreateDefaultContext()

@@ -36,7 +36,7 @@ from pathlib import Path
 import numpy as np
 
 import drake_ff
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.design import Design
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.export import build, target
@@ -183,7 +183,7 @@ def joint_spectral_radii(law: DiscreteLaw, design: Design) -> np.ndarray:
     return radii
 
 
-def certify(cfg: Config, design: Design, law: DiscreteLaw) -> dict:
+def certify(cfg: LoopSpec, design: Design, law: DiscreteLaw) -> dict:
     """Whether the design may be exported without an override.
 
     Two checks: the sampled nominal loop (:func:`sampled_loop_poles`) must
@@ -508,7 +508,7 @@ def run_check(folder: Path, law: DiscreteLaw) -> dict:
 
 
 def export_folder(
-    cfg: Config,
+    cfg: LoopSpec,
     out,
     *,
     design: Design | None = None,

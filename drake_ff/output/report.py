@@ -8,7 +8,7 @@ has no JavaScript. Links point only at files beside the page (the
 animation).
 
 Sections are plain data, so the studies that fill them
-(:func:`drake_ff.studies.paper.report_sections`) stay free of HTML::
+(:func:`drake_ff.output.paper_report.report_sections`) stay free of HTML::
 
     {"heading": "The paper's claims"}
     {"text": "One paragraph."}

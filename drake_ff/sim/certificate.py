@@ -25,7 +25,7 @@ certificate evaluates the joint's loop over all of that:
   the closed loop's smallest damping ratio ``-Re(lambda) / |lambda|``.
 - **Sampled.** The same cases at a sample rate (the configured one, else
   1 kHz) with the plant discretized by a zero-order hold and the sampled law
-  of :func:`drake_ff.systems.discrete_compensator.discrete_law`, both the
+  of :func:`drake_ff.systems.discrete_law.discrete_law`, both the
   emulated (continuous gains, integrators discretized) and the discrete
   design (poles mapped ``z = exp(s h)``), with 0 and 1 sample of computation
   delay. Damping from ``log(z) / h``.
@@ -45,11 +45,15 @@ import functools
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from drake_ff.design import Design, JointDesign
+from drake_ff.design import Design, JointDesign, zoh_discretize
+
+if TYPE_CHECKING:
+    from drake_ff.systems.discrete_law import SampledLaw
 
 #: Default relative spreads of the parameter box [-].
 DEFAULT_BOX = {"Km": 0.3, "R": 0.4, "Jm": 0.3, "L": 0.2}
@@ -155,7 +159,7 @@ class Settings:
         """The joint whose sampled law ``method`` is certified."""
         if method != "discrete" or d.name not in self.sampled_poles:
             return d
-        from drake_ff.systems.discrete_compensator import with_sampled_poles
+        from drake_ff.systems.discrete_law import with_sampled_poles
 
         poles = {d.name: self.sampled_poles[d.name]}
         return with_sampled_poles(Design(joints=[d]), poles).joints[0]
@@ -219,14 +223,14 @@ def continuous_loop(d: JointDesign, motor, arm_inertia: float = 0.0):
     return A, B, C
 
 
-def sampled_law(d: JointDesign, period: float, delay: int, method: str) -> dict:
-    """The one-joint sampled law (drake_ff.systems.discrete_compensator)."""
-    from drake_ff.systems.discrete_compensator import discrete_law
+def sampled_law(d: JointDesign, period: float, delay: int, method: str) -> SampledLaw:
+    """The one-joint sampled law (drake_ff.systems.discrete_law)."""
+    from drake_ff.systems.discrete_law import discrete_law
 
     return discrete_law(Design(joints=[d]), period, delay=delay, method=method)
 
 
-def sampled_loop(law: dict, motor, arm_inertia: float = 0.0, observer=None):
+def sampled_loop(law: SampledLaw, motor, arm_inertia: float = 0.0, observer=None):
     """``(A, B, C)`` of the sampled ``L(z) = -u/v``; closes as ``A + B C``.
 
     State ``[x_plant (3), w (p), r (1)]``: ``v`` drives the ZOH plant, the law
@@ -242,9 +246,9 @@ def sampled_loop(law: dict, motor, arm_inertia: float = 0.0, observer=None):
     next sample (``u_k`` or ``r_k``: the controller's own signal, so the
     observer's model error against the varied plant is in the loop).
     """
-    h, p, dly = law["period"], law["p"], law["delay"]
+    h, p, dly = law.period, law.p, law.delay
     Ap, Bv, Cm = joint_plant(motor, arm_inertia)
-    Phi, Gam = zoh(Ap, Bv, h)
+    Phi, Gam = zoh_discretize(Ap, Bv, h, method="series")
     no = 0 if observer is None else observer["A"].shape[0]
     ns = 3 + p + 1 + no
     ir = 3 + p
@@ -258,11 +262,11 @@ def sampled_loop(law: dict, motor, arm_inertia: float = 0.0, observer=None):
         Ey[1:, 0] += observer["D"][:, 0]
     A = np.zeros((ns, ns))
     A[:3, :3] = Phi
-    A[3:ir] = law["Bd"][:, :3] @ Ey
-    A[3:ir, 3:ir] += law["Ad"]
-    u_row = law["D"][:, :3] @ Ey
-    u_row[:, 3:ir] += law["C"]
-    u_row[:, ir : ir + 1] += law["F"]
+    A[3:ir] = law.Bd[:, :3] @ Ey
+    A[3:ir, 3:ir] += law.Ad
+    u_row = law.D[:, :3] @ Ey
+    u_row[:, 3:ir] += law.C
+    u_row[:, ir : ir + 1] += law.F
     A[ir] = u_row
     applied = np.eye(ns)[ir : ir + 1] if dly else u_row
     if observer is not None:
@@ -273,30 +277,6 @@ def sampled_loop(law: dict, motor, arm_inertia: float = 0.0, observer=None):
     B = np.zeros((ns, 1))
     B[:3] = Gam
     return A, B, applied
-
-
-def zoh(A, B, period: float):
-    """Exact discretization of ``x' = A x + B u`` for ``u`` held over ``period``.
-
-    The exponential of the augmented matrix by scaling and squaring of its
-    Taylor series (order 16; about 1e-16 relative for these small matrices):
-    on a loaded machine scipy's Pade routine costs 1-8 ms per 4 x 4 call, this
-    one 30 microseconds.
-    """
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
-    ns, nu = A.shape[0], B.shape[1]
-    M = np.zeros((ns + nu, ns + nu))
-    M[:ns, :ns], M[:ns, ns:] = A * period, B * period
-    norm = float(np.max(np.sum(np.abs(M), axis=0)))
-    squarings = max(0, int(math.ceil(math.log2(norm))) + 1) if norm > 0 else 0
-    X = M / 2.0**squarings
-    E = np.eye(ns + nu)
-    for k in range(16, 0, -1):
-        E = np.eye(ns + nu) + (X @ E) / k
-    for _ in range(squarings):
-        E = E @ E
-    return E[:ns, :ns], E[:ns, ns:]
 
 
 class LoopResponse:
@@ -932,11 +912,11 @@ def certificate_for(
     """
     import copy
 
-    from drake_ff.sim.closed_loop import motors_for
+    from drake_ff.sim.closed_loop import nominal_motors
 
     # The default motors spelled out, so that a caller passing them and one
     # leaving them out share a memo entry.
-    motors = motors_for(cfg) if motors is None else motors
+    motors = nominal_motors(cfg) if motors is None else motors
     key = _memo_key(
         cfg, design, motors, linearize, inertia_points, sampled, along_trajectory
     )
@@ -962,10 +942,10 @@ def _certificate(
     cfg, design, motors, *, linearize, inertia_points, sampled, along_trajectory
 ) -> dict:
     """:func:`certificate_for`, computed."""
-    from drake_ff.sim.closed_loop import motors_for
+    from drake_ff.sim.closed_loop import nominal_motors
     from drake_ff.sim.design_choice import arm_ranges, arm_report, has_arm
 
-    motors = motors_for(cfg) if motors is None else motors
+    motors = nominal_motors(cfg) if motors is None else motors
     s = settings_for(cfg, inertia_points=inertia_points)
     cert = certify(design, arm_ranges(cfg, motors, s.payload_max), s, sampled=sampled)
     cert["arm_inertia"] = (

@@ -61,7 +61,7 @@ from pydrake.systems.framework import DiagramBuilder, EventStatus
 from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, Multiplexer
 
 from drake_ff import design as design_mod
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.robots.motors import MotorSet
 from drake_ff.sim import factories
@@ -73,8 +73,6 @@ from drake_ff.systems.load_torque import add_load_torque
 #: Where the tracking error counts as "after the start transient" [s].
 AFTER_START = 0.1
 
-#: 0.1.0's name of :func:`drake_ff.sim.factories.nominal_motors`.
-motors_for = nominal_motors
 
 __all__ = [
     "AFTER_START",
@@ -86,7 +84,7 @@ __all__ = [
     "design_for",
     "logged",
     "make_simulator",
-    "motors_for",
+    "nominal_motors",
     "simulate",
     "simulator_for",
 ]
@@ -107,7 +105,7 @@ class ClosedLoop:
     trajectory: object
     design: design_mod.Design
     plant_motors: MotorSet
-    config: Config
+    config: LoopSpec
     # The one VectorLogSink and, per signal name, its rows in the log.
     logger: object = None
     log_layout: dict = field(default_factory=dict)
@@ -228,7 +226,7 @@ def _add_logger(builder, signals: dict, log_period: float):
 
 
 def build_closed_loop(
-    cfg: Config,
+    cfg: LoopSpec,
     *,
     design: design_mod.Design | None = None,
     controller=None,
@@ -376,7 +374,7 @@ AUTO_SCHEMES = ("radau3", "runge_kutta3")
 AUTO_EVENT_MAX_STEP = 0.002
 
 
-def integration_settings(diagram, cfg: Config) -> tuple[str, float]:
+def integration_settings(diagram, cfg: LoopSpec) -> tuple[str, float]:
     """``(scheme, max step [s])`` a configuration asks for on ``diagram``.
 
     ``auto`` (the default) is ``radau3`` for a continuous diagram: the default
@@ -396,7 +394,7 @@ def integration_settings(diagram, cfg: Config) -> tuple[str, float]:
     return AUTO_SCHEMES[0], s.max_step
 
 
-def simulator_for(diagram, cfg: Config, motors: MotorSet | None = None) -> Simulator:
+def simulator_for(diagram, cfg: LoopSpec, motors: MotorSet | None = None) -> Simulator:
     """A Simulator of any diagram with the configuration's integrator settings.
 
     With the simulated ``motors``, fixed explicit steps outside their
@@ -504,7 +502,7 @@ def stable_explicit_step(scheme: str, step: float, motors) -> float:
     return step / k
 
 
-def make_simulator(loop: ClosedLoop, cfg: Config | None = None) -> Simulator:
+def make_simulator(loop: ClosedLoop, cfg: LoopSpec | None = None) -> Simulator:
     """A Simulator of the loop, its initial conditions set (the step check of
     :func:`simulator_for` on the loop's simulated motors)."""
     simulator = simulator_for(loop.diagram, cfg or loop.config, loop.plant_motors)
@@ -570,7 +568,7 @@ def combine_monitors(monitors):
 
 
 def simulate(
-    cfg: Config,
+    cfg: LoopSpec,
     *,
     loop: ClosedLoop | None = None,
     monitors=(),

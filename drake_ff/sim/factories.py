@@ -447,10 +447,8 @@ def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=Non
     of the paper's law). The noise model of ``deviations.sensing`` without
     the encoder (Gaussian noise, filtered differentiator) sits in front.
     """
-    from drake_ff.systems.discrete_compensator import (
-        DiscreteCompensator,
-        with_sampled_poles,
-    )
+    from drake_ff.systems.discrete_compensator import DiscreteCompensator
+    from drake_ff.systems.discrete_law import with_sampled_poles
     from drake_ff.systems.friction import coulomb_torques
     from drake_ff.systems.sampled_servo import SampledController, SampledServo
     from drake_ff.systems.sensing import SensedController

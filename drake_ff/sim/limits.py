@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.errors import ConfigError
 from drake_ff.robots.motors import MotorSet
 
@@ -168,7 +168,7 @@ def _slow_time_line(field: str, value: float, dur: float, reached: float) -> str
     )
 
 
-def input_warnings(cfg: Config) -> list[str]:
+def input_warnings(cfg: LoopSpec) -> list[str]:
     """Inputs that are allowed but most likely a slip of units.
 
     A trajectory time far longer than the run (e.g. ``period: 1000`` typed in
@@ -211,14 +211,14 @@ def input_warnings(cfg: Config) -> list[str]:
     return out
 
 
-def trajectory_system(cfg: Config, n: int):
+def trajectory_system(cfg: LoopSpec, n: int):
     """The configuration's trajectory system (its factory), for sampling."""
     from drake_ff.sim.factories import make_trajectory
 
     return make_trajectory(cfg, n)
 
 
-def _times(cfg: Config, traj) -> np.ndarray:
+def _times(cfg: LoopSpec, traj) -> np.ndarray:
     """Sample times of the check [s], with the trajectory's special times."""
     dur = cfg.simulation.duration
     n = max(2, int(math.ceil(dur * SAMPLES_PER_SECOND)) + 1)
@@ -236,7 +236,7 @@ def _worst(values: np.ndarray, t: np.ndarray, lower, upper):
     return out
 
 
-def joint_limits(cfg: Config, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]:
+def joint_limits(cfg: LoopSpec, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]:
     """The model's joint position limits (lower, upper) [rad] of the scenario.
 
     ``robot.plant: rotors_only`` has no arm, so its joints are unlimited.
@@ -251,7 +251,7 @@ def joint_limits(cfg: Config, motors: MotorSet) -> tuple[np.ndarray, np.ndarray]
     return joint_positions_limits(plant)
 
 
-def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
+def demanded_motor_signals(cfg: LoopSpec, motors: MotorSet, t=None):
     """Voltages and currents that follow the desired trajectory exactly.
 
     From the motor equations (joint side, ``|G|`` convention)::
@@ -301,7 +301,7 @@ def demanded_motor_signals(cfg: Config, motors: MotorSet, t=None):
 
 
 def check_trajectory(
-    cfg: Config, motors: MotorSet, *, estimate: bool = True
+    cfg: LoopSpec, motors: MotorSet, *, estimate: bool = True
 ) -> list[LimitViolation]:
     """The limits the configured trajectory exceeds, before any run.
 
@@ -359,7 +359,7 @@ def check_trajectory(
     return out
 
 
-def _source(cfg: Config, j: int) -> str:
+def _source(cfg: LoopSpec, j: int) -> str:
     """Which trajectory field sets joint ``j``'s angle, for the message."""
     from drake_ff.config import PaperCosine
 
@@ -370,7 +370,7 @@ def _source(cfg: Config, j: int) -> str:
     return f"!{type(tr).__name__}"
 
 
-def trajectory_values_for(cfg: Config, t, n: int | None = None):
+def trajectory_values_for(cfg: LoopSpec, t, n: int | None = None):
     """theta_d and its derivatives of ``cfg``'s trajectory at times ``t``."""
     n = cfg.joint_count() if n is None else n
     return trajectory_system(cfg, n).values(t)
@@ -462,7 +462,7 @@ def report(violations, *, strict: bool = False, logger=None) -> list[str]:
 IMPLAUSIBLE_SPEED_RATIO = 100.0
 
 
-def speed_warnings(cfg: Config, motors: MotorSet) -> list[str]:
+def speed_warnings(cfg: LoopSpec, motors: MotorSet) -> list[str]:
     """Desired speeds far from the robot's: a slip of units, most likely.
 
     Each joint's peak desired speed over the run against its limit (the
@@ -507,7 +507,7 @@ def speed_warnings(cfg: Config, motors: MotorSet) -> list[str]:
 
 
 def check_before_run(
-    cfg: Config, motors: MotorSet, *, strict: bool = False, estimate: bool = True
+    cfg: LoopSpec, motors: MotorSet, *, strict: bool = False, estimate: bool = True
 ) -> list[LimitViolation]:
     """:func:`check_trajectory` then :func:`report`; returns the violations.
 

@@ -14,7 +14,7 @@ from pydrake.systems.framework import InputPortSelection, OutputPortSelection
 from pydrake.systems.primitives import FirstOrderTaylorApproximation
 from scipy.optimize import linear_sum_assignment
 
-from drake_ff.config import Config, replace
+from drake_ff.config import LoopSpec, replace
 from drake_ff.design import Design
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, make_simulator
 
@@ -56,7 +56,7 @@ def linearization_A(loop, context) -> np.ndarray:
 
 
 def eigenvalues_along_trajectory(
-    cfg: Config, design: Design | None = None, times=None
+    cfg: LoopSpec, design: Design | None = None, times=None
 ) -> dict:
     """Eigenvalues of the full-arm closed loop linearized along the run.
 

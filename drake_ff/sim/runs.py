@@ -21,11 +21,16 @@ from pathlib import Path
 import numpy as np
 
 from drake_ff import design as design_mod
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.errors import ConfigError, DesignError
 from drake_ff.files import atomic_write_json, atomic_write_npz, run_metadata
 from drake_ff.robots.motors import MotorSet
-from drake_ff.sim.closed_loop import Results, build_closed_loop, motors_for, simulate
+from drake_ff.sim.closed_loop import (
+    Results,
+    build_closed_loop,
+    nominal_motors,
+    simulate,
+)
 
 log = logging.getLogger("drake_ff")
 
@@ -34,7 +39,7 @@ RESULTS_FILE = "results.npz"
 PARTIAL_FILE = "results_partial.npz"
 
 
-def refuse_unused_sections(cfg: Config, command: str) -> None:
+def refuse_unused_sections(cfg: LoopSpec, command: str) -> None:
     """Refuses what ``command`` would not apply, naming the section.
 
     ``sweep:`` is used by ``drake-ff sweep`` alone; ``paper`` runs both plant
@@ -151,7 +156,7 @@ def load_design_file(path, motors: MotorSet):
     return design_from_json(data, motors, source=f"design file '{path}'")
 
 
-def summary_data(results: Results, cfg: Config, design, **extra) -> dict:
+def summary_data(results: Results, cfg: LoopSpec, design, **extra) -> dict:
     """The content of summary.json.
 
     Its ``design`` is the design that ran (:func:`design_record`); when it
@@ -318,7 +323,7 @@ __all__ = [
     "guarded_run",
     "limits_of",
     "load_design_file",
-    "motors_for",
+    "nominal_motors",
     "refuse_unused_sections",
     "summary_data",
     "within_limits",

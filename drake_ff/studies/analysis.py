@@ -34,7 +34,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_ff import design as design_mod
-from drake_ff.config import Config, replace
+from drake_ff.config import LoopSpec, replace
 from drake_ff.design import Design, JointDesign
 from drake_ff.sim.closed_loop import build_closed_loop, design_for
 from drake_ff.sim.linearization import (
@@ -71,7 +71,7 @@ def _joint_state_blocks(loop, A) -> list[np.ndarray]:
     return blocks
 
 
-def linearize_rotors_only(cfg: Config, design: Design | None = None) -> dict:
+def linearize_rotors_only(cfg: LoopSpec, design: Design | None = None) -> dict:
     """Linearizes the rotors-only closed loop and checks it against the design.
 
     Args:
@@ -120,7 +120,7 @@ def linearize_rotors_only(cfg: Config, design: Design | None = None) -> dict:
     }
 
 
-def inner_pole_equivalence(cfg: Config, factor: float = 0.6) -> dict:
+def inner_pole_equivalence(cfg: LoopSpec, factor: float = 0.6) -> dict:
     """Two designs, same outer poles, inner poles scaled by ``factor``.
 
     Simulates both on ``cfg`` (tight integrator, common 1 ms log) and
@@ -370,7 +370,7 @@ def arm_inertia_at_rest(motors) -> np.ndarray:
     return np.diag(plant.CalcMassMatrix(ctx)).copy()
 
 
-def linearize_study(cfg: Config) -> tuple[dict, dict]:
+def linearize_study(cfg: LoopSpec) -> tuple[dict, dict]:
     """``drake-ff linearize``: every analysis of this module on ``cfg``.
 
     The rotors-only linearization of the configured design and of the other
@@ -386,7 +386,7 @@ def linearize_study(cfg: Config) -> tuple[dict, dict]:
         ``certificate``, ``margins_*``; the Bode data of
         :func:`disturbance_bode`).
     """
-    from drake_ff.sim.closed_loop import motors_for
+    from drake_ff.sim.closed_loop import nominal_motors
 
     design = design_for(cfg)
     # The rotors-only check uses that plant's own design (the same poles on
@@ -422,7 +422,7 @@ def linearize_study(cfg: Config) -> tuple[dict, dict]:
     data["margins_with_arm_inertia_at_rest"] = margins(
         design,
         sample_rates=rates,
-        extra_inertia=arm_inertia_at_rest(motors_for(cfg)),
+        extra_inertia=arm_inertia_at_rest(nominal_motors(cfg)),
     )
     d1 = design if design.p == 1 else design_other
     d2 = design_other if design.p == 1 else design

@@ -20,7 +20,7 @@ import numpy as np
 from pydrake.geometry import Meshcat
 
 from drake_ff import files as io
-from drake_ff.config import Config
+from drake_ff.config import LoopSpec
 from drake_ff.errors import ConfigError
 from drake_ff.sim.closed_loop import Results, build_closed_loop, simulate
 from drake_ff.sim.meshcat import _add_visualizer, draw_paths, set_camera
@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 HTML_NAME = "animation.html"
 
 
-def _check_scenario(cfg: Config) -> None:
+def _check_scenario(cfg: LoopSpec) -> None:
     if cfg.scenario != "paper":
         raise ConfigError(
             f"scenario = {cfg.scenario!r} has no arm to show (the rotors have no "
@@ -55,7 +55,7 @@ class Animation:
 
 
 def record_animation(
-    cfg: Config,
+    cfg: LoopSpec,
     out_dir,
     *,
     meshcat: Meshcat | None = None,

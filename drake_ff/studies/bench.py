@@ -6,14 +6,10 @@ continuous compensator, the configuration's integrator, accuracy and logging):
 - ``drake_ff``: the project's diagram, run by :func:`drake_ff.sim.closed_loop.simulate`
   exactly as a user runs it.
 - ``scipy``: the closed-loop equations written out in numpy and integrated by
-  ``scipy.integrate.solve_ivp`` (RK45, rtol 1e-6, atol 1e-8), with the arm's
-  dynamics from the actuated MultibodyPlant's own functions
-  (``CalcMassMatrix``, ``CalcBiasTerm``, ``CalcGravityGeneralizedForces``):
-  what a control engineer writes by hand (:func:`scipy_closed_loop`).
+  ``scipy.integrate.solve_ivp`` (:mod:`drake_ff.studies.bench_reference`).
 - ``floor``: the same equations assembled from Drake's C++ blocks in one flat
-  DiagramBuilder (MultibodyPlant, Sine, AffineSystem, LinearSystem,
-  Multiplexer) with no wrapper Diagrams and the same loggers
-  (:func:`build_native_floor`): the fastest a Drake diagram of this loop gets.
+  DiagramBuilder (:mod:`drake_ff.studies.bench_floor`): the fastest a Drake
+  diagram of this loop gets.
 
 Each figure is the median wall time of ``runs`` fresh simulations (a new
 Simulator and context each time, nothing cached between runs) after one
@@ -32,48 +28,54 @@ Beside them (``python_variant``): ``leaf``, the same specification with
 LeafSystems, run by ``simulate`` like ``drake_ff``), and the project's
 diagram with only the compensator in Python; each reports its ratio to
 ``drake_ff`` and its largest deviation of q from it.
+
+Per arm (``arms``: every shipped robot, N = 2, 6 and 7 joints, on its
+default move, :func:`arm_figures`): the cost of one derivative evaluation of
+the project's diagram and of the arm's own native floor, a run of each and
+their ratio; and each arm's realistic servo's real-time factor beside the
+default robot's (:func:`servo_figures`). This module is the timing harness;
+the report's text is :mod:`drake_ff.output.bench_report`.
 """
 
 from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import dataclass
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import (
-    AffineSystem,
-    LinearSystem,
-    LogVectorOutput,
-    MatrixGain,
-    Multiplexer,
-    Sine,
-)
 
-from drake_ff.config import Config, replace
+from drake_ff.config import LoopSpec, replace
 from drake_ff.errors import ConfigError
 from drake_ff.sim.closed_loop import (
     build_closed_loop,
     design_for,
     logged,
     make_simulator,
-    motors_for,
     simulate,
 )
-from drake_ff.systems.compensator import compensator_matrices, holding_state
-from drake_ff.systems.dc_motors import motor_arrays
+from drake_ff.studies.bench_floor import build_native_floor, run_native_floor
+from drake_ff.studies.bench_reference import (
+    REFERENCE_METHOD,
+    REFERENCE_TOL,
+    SCIPY_ATOL,
+    SCIPY_METHOD,
+    SCIPY_RTOL,
+    run_scipy,
+    scipy_closed_loop,
+)
 
-#: The scipy baseline's settings: what a user would pick by hand.
-SCIPY_METHOD, SCIPY_RTOL, SCIPY_ATOL = "RK45", 1e-6, 1e-8
-#: The tight reference's settings.
-REFERENCE_METHOD, REFERENCE_TOL = "DOP853", 1e-10
 #: Simulated durations [s] of the scaling table.
 SCALING_DURATIONS = (2.0, 4.0, 8.0)
+
+
 #: Integrator accuracies of the scaling table.
 SCALING_ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5)
+
+
 #: Step caps [s] of the step-cap table: the default's and two coarser ones.
 SCALING_MAX_STEPS = (0.004, 0.005, 0.01)
+
+
 #: The targets of the performance issues (checked and reported, not enforced):
 #: issue 11 asks 20x real time on the robust default (0.1.0's issue: 15x).
 TARGETS = {
@@ -82,357 +84,12 @@ TARGETS = {
     "realtime_factor_min": 20.0,
     "max_deviation_rad_max": 1e-6,
 }
+#: Issue 20: an arm with more joints than the default robot runs its
+#: realistic servo at or above the default robot's real-time factor.
+SERVO_RATIO_MIN = 1.0
 
 
-def _plant_kind(cfg: Config) -> str:
-    from drake_ff.sim.factories import plant_kind
-
-    return plant_kind(cfg)
-
-
-def _held_state(plant, motors, design):
-    """Initial currents [A] and compensator state of the "held" start at q = 0."""
-    ctx = plant.CreateDefaultContext()
-    G = np.array(motors.column("gear_ratio"))
-    Km = np.array(motors.column("torque_constant"))
-    R = np.array(motors.column("resistance"))
-    current = -plant.CalcGravityGeneralizedForces(ctx) / (G * Km)
-    return current, holding_state(design, R * current)
-
-
-def _initial_state(cfg: Config, plant, motors, design, n: int):
-    if cfg.simulation.initial_condition == "held":
-        return _held_state(plant, motors, design)
-    return np.zeros(n), np.zeros(design.p * n)
-
-
-# --------------------------------------------------------------------------
-# The hand-written baseline.
-
-
-@dataclass
-class ScipyClosedLoop:
-    """The closed loop's right-hand side in numpy, for ``solve_ivp``.
-
-    State ``[q (n), qdot (n), i (n), w (p n)]``; ``w`` is the compensator's
-    state in the order of :func:`drake_ff.systems.compensator.compensator_matrices`.
-    """
-
-    rhs: object
-    x0: np.ndarray
-    n: int
-    evaluations: list
-
-
-def scipy_closed_loop(cfg: Config) -> ScipyClosedLoop:
-    """The closed loop written out per joint in numpy, as a user would.
-
-    The arm's ``M(q)`` (with the rotors' ``G^2 Jm``), ``C(q, v) v`` and
-    ``tau_g(q)`` come from the actuated plant; the joint damping ``G^2 Bm``,
-    the motors, the trajectory (eq. 32) and the compensator's law are written
-    out from the motor file and the design's gains.
-    """
-    from drake_ff.robots import make_plant
-
-    motors = motors_for(cfg)
-    design = design_for(cfg, motors)
-    plant = make_plant(motors, kind=_plant_kind(cfg))
-    ctx = plant.CreateDefaultContext()
-    n, p = len(motors), design.p
-    R, L, Kb, Km, G = motor_arrays(motors)
-    damping = np.array([m.joint_damping for m in motors])
-    a = np.array(cfg.trajectory.amplitude, dtype=float)
-    om = np.pi / np.array(cfg.trajectory.period, dtype=float)
-    K = np.array([d.K for d in design])  # (n, 3) on [theta, theta', theta'']
-    k0 = np.array([d.k0 for d in design])
-    mu_y = np.array([d.mu_y for d in design])  # (n, p)
-    mu_z = np.array([d.mu_z for d in design])  # (n, 3)
-    bb = np.array([d.b_coeffs for d in design])  # (n, p)
-    al2, al1, al0 = np.array([d.inner_coeffs for d in design]).T
-    b = np.array([d.model.b for d in design])
-    calls = [0]
-
-    def rhs(t, x):
-        calls[0] += 1
-        q, v, i = x[:n], x[n : 2 * n], x[2 * n : 3 * n]
-        w = x[3 * n :].reshape(n, p)
-        plant.SetPositionsAndVelocities(ctx, x[: 2 * n])
-        M = plant.CalcMassMatrix(ctx)
-        force = G * Km * i - plant.CalcBiasTerm(ctx) - damping * v
-        qdd = np.linalg.solve(M, force + plant.CalcGravityGeneralizedForces(ctx))
-        s, c = np.sin(om * t), np.cos(om * t)
-        th, thd, thdd, thddd = a * (1 - c), a * om * s, a * om**2 * c, -a * om**3 * s
-        e = np.stack([q - th, v - thd, qdd - thdd], axis=1)  # (n, 3)
-        v_d = (thddd + al2 * thdd + al1 * thd + al0 * th) / (b * k0)
-        v_prime = w[:, 0] - np.sum(mu_z * e, axis=1)
-        u = -(K[:, 0] * q + K[:, 1] * v + K[:, 2] * qdd) + k0 * (v_d + v_prime)
-        di = (u - R * i - Kb * G * v) / L
-        # Companion form per joint: w = [w, w', ...]; the last derivative
-        # closes it with the disturbance model and the error drive.
-        last = -np.sum(mu_y * e[:, :p], axis=1)
-        for k in range(1, p + 1):
-            last = last + bb[:, k - 1] * w[:, p - k]
-        dw = np.concatenate([w[:, 1:], last[:, None]], axis=1)
-        return np.concatenate([v, qdd, di, dw.ravel()])
-
-    current, w0 = _initial_state(cfg, plant, motors, design, n)
-    x0 = np.concatenate([np.zeros(2 * n), current, w0])
-    return ScipyClosedLoop(rhs=rhs, x0=x0, n=n, evaluations=calls)
-
-
-def run_scipy(
-    cfg: Config,
-    *,
-    method=SCIPY_METHOD,
-    rtol=SCIPY_RTOL,
-    atol=SCIPY_ATOL,
-    dense_output=False,
-    model: ScipyClosedLoop | None = None,
-):
-    """Integrates :func:`scipy_closed_loop` over ``cfg.simulation.duration``.
-
-    Returns:
-        ``(solution, wall_s, evaluations)``: scipy's OdeResult, the wall time
-        [s] of ``solve_ivp`` alone and the number of right-hand-side calls.
-    """
-    from scipy.integrate import solve_ivp
-
-    model = scipy_closed_loop(cfg) if model is None else model
-    model.evaluations[0] = 0
-    start = time.perf_counter()
-    sol = solve_ivp(
-        model.rhs,
-        (0.0, cfg.simulation.duration),
-        model.x0,
-        method=method,
-        rtol=rtol,
-        atol=atol,
-        dense_output=dense_output,
-    )
-    wall = time.perf_counter() - start
-    if not sol.success:
-        raise ConfigError(f"solve_ivp ({method}) failed: {sol.message}")
-    return sol, wall, model.evaluations[0]
-
-
-# --------------------------------------------------------------------------
-# The native floor.
-
-
-@dataclass
-class NativeFloor:
-    """The flat C++-block diagram and the handles its initial state needs."""
-
-    diagram: object
-    plant: object
-    motors: object
-    compensator: object
-    # Signal name -> rows in the one log, and "sink" -> the VectorLogSink.
-    loggers: dict
-    design: object
-    plant_motors: object
-    # The bare plant the InverseDynamics block refers to; kept alive here
-    # because the block does not own it.
-    bare_plant: object = None
-
-
-def build_native_floor(cfg: Config, *, logging: str = "all") -> NativeFloor:
-    """The closed loop from Drake's C++ blocks in one flat DiagramBuilder.
-
-    Args:
-        cfg: the scenario and simulation settings.
-        logging: "all" (the project's loggers: state, qdd, desired state,
-            voltage, current, load torque), "state" (the state only) or "none";
-            the last two only measure what logging costs.
-
-    The trajectory's constant offset and third derivative are folded into the
-    compensator's AffineSystem, and the motors take ``[q; qdot; u]`` directly,
-    so only the plant, one Sine, two Multiplexers, one AffineSystem and one
-    LinearSystem are in the derivative's path. Logging-only blocks (the
-    desired state, the current from the torque, the bare-arm inverse
-    dynamics) are evaluated only when the per-step loggers publish.
-    """
-    from drake_ff.robots import add_plant
-
-    motors = motors_for(cfg)
-    design = design_for(cfg, motors)
-    n = len(motors)
-    a = np.array(cfg.trajectory.amplitude, dtype=float)
-    om = np.pi / np.array(cfg.trajectory.period, dtype=float)
-    kind = _plant_kind(cfg)
-    builder = DiagramBuilder()
-    plant, _ = add_plant(builder, motors, kind=kind)
-
-    # s = [s0; s1; s2] = [-a cos; a w sin; a w^2 cos]; theta_d = a + s0.
-    sine = builder.AddSystem(Sine(-a, om, np.full(n, np.pi / 2)))
-    mux_c = builder.AddSystem(Multiplexer([2 * n, n, n, n, n]))
-    builder.Connect(plant.get_state_output_port(), mux_c.get_input_port(0))
-    builder.Connect(
-        plant.get_generalized_acceleration_output_port(), mux_c.get_input_port(1)
-    )
-    for k in range(3):
-        builder.Connect(sine.get_output_port(k), mux_c.get_input_port(2 + k))
-    A, B, C, D = compensator_matrices(design)
-    zero = np.zeros((n, n))
-    # [x; x_d; jerk] = T [x; s] + c0.
-    T = np.zeros((7 * n, 6 * n))
-    T[: 6 * n, : 6 * n] = np.eye(6 * n)
-    T[6 * n :, 3 * n :] = np.hstack([zero, -np.diag(om**2), zero])
-    c0 = np.concatenate([np.zeros(3 * n), a, np.zeros(3 * n)])
-    comp = builder.AddSystem(AffineSystem(A, B @ T, B @ c0, C, D @ T, D @ c0))
-
-    R, L, Kb, Km, G = motor_arrays(motors)
-    mux_m = builder.AddSystem(Multiplexer([2 * n, n]))
-    builder.Connect(plant.get_state_output_port(), mux_m.get_input_port(0))
-    builder.Connect(mux_c.get_output_port(), comp.get_input_port())
-    builder.Connect(comp.get_output_port(), mux_m.get_input_port(1))
-    Bm = np.hstack([zero, np.diag(-Kb * G / L), np.diag(1.0 / L)])
-    mot = builder.AddSystem(
-        LinearSystem(np.diag(-R / L), Bm, np.diag(G * Km), np.zeros((n, 3 * n)))
-    )
-    builder.Connect(mux_m.get_output_port(), mot.get_input_port())
-    builder.Connect(mot.get_output_port(), plant.get_actuation_input_port())
-
-    if logging not in ("all", "state", "none"):
-        raise ConfigError(f"logging = {logging!r}; allowed: all, state, none")
-    loggers, bare = {}, None
-    signals = {}
-    if logging != "none":
-        signals["state"] = plant.get_state_output_port()
-    if logging == "all":
-        more, bare = _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors)
-        signals |= more
-    if signals:
-        # One sink through a Multiplexer, as drake_ff.sim.closed_loop logs.
-        sizes = [port.size() for port in signals.values()]
-        log_mux = builder.AddSystem(Multiplexer(sizes))
-        start = 0
-        for k, (name, port) in enumerate(signals.items()):
-            builder.Connect(port, log_mux.get_input_port(k))
-            loggers[name] = slice(start, start + sizes[k])
-            start += sizes[k]
-        loggers["sink"] = LogVectorOutput(
-            log_mux.get_output_port(), builder, cfg.simulation.log_period
-        )
-    diagram = builder.Build()
-    return NativeFloor(
-        diagram=diagram,
-        plant=plant,
-        motors=mot,
-        compensator=comp,
-        loggers=loggers,
-        design=design,
-        plant_motors=motors,
-        bare_plant=bare,
-    )
-
-
-def _logging_only_blocks(builder, plant, mux_c, comp, mot, cfg, motors):
-    """The floor's logged signals other than the state, and the blocks they read.
-
-    Returns:
-        ``(ports, bare_plant)``: output ports by signal name, and the bare
-        plant, which the load torque's InverseDynamics block does not own, so
-        the caller keeps it alive.
-    """
-    from pydrake.systems.controllers import InverseDynamics
-
-    from drake_ff.robots import make_plant
-
-    n = len(motors)
-    a = np.array(cfg.trajectory.amplitude, dtype=float)
-    G = np.array(motors.column("gear_ratio"))
-    Km = np.array(motors.column("torque_constant"))
-    desired = builder.AddSystem(
-        AffineSystem(
-            np.zeros((0, 0)),
-            np.zeros((0, 6 * n)),
-            np.zeros(0),
-            np.zeros((3 * n, 0)),
-            np.hstack([np.zeros((3 * n, 3 * n)), np.eye(3 * n)]),
-            np.concatenate([a, np.zeros(2 * n)]),
-        )
-    )
-    builder.Connect(mux_c.get_output_port(), desired.get_input_port())
-    current = builder.AddSystem(MatrixGain(np.diag(1.0 / (G * Km))))
-    builder.Connect(mot.get_output_port(), current.get_input_port())
-    ports = {
-        "qdd": plant.get_generalized_acceleration_output_port(),
-        "desired_state": desired.get_output_port(),
-        "voltage": comp.get_output_port(),
-        "current": current.get_output_port(),
-    }
-    bare = None
-    if _plant_kind(cfg) == "actuated":
-        bare = make_plant(motors, kind="bare")
-        inv = builder.AddSystem(
-            InverseDynamics(
-                bare,
-                InverseDynamics.InverseDynamicsMode.kInverseDynamics,
-            )
-        )
-        builder.Connect(
-            plant.get_state_output_port(), inv.get_input_port_estimated_state()
-        )
-        builder.Connect(
-            plant.get_generalized_acceleration_output_port(),
-            inv.get_input_port_desired_acceleration(),
-        )
-        ports["load_torque"] = inv.get_output_port_generalized_force()
-    return ports, bare
-
-
-def _drake_simulator(diagram, cfg: Config):
-    """A Simulator with the settings that sim.closed_loop.make_simulator uses."""
-    from drake_ff.sim.closed_loop import simulator_for
-
-    return simulator_for(diagram, cfg)
-
-
-def run_native_floor(cfg: Config, floor: NativeFloor | None = None) -> dict:
-    """One fresh simulation of the floor; returns t, q, wall time and counts."""
-    floor = build_native_floor(cfg) if floor is None else floor
-    simulator = _drake_simulator(floor.diagram, cfg)
-    root = simulator.get_mutable_context()
-    n = floor.plant.num_positions()
-    current, w0 = _initial_state(cfg, floor.plant, floor.plant_motors, floor.design, n)
-    floor.plant.SetPositionsAndVelocities(
-        floor.plant.GetMyMutableContextFromRoot(root), np.zeros(2 * n)
-    )
-    floor.motors.GetMyMutableContextFromRoot(root).SetContinuousState(current)
-    floor.compensator.GetMyMutableContextFromRoot(root).SetContinuousState(w0)
-    start, cpu = time.perf_counter(), time.thread_time()
-    simulator.Initialize()
-    simulator.AdvanceTo(cfg.simulation.duration)
-    context = simulator.get_context()
-    out = {"arrays": {}}
-    if "sink" in floor.loggers:
-        log = floor.loggers["sink"].FindLog(context)
-        out["arrays"] = {
-            k: log.data()[rows].T.copy()
-            for k, rows in floor.loggers.items()
-            if k != "sink"
-        }
-        out["t"] = log.sample_times().copy()
-        out["q"] = out["arrays"]["state"][:, :n].copy()
-    else:
-        plant_ctx = floor.plant.GetMyContextFromRoot(context)
-        out["t"] = np.array([context.get_time()])
-        out["q"] = floor.plant.GetPositions(plant_ctx).reshape(1, n).copy()
-    out["wall_s"] = time.perf_counter() - start
-    out["cpu_s"] = time.thread_time() - cpu
-    out["steps"] = simulator.get_num_steps_taken()
-    out["derivative_evaluations"] = (
-        simulator.get_integrator().get_num_derivative_evaluations()
-    )
-    return out
-
-
-# --------------------------------------------------------------------------
-# The project's diagram, and its pure-Python compensator variant.
-
-
-def run_drake_ff(cfg: Config, loop=None) -> dict:
+def run_drake_ff(cfg: LoopSpec, loop=None) -> dict:
     """One fresh run of the project's diagram through closed_loop.simulate.
 
     The wall time covers everything ``simulate`` does for a built loop: a new
@@ -453,7 +110,7 @@ def run_drake_ff(cfg: Config, loop=None) -> dict:
     }
 
 
-def drake_ff_derivative_evaluations(cfg: Config, loop) -> int:
+def drake_ff_derivative_evaluations(cfg: LoopSpec, loop) -> int:
     """Derivative evaluations of one run of the project's diagram (untimed)."""
     simulator = make_simulator(loop, cfg)
     simulator.Initialize()
@@ -461,7 +118,7 @@ def drake_ff_derivative_evaluations(cfg: Config, loop) -> int:
     return simulator.get_integrator().get_num_derivative_evaluations()
 
 
-def run_python_compensator(cfg: Config, loop=None) -> dict:
+def run_python_compensator(cfg: LoopSpec, loop=None) -> dict:
     """The project's diagram with the pure-Python compensator (its leaf kind).
 
     Same ports and equations, evaluated in Python at every derivative: the
@@ -492,7 +149,7 @@ def run_python_compensator(cfg: Config, loop=None) -> dict:
 
 
 def leaf_path_figures(
-    cfg: Config, runs: int, compiled: dict, drake_ff_s: float, say
+    cfg: LoopSpec, runs: int, compiled: dict, drake_ff_s: float, say
 ) -> dict:
     """``leaf_s``: the run with ``simulation.systems: leaf``, and its ratio.
 
@@ -525,10 +182,6 @@ def leaf_path_figures(
     }
 
 
-# --------------------------------------------------------------------------
-# Profiling helpers.
-
-
 def derivative_cost_us(diagram, evaluations: int = 2000, seed: int = 0) -> float:
     """Mean wall time [us] of one full derivative evaluation of a diagram.
 
@@ -558,7 +211,7 @@ def _median(xs) -> float:
     return float(statistics.median(xs))
 
 
-def paper_bench_config(cfg: Config | None = None) -> Config:
+def paper_bench_config(cfg: LoopSpec | None = None) -> LoopSpec:
     """The benchmark's scenario: the paper run, continuous compensator, defaults.
 
     The native floor and the scipy baseline are hand-written for eq. (32)'s
@@ -571,7 +224,7 @@ def paper_bench_config(cfg: Config | None = None) -> Config:
     """
     from drake_ff.config import PaperCosine, RobustFeedforward
 
-    cfg = Config() if cfg is None else cfg
+    cfg = LoopSpec() if cfg is None else cfg
     cfg.validate()
     if not isinstance(cfg.trajectory, PaperCosine):
         raise ConfigError(
@@ -598,7 +251,7 @@ def paper_bench_config(cfg: Config | None = None) -> Config:
 
 
 def run_bench(
-    cfg: Config | None = None,
+    cfg: LoopSpec | None = None,
     *,
     runs: int = 5,
     scaling: bool = True,
@@ -609,6 +262,7 @@ def run_bench(
     python_variant: bool = True,
     c_step: bool = True,
     realistic: bool = True,
+    arms: bool = True,
     progress=None,
 ) -> dict:
     """Measures the three simulations and returns the figures (JSON-ready).
@@ -628,6 +282,10 @@ def run_bench(
         realistic: also time issue 12's realistic servo scenario
             (:func:`drake_ff.studies.servo.realistic_timing`), reported beside
             the ideal figure.
+        arms: also measure the derivative cost and the run against its own
+            native floor of every shipped arm (:func:`arm_figures`), and
+            their realistic servos beside the default robot's
+            (:func:`servo_figures`).
         progress: optional ``f(message)`` called before each stage.
 
     Raises:
@@ -666,6 +324,11 @@ def run_bench(
         say("realistic servo scenario")
         out |= realistic_timing(cfg, runs=max(1, min(runs, 3)))
         out["realistic_realtime_min"] = REALISTIC_REALTIME_MIN
+    if arms:
+        arm_runs = max(1, min(runs, 3))
+        out["arms"] = arm_figures(runs=arm_runs, progress=say)
+        say("realistic servo of every shipped arm, interleaved")
+        out["servos"] = servo_figures(runs=arm_runs)
     out["settings"] = _settings(cfg, runs, scaling_runs if scaling else 0)
     out["targets"] = TARGETS
     out["meets_targets"] = _meets_targets(out)
@@ -675,7 +338,7 @@ def run_bench(
 class _Measured:
     """The three simulations of one benchmark, built, run and timed."""
 
-    def __init__(self, cfg: Config, runs: int):
+    def __init__(self, cfg: LoopSpec, runs: int):
         self.cfg, self.runs = cfg, runs
 
     def build(self, say) -> None:
@@ -824,7 +487,7 @@ class _Measured:
         }
 
 
-def _settings(cfg: Config, runs: int, scaling_runs: int) -> dict:
+def _settings(cfg: LoopSpec, runs: int, scaling_runs: int) -> dict:
     """The settings the figures were measured at."""
     s = cfg.simulation
     return {
@@ -861,7 +524,7 @@ def _meets_targets(out: dict) -> dict:
     }
 
 
-def c_step_figures(cfg: Config) -> dict:
+def c_step_figures(cfg: LoopSpec) -> dict:
     """Time per call and flops of the exported C step (drake_ff.export.timing).
 
     The law timed is the realistic servo of issue 12 that ``drake-ff export
@@ -879,7 +542,7 @@ def c_step_figures(cfg: Config) -> dict:
 
 
 def scaling_tables(
-    cfg: Config,
+    cfg: LoopSpec,
     *,
     runs: int = 5,
     durations=SCALING_DURATIONS,
@@ -966,7 +629,7 @@ def scaling_tables(
     return table
 
 
-def _tracking_error_error(reference, cfg: Config, t, q) -> list[float]:
+def _tracking_error_error(reference, cfg: LoopSpec, t, q) -> list[float]:
     """Per joint ``max |q - q_ref| / max |q_ref - theta_d|`` at a run's times.
 
     The reference's peak tracking error is read on a 0.1 ms grid of its dense
@@ -982,147 +645,143 @@ def _tracking_error_error(reference, cfg: Config, t, q) -> list[float]:
     return (dq / peak).tolist()
 
 
-def _realistic_mark(out: dict) -> str:
-    fast = out["realistic_realtime_factor"] >= out["realistic_realtime_min"]
-    return "ok" if fast else "MISSED"
+def _arms(robots) -> list[str]:
+    """``robots``, or every shipped robot, by their joint counts."""
+    from drake_ff.robots import get_robot, shipped_robots
+
+    names = shipped_robots() if robots is None else list(robots)
+    return sorted(names, key=lambda name: (len(get_robot(name).joints), name))
 
 
-def format_report(out: dict) -> str:
-    """A short human-readable table of :func:`run_bench`'s figures."""
-    ok = out["meets_targets"]
+def _default_spec(name: str) -> LoopSpec:
+    """A robot's default specification, on its default move's own length."""
+    from drake_ff.config import defaults_for
 
-    def mark(key):
-        return "ok" if ok[key] else "MISSED"
-
-    cpu = out.get("cpu_s")
-    lines = [
-        f"paper scenario, {out['settings']['duration_s']:g} s simulated, "
-        f"{out['settings']['integrator']} at accuracy {out['settings']['accuracy']:g}, "
-        f"median of {out['settings']['runs']} runs",
-        f"  drake_ff        {out['drake_ff_s'] * 1e3:8.1f} ms  "
-        f"({out['counts']['drake_ff_steps']} steps, "
-        f"{out['realtime_factor']:.1f}x real time: {mark('realtime_factor')})",
-        *(
-            [
-                f"  realistic servo {out['realistic_s'] * 1e3:8.1f} ms  "
-                f"({out['realistic_steps']} steps, "
-                f"{out['realistic_realtime_factor']:.1f}x real time, target "
-                f">= {out['realistic_realtime_min']:g}x: "
-                f"{_realistic_mark(out)})"
-            ]
-            if "realistic_s" in out
-            else []
-        ),
-        f"  native floor    {out['native_floor_s'] * 1e3:8.1f} ms  "
-        f"ratio_to_floor {out['ratio_to_floor']:.3f} ({mark('ratio_to_floor')})",
-        f"  scipy RK45      {out['scipy_baseline_s'] * 1e3:8.1f} ms  "
-        f"speedup_vs_scipy {out['speedup_vs_scipy']:.1f} ({mark('speedup_vs_scipy')})",
-        f"  max deviation from the tight reference {out['max_deviation_rad']:.2e} rad "
-        f"({mark('max_deviation_rad')})",
-        *(
-            [
-                f"  processor time: drake_ff {cpu['drake_ff'] * 1e3:.1f} ms, floor "
-                f"{cpu['floor'] * 1e3:.1f} ms, ratio {out['ratio_to_floor_cpu']:.3f}"
-                " (the simulating thread's; steadier than wall time under load)"
-            ]
-            if cpu
-            else []
-        ),
-    ]
-    if not ok["realtime_factor"]:
-        lines.append(_realtime_note(out))
-    if "realistic_s" in out and _realistic_mark(out) != "ok":
-        lines.append(_realistic_note(out))
-    if "leaf_s" in out:
-        lines.append(
-            f"  leaf systems    {out['leaf_s'] * 1e3:8.1f} ms  "
-            f"{out['leaf_ratio']:.2f}x drake_ff ({out['leaf_steps']} steps, "
-            f"q within {out['leaf_deviation_rad']:.1e} rad of drake_ff)"
-        )
-    if "python_compensator_s" in out:
-        lines.append(
-            f"  pure-Python compensator variant {out['python_compensator_s'] * 1e3:.1f}"
-            f" ms, {out['python_compensator_ratio']:.2f}x drake_ff"
-        )
-    c = out.get("c_step")
-    if c is not None:
-        if "skipped" in c:
-            lines.append(f"  exported C step: skipped ({c['skipped']})")
-        else:
-            lines.append(
-                f"  exported C step {c['ns_per_call']:.0f} ns per call "
-                f"({c['flops_per_step']['total']} flops, {c['calls']} calls, "
-                "median of 5)"
-            )
-    prof = out["profile"]
-    lines.append(
-        f"  derivative: drake_ff {prof['drake_ff_derivative_us']:.1f} us, floor "
-        f"{prof['native_floor_derivative_us']:.1f} us, scipy rhs "
-        f"{prof['scipy_rhs_us']:.1f} us"
-    )
-    per = prof["per_step_us"]
-    bare_s = prof["native_floor_no_logging_s"] * 1e3
-    state_s = prof["native_floor_state_logging_only_s"] * 1e3
-    lines.append(
-        f"  floor without loggers {bare_s:.1f} ms, with the state logger only "
-        f"{state_s:.1f} ms; per step: drake_ff {per['drake_ff']:.1f} us, floor "
-        f"{per['native_floor']:.1f} us"
-    )
-    if "scaling" in out:
-        lines.append("  duration [s]  drake_ff [ms]  floor [ms]  steps")
-        for r in out["scaling"]["duration"]:
-            lines.append(
-                f"  {r['duration_s']:12g}  {r['drake_ff_s'] * 1e3:13.1f}  "
-                f"{r['native_floor_s'] * 1e3:10.1f}  {r['steps']:5d}"
-            )
-        lines.append("  accuracy  drake_ff [ms]  floor [ms]  steps  max dev [rad]")
-        for r in out["scaling"]["accuracy"]:
-            dev = r.get("max_deviation_rad")
-            lines.append(
-                f"  {r['accuracy']:8g}  {r['drake_ff_s'] * 1e3:13.1f}  "
-                f"{r['native_floor_s'] * 1e3:10.1f}  {r['steps']:5d}  "
-                + (f"{dev:.2e}" if dev is not None else "-")
-            )
-        caps = out["scaling"].get("max_step", [])
-        if caps:
-            lines.append(
-                "  max step [ms]  drake_ff [ms]  x real time  steps  "
-                "|q - q_ref| / peak error, worst joint"
-            )
-        for r in caps:
-            tee = r.get("tracking_error_error")
-            lines.append(
-                f"  {r['max_step_s'] * 1e3:13g}  {r['drake_ff_s'] * 1e3:13.1f}  "
-                f"{r['realtime_factor']:11.1f}  {r['steps']:5d}  "
-                + (f"{max(tee) * 100:.2f} %" if tee is not None else "-")
-            )
-    return "\n".join(lines)
+    cfg = defaults_for({"name": name})
+    cfg.validate()  # sets the duration: the move's own length
+    return cfg
 
 
-def _realistic_note(out: dict) -> str:
-    """Why the realistic servo misses its target: the time it needs, its steps."""
-    duration = out["settings"]["duration_s"]
-    need = duration / out["realistic_realtime_min"]
-    rs = out.get("realistic_settings", {})
-    return (
-        f"  {out['realistic_realtime_min']:g}x real time needs <= {need * 1e3:.0f} ms; "
-        f"the servo takes {out['realistic_steps']} fixed {rs.get('integrator', '?')} "
-        f"steps of {rs.get('max_step_s', float('nan')) * 1e3:g} ms "
-        "(the warm wrist's electrical pole bounds the explicit step; every "
-        "block of the sampled side costs time at each evaluation: README "
-        "'Performance and sweeps')"
-    )
+def arm_figures(
+    robots=None, *, runs: int = 3, evaluations: int = 2000, progress=None
+) -> dict:
+    """Per arm on its default move: the derivative cost and the run against
+    its own native floor.
+
+    ``robots``: robot names (default every shipped robot, N = 2, 6 and 7
+    joints today), in the order of their joint counts. Each arm's default
+    specification (:func:`drake_ff.config.defaults_for`)
+    is built as the project's diagram and as its native floor
+    (:func:`~drake_ff.studies.bench_floor.build_native_floor`, the same
+    trajectory, motors and design). ``derivative_cost_us`` of each (mean of
+    ``evaluations`` full derivative evaluations), then, with ``runs`` >= 1,
+    one warm-up and ``runs`` interleaved timed runs of each (median).
+
+    Returns:
+        ``{robot: {"joints", "trajectory", "duration_s",
+        "drake_ff_derivative_us", "native_floor_derivative_us",
+        "derivative_ratio"}}``, with runs also ``"drake_ff_s",
+        "native_floor_s", "ratio_to_floor", "realtime_factor", "steps",
+        "native_floor_steps", "deviation_from_floor_rad"`` (the largest
+        |q| difference of the two runs: the same simulation).
+    """
+    say = progress or (lambda message: None)
+    out = {}
+    for name in _arms(robots):
+        say(f"arm {name}: derivative cost, its run and its native floor")
+        cfg = _default_spec(name)
+        loop = build_closed_loop(cfg)
+        floor = build_native_floor(cfg)
+        d_us = derivative_cost_us(loop.diagram, evaluations)
+        f_us = derivative_cost_us(floor.diagram, evaluations)
+        row = {
+            "joints": loop.plant.num_positions(),
+            "trajectory": type(cfg.trajectory).__name__,
+            "duration_s": cfg.simulation.duration,
+            "drake_ff_derivative_us": d_us,
+            "native_floor_derivative_us": f_us,
+            "derivative_ratio": d_us / f_us,
+        }
+        if runs >= 1:
+            run_drake_ff(cfg, loop)
+            run_native_floor(cfg, floor)
+            dw, fw = [], []
+            for _ in range(runs):
+                d = run_drake_ff(cfg, loop)
+                dw.append(d["wall_s"])
+                f = run_native_floor(cfg, floor)
+                fw.append(f["wall_s"])
+            same = d["q"].shape == f["q"].shape
+            row |= {
+                "drake_ff_s": _median(dw),
+                "native_floor_s": _median(fw),
+                "ratio_to_floor": _median(dw) / _median(fw),
+                "realtime_factor": cfg.simulation.duration / _median(dw),
+                "steps": d["steps"],
+                "native_floor_steps": f["steps"],
+                "deviation_from_floor_rad": (
+                    float(np.max(np.abs(d["q"] - f["q"]))) if same else np.inf
+                ),
+            }
+        out[name] = row
+    return out
 
 
-def _realtime_note(out: dict) -> str:
-    """Why the real-time target is missed: the time it needs against the floor's."""
-    duration = out["settings"]["duration_s"]
-    need = duration / TARGETS["realtime_factor_min"]
-    floor = out["native_floor_s"]
-    return (
-        f"  {TARGETS['realtime_factor_min']:g}x real time needs <= "
-        f"{need * 1e3:.0f} ms; the native floor itself takes {floor * 1e3:.0f} ms "
-        f"({duration / floor:.1f}x) at max step "
-        f"{out['settings']['max_step_s'] * 1e3:g} ms (the step cap sets the "
-        "tracking error's accuracy; see the max-step table of the full run)"
-    )
+def servo_figures(robots=None, *, runs: int = 3) -> dict:
+    """The realistic servo's real-time factor per arm, interleaved.
+
+    Each arm's default specification (its default move's own length) under
+    the realistic servo (:data:`drake_ff.studies.servo.REALISTIC`: for the
+    shipped arms the runs of examples/realistic.yaml and
+    examples/iiwa14_servo.yaml), built once, one warm-up run each, then
+    ``runs`` rounds of one timed ``simulate`` of each (median), so that a
+    change of machine load hits them alike: the measure of
+    :func:`drake_ff.studies.servo.realistic_timing`.
+
+    Args:
+        robots: robot names (default every shipped robot); the default
+            robot is always measured, as the reference.
+
+    Returns:
+        ``{"default": the default robot's name, "robots": {robot: {"joints",
+        "duration_s", "wall_s", "realtime_factor", "steps",
+        "over_default"}}}``: ``over_default`` is the ratio of the arm's
+        real-time factor to the default robot's (issue 20 asks >=
+        :data:`SERVO_RATIO_MIN` of an arm with more joints).
+    """
+    from drake_ff.robots import get_robot
+    from drake_ff.studies.servo import REALISTIC, build_servo_kwargs, servo_simulation
+
+    default = get_robot().name
+    names = _arms(robots)
+    if default not in names:
+        names = _arms([*names, default])
+    built = {}
+    for name in names:
+        run_cfg = servo_simulation(_default_spec(name), REALISTIC)
+        kwargs = build_servo_kwargs(run_cfg, REALISTIC)
+        kwargs.pop("sample_period"), kwargs.pop("num_joints")
+        loop = build_closed_loop(run_cfg, **kwargs)
+        simulate(run_cfg, loop=loop)
+        built[name] = (run_cfg, loop)
+    walls = {name: [] for name in built}
+    steps = {}
+    for _ in range(runs):
+        for name, (run_cfg, loop) in built.items():
+            start = time.perf_counter()
+            res = simulate(run_cfg, loop=loop)
+            walls[name].append(time.perf_counter() - start)
+            steps[name] = int(res.steps)
+    rows = {}
+    for name, (run_cfg, loop) in built.items():
+        wall = _median(walls[name])
+        rows[name] = {
+            "joints": loop.plant.num_positions(),
+            "duration_s": run_cfg.simulation.duration,
+            "wall_s": wall,
+            "realtime_factor": run_cfg.simulation.duration / wall,
+            "steps": steps[name],
+        }
+    for row in rows.values():
+        row["over_default"] = row["realtime_factor"] / rows[default]["realtime_factor"]
+    return {"default": default, "ratio_min": SERVO_RATIO_MIN, "robots": rows}

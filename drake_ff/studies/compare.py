@@ -417,7 +417,7 @@ def _run_one(
     )
     from drake_ff.output.compare_plots import plot_comparison, plot_study
     from drake_ff.sim.certificate import pre_run_check
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
     from drake_ff.sim.runs import refuse_unused_sections
     from drake_ff.studies.robustness import find_breakpoint
 
@@ -427,7 +427,7 @@ def _run_one(
 
     refuse_unused_sections(cfg, "compare")
     breakpoint_studies, servo_studies = split_studies(studies)
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     pre_run_check(cfg, design_for(cfg, motors), motors, strict=strict)
     out = ensure_dir(out_dir)
     if scenario == "realistic":

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_ff.config import Config, controller_of_name, replace
+from drake_ff.config import LoopSpec, controller_of_name, replace
 from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.design import Design
 from drake_ff.sim.closed_loop import build_closed_loop, design_for, simulate
@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 #: The paper's tracking-error claim [rad] (Figs. 4-6).
 
 
-def with_controller(cfg: Config, controller: str) -> Config:
+def with_controller(cfg: LoopSpec, controller: str) -> LoopSpec:
     """``cfg`` with the controller of that name (compare's harness).
 
     The configured controller is kept when it is of that kind; another kind
@@ -75,7 +75,7 @@ def divergence_monitor(loop):
 
 
 def run_case(
-    cfg: Config,
+    cfg: LoopSpec,
     controller: str = "robust_feedforward",
     *,
     design: Design | None = None,
@@ -210,14 +210,14 @@ STUDIES = {
 }
 
 
-def _with(cfg: Config, study: Study, value) -> Config:
+def _with(cfg: LoopSpec, study: Study, value) -> LoopSpec:
     changes = dict(study.fixed)
     changes[study.field] = value
     return replace(cfg, **changes)
 
 
 def find_breakpoint(
-    cfg: Config,
+    cfg: LoopSpec,
     study: Study | str,
     *,
     controller: str = "robust_feedforward",

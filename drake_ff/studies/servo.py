@@ -563,11 +563,11 @@ def friction_study(
 
 def seed_study(cfg, opts: ServoOptions = None, *, seeds=range(5), design=None):
     """The realistic scenario for several noise seeds; the worst figures."""
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
 
     opts = REALISTIC if opts is None else opts
     design = design_for(cfg) if design is None else design
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     vlim = np.array(motors.column("voltage_limit"))
     ilim = np.array(motors.column("current_limit"))
     rows = []
@@ -694,7 +694,7 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     servo").
     """
     from drake_ff.sim.certificate import certify, settings_for
-    from drake_ff.sim.closed_loop import design_for, motors_for
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
     from drake_ff.sim.design_choice import arm_ranges
 
     design = design_for(cfg) if design is None else design
@@ -703,5 +703,5 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     if sens.encoder:
         s.estimator = sens.estimator
         s.observer_bandwidth = float(sens.observer_bandwidth)
-    motors = motors_for(cfg)
+    motors = nominal_motors(cfg)
     return certify(design, arm_ranges(cfg, motors, s.payload_max), s)

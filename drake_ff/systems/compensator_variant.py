@@ -82,7 +82,7 @@ class CompensatorVariant(Diagram):
         saturate = voltage_limit is not None
         Baw = np.zeros((p * n, n))
         if saturate and feedback:
-            from drake_ff.systems.discrete_compensator import continuous_injection
+            from drake_ff.systems.discrete_law import continuous_injection
 
             for j in range(n):
                 sl = slice(p * j, p * j + p)

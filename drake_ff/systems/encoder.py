@@ -114,7 +114,8 @@ from pydrake.systems.primitives import (
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_ff.errors import ConfigError
-from drake_ff.systems.discrete_compensator import FlatBlocks, _injection
+from drake_ff.systems.block_names import FlatBlocks
+from drake_ff.systems.discrete_law import _injection
 
 #: Default observer bandwidth w_o [rad/s].
 OBSERVER_BANDWIDTH = 1000.0
@@ -188,7 +189,7 @@ def model_observer_poles(model, period: float, bandwidth: float) -> np.ndarray:
 def _place_output_injection(Phi, Co, z_poles) -> np.ndarray:
     """Column gain Lp with the eigenvalues of ``Phi - Lp Co`` at ``z_poles``."""
     from drake_ff.design import real_poly
-    from drake_ff.systems.discrete_compensator import _ackermann
+    from drake_ff.systems.discrete_law import _ackermann
 
     n = Phi.shape[0]
     return _ackermann(Phi.T, Co.reshape(n, 1), real_poly(list(z_poles))).T
@@ -201,7 +202,7 @@ def _load_model(model, period: float):
     constant between corrections: it enters where the voltage does); ``Co``
     reads the angle.
     """
-    from drake_ff.systems.discrete_compensator import zoh
+    from drake_ff.design import zoh_discretize
 
     ns = 4
     Ac = np.zeros((ns, ns))
@@ -209,7 +210,7 @@ def _load_model(model, period: float):
     Ac[:3, 3:4] = model.B  # the disturbance enters where the voltage does
     Bc = np.zeros((ns, 1))
     Bc[:3] = model.B
-    Phi, Gam = zoh(Ac, Bc, period)
+    Phi, Gam = zoh_discretize(Ac, Bc, period)
     Co = np.zeros((1, ns))
     Co[0, 0] = 1.0
     return Phi, Gam, Co

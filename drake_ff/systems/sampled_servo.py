@@ -18,6 +18,7 @@ from pydrake.systems.primitives import PassThrough
 
 from drake_ff.systems.controller import add_voltage_clip
 from drake_ff.systems.discrete_compensator import DiscreteCompensator
+from drake_ff.systems.discrete_law import SampledLaw
 
 
 class SampledServo(Diagram):
@@ -89,7 +90,7 @@ class SampledServo(Diagram):
             )
         law = compensator.discrete_law()
         values = None
-        if trajectory is not None and np.any(law["friction_gain"]):
+        if trajectory is not None and law.has_friction:
             if duration is None:
                 raise ValueError("a trajectory without its duration [s]")
             values = friction_schedule(law, trajectory, duration)
@@ -136,7 +137,7 @@ class SampledServo(Diagram):
         self.sample_period = comp.sample_period
         self.num_states = comp.num_states
 
-    def discrete_law(self) -> dict:
+    def discrete_law(self) -> SampledLaw:
         return self.compensator.discrete_law()
 
     def set_initial_state(self, root_context, voltage) -> None:
