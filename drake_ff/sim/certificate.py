@@ -960,7 +960,19 @@ def _certificate(
         if cfg.deviations.sampling.rate > 0:
             from drake_ff.config import replace
 
-            lin_cfg = replace(cfg, **{"deviations.sampling.rate": 0.0})
+            # The continuous counterpart: no sample rate, so no delay either
+            # (nor the sampled-only friction feedforward and encoder).
+            lin_cfg = replace(
+                cfg,
+                **{
+                    "deviations.sampling.rate": 0.0,
+                    "deviations.sampling.delay": 0,
+                    "deviations.sampling.outer_poles": None,
+                    "deviations.sampling.method": "emulated",
+                    "deviations.friction.feedforward": False,
+                    "deviations.sensing.encoder": False,
+                },
+            )
             along = None
         try:
             lin = linearization_summary(lin_cfg, design, along)
