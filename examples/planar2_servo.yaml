@@ -1,7 +1,7 @@
 # The planar2 on its default move through the realistic 1 kHz servo (the
 # deviations of examples/realistic.yaml: encoder, one sample of delay,
-# saturation, friction with its feedforward, a warm motor), the sampled laws
-# at the controller's poles (no design file: the motor rule).
+# saturation, friction with its feedforward, a warm motor), the design and
+# the sampled laws tuned by drake-ff tune (models/planar2/design.yaml).
 #   drake-ff simulate --config examples/planar2_servo.yaml --out results/planar2_servo
 #   drake-ff export --config examples/planar2_servo.yaml --out results/planar2_c
 robot:
@@ -14,6 +14,11 @@ deviations:
     delay: 1
     # designed for the sampled, delayed plant (poles mapped z = exp(s h))
     method: discrete
+    # the sampled laws' own poles [1/s], from drake-ff tune (also in
+    # models/planar2/design.yaml: 0.7x and 0.6x the controller's poles)
+    outer_poles:
+      joint1: [-140.0, -140.0, -42.0, -42.0]
+      joint2: [-180.0, -180.0, -48.0, -48.0]
   sensing:
     # a 1000-line incremental encoder (x4 quadrature) on every motor shaft
     encoder: true
@@ -23,9 +28,9 @@ deviations:
     noise_seed: 0
     # theta' and theta'' from an observer on the design's motor model, driven
     # by the applied voltage, with a load state (drake_ff.systems.encoder);
-    # bandwidth [rad/s] (600: every joint box-stable with it in the loop)
+    # bandwidth [rad/s] (1000: drake-ff tune's choice, box-stable in the loop)
     estimator: model
-    observer_bandwidth: 600.0
+    observer_bandwidth: 1000.0
   saturation:
     # the motor file's voltage limit, back-calculation anti-windup [s]
     enabled: true

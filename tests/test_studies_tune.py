@@ -345,3 +345,50 @@ def test_no_arm_is_refused():
 
 def test_math_helpers():
     assert tune_mod._rank([2.0, 1.0, 1.0, math.inf]) == [1, 2, 0, 3]
+
+
+def test_save_preset_makes_the_tuned_design_the_robots_default(tmp_path, capsys):
+    """A robot folder without a design file (a copy of the planar arm's, its
+    design file left out): tune --save-preset writes design.yaml, names it in
+    robot.yaml, and the robot's default design is then the tuned one."""
+    import shutil
+
+    from drake_ff.sim.closed_loop import design_for
+
+    folder = tmp_path / "arm"
+    shutil.copytree(ROOT / "models" / "planar2", folder)
+    (folder / "design.yaml").unlink()
+    text = (folder / "robot.yaml").read_text()
+    (folder / "robot.yaml").write_text(
+        "\n".join(
+            line
+            for line in text.splitlines()
+            if not line.startswith("design_file")
+            and "drake-ff tune --save-preset" not in line
+        )
+        + "\n"
+    )
+    cfg_path = tmp_path / "c.yaml"
+    cfg_path.write_text(f"robot: {{folder: {folder}}}\nsimulation: {{duration: 3.5}}\n")
+    before = design_for(load_config(cfg_path))
+    assert before.info["preset"] == "motor-rule"
+    code, lines = run_cli(
+        capsys,
+        [
+            "tune",
+            "--config",
+            str(cfg_path),
+            "--out",
+            str(tmp_path / "t"),
+            "--save-preset",
+            "tuned",
+        ],
+    )
+    assert code == 0, lines
+    assert "design_file: design.yaml" in (folder / "robot.yaml").read_text()
+    after = design_for(load_config(cfg_path))
+    table = json.loads((tmp_path / "t" / "tune.json").read_text())
+    chosen = [j["chosen"]["poles"] for j in table["joints"]]
+    assert after.info["preset"] == "tuned"
+    for d, poles in zip(after, chosen, strict=True):
+        assert sorted(d.outer_poles.real) == sorted(poles), (d.name, poles)

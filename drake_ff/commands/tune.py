@@ -127,6 +127,14 @@ def register(sub) -> None:
         default=3,
         help="confirming simulations at most (default 3)",
     )
+    p.add_argument(
+        "--save-preset",
+        metavar="NAME",
+        default=None,
+        help="write the tuned design into the robot folder's design file as "
+        "preset NAME, the robot's default from then on (only when every joint "
+        "is certified; a robot of files only has no folder: give robot.folder)",
+    )
     p.set_defaults(func=run)
 
 
@@ -201,6 +209,18 @@ def run(args) -> int:
     write_outputs(cfg, table, out, config_path=args.config)
     for line in summary_lines(table):
         print(line)
+    if args.save_preset:
+        from drake_ff.studies.tune import save_preset
+
+        if not table["ok"]:
+            print(
+                f"--save-preset {args.save_preset}: not saved, the tune misses "
+                f"its targets ({table['problems'][0]})",
+                file=sys.stderr,
+            )
+            return INFEASIBLE
+        path = save_preset(cfg, table, args.save_preset)
+        print(f"saved preset {args.save_preset!r} as the default of {path}")
     return 0 if table["ok"] else INFEASIBLE
 
 

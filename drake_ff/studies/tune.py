@@ -1317,6 +1317,91 @@ def _absolute_paths(data, base: Path | None):
     return data
 
 
+def save_preset(cfg, table: dict, name: str) -> Path:
+    """Writes the tuned design into the robot folder's design file.
+
+    The preset ``name`` (its outer poles per joint, the design-inertia rule
+    ``rotor+arm-mean``, a reason per joint with its certified figures) becomes
+    the design file's default; the tuned sampled laws, if any, its
+    ``sampled_outer_poles``. A folder without a design file gets
+    ``design.yaml`` and the descriptor's ``design_file`` names it (a line
+    appended to robot.yaml, nothing else changed).
+
+    Returns:
+        The design file's path.
+
+    Raises:
+        ConfigError: a robot without a folder, or a name that is not a word.
+    """
+    import re
+
+    from drake_ff.config import parse_poles
+    from drake_ff.loader import dump_yaml, read_yaml
+    from drake_ff.robots.robot import DESCRIPTOR_FILE
+
+    if not re.fullmatch(r"[A-Za-z][\w+-]*", name):
+        raise ConfigError(
+            f"--save-preset = {name!r}; allowed: a name of letters, digits, "
+            "'_', '-' or '+', starting with a letter"
+        )
+    robot = cfg.robot.resolve()
+    if robot.folder is None:
+        raise ConfigError(
+            f"--save-preset {name}: robot '{robot.name}' is a model file and a "
+            "motor file without a folder; allowed: a robot folder (robot.name "
+            "or robot.folder) to save its design file in"
+        )
+    folder = Path(robot.folder)
+    path = Path(robot.descriptor.design_file or folder / "design.yaml")
+    data = read_yaml(path) if path.is_file() else {}
+    if not isinstance(data, dict):
+        data = {}
+    changes = table.get("config_changes") or {}
+    rows = parse_poles(changes["controller.outer_poles"], "controller.outer_poles")
+    p = int(changes.get("controller.p", cfg.controller.p))
+    reasons = [
+        f"drake-ff tune: {jr['chosen']['binding'] or 'every target met'}; "
+        f"predicted error {jr['chosen']['objective']:.3g} rad"
+        for jr in table["joints"]
+    ]
+    data.setdefault("presets", {})[name] = {
+        "inertia": "rotor+arm-mean",
+        "reasons": reasons,
+        "outer_poles": {
+            p: [
+                [float(z.real) if z.imag == 0 else [z.real, z.imag] for z in r]
+                for r in rows
+            ]
+        },
+    }
+    data["default_preset"] = name
+    sampled = changes.get("deviations.sampling.outer_poles")
+    if sampled:
+        data["sampled_outer_poles"] = {
+            k: [float(x) for x in v] for k, v in sampled.items()
+        }
+    header = (
+        f"# Default designs of {robot.title}, written by drake-ff tune "
+        "(--save-preset); a preset per name, the default one first used.\n"
+    )
+    _files().atomic_write_text(path, header + dump_yaml(data))
+    if not robot.descriptor.design_file:
+        descriptor = folder / DESCRIPTOR_FILE
+        text = descriptor.read_text()
+        _files().atomic_write_text(
+            descriptor,
+            text.rstrip("\n")
+            + "\n# Default designs (drake-ff tune --save-preset).\n"
+            + f"design_file: {path.name}\n",
+        )
+    from drake_ff.robots import robot as robot_module
+    from drake_ff.robots.presets import load_presets
+
+    robot_module._CACHE.clear()
+    load_presets.cache_clear()
+    return path
+
+
 def write_outputs(cfg, table: dict, out, *, config_path=None) -> dict:
     """Writes ``out/config.yaml``, ``out/design.json`` and ``out/tune.json``.
 

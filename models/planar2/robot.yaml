@@ -32,3 +32,5 @@ citations:
 notes:
   - "link1's inertial is link 1 plus the stator of motor 2 (5 kg at a1 = 1 m) as one body. The rotor terms off the mass-matrix diagonal of [S09] (I_m2 in b11, k_r2 I_m2 = 1 kg m^2 in b12) are left out; drake_ff adds G^2 Jm on the diagonal."
   - "Joint damping is 0 in the URDF; friction comes from motors.yaml only (G^2 Bm = 100 N m s/rad at each joint)."
+# Default designs (drake-ff tune --save-preset).
+design_file: design.yaml
