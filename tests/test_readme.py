@@ -161,6 +161,11 @@ CLAIMS = {
         "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
     "drake-ff design [--json]": [check_design],
+    "drake-ff tune --config examples/planar2.yaml": [
+        "tests/test_studies_tune.py::test_planar2_tuned_is_certified_and_confirmed",
+        "tests/test_studies_tune.py::test_outputs_load_and_design_accepts_them",
+        "tests/test_studies_tune.py::test_save_preset_makes_the_tuned_design_the_robots_default",
+    ],
     "drake-ff simulate --out DIR [--plots]": [check_simulate],
     "drake-ff simulate --design design.json": [check_simulate_saved_design],
     "drake-ff simulate --systems leaf": [
