@@ -30,6 +30,7 @@ and the best candidate is still written; 2 for bad input.
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -63,8 +64,10 @@ def register(sub) -> None:
     p.add_argument(
         "--workers",
         type=int,
-        default=1,
-        help="processes certifying candidates (default 1)",
+        default=None,
+        metavar="K",
+        help="processes certifying candidates (default: the number of cores; "
+        "the result does not depend on it)",
     )
     p.add_argument(
         "--p",
@@ -143,7 +146,7 @@ def options_from_args(args):
 
     opts = TuneOptions(
         p=args.p,
-        workers=args.workers,
+        workers=args.workers if args.workers is not None else os.cpu_count() or 1,
         search=args.search,
         limit_margin=args.limit_margin,
         rounds=args.rounds,

@@ -128,6 +128,9 @@ class SweepConfig:
     # holding voltage (drake_ff.sim.closed_loop.ClosedLoop.
     # set_initial_conditions): the loop then has to remove the offset.
     initial_offset: Distribution = field(default_factory=_dist)
+    # The simulated Coulomb friction (deviations.friction.coulomb_scale, with
+    # deviations.friction.coulomb on), one factor for all joints, relative [-].
+    coulomb_friction: Distribution = field(default_factory=_dist)
     # Tracking-error bound of the pass/fail fraction in the summary [rad]
     # (the paper reports errors within about 0.0014 rad).
     error_bound: float = PAPER_BOUND
@@ -139,6 +142,7 @@ class SweepConfig:
                 f"{where}.{name}", relative=True, file_spread=True
             )
         self.link_mass.validate(f"{where}.link_mass", relative=True)
+        self.coulomb_friction.validate(f"{where}.coulomb_friction", relative=True)
         self.initial_offset.validate(f"{where}.initial_offset", relative=False)
         pm = self.payload_mass
         if len(pm) != 2 or not (0.0 <= pm[0] <= pm[1]):

@@ -89,8 +89,9 @@ from drake_ff.files import (
 log = logging.getLogger("drake_ff")
 
 #: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
-#: the metadata in a comment line above the column names; 2 had no limit columns.
-FORMAT = 3
+#: the metadata in a comment line above the column names; 2 had no limit
+#: columns; 3 no Coulomb friction factor.
+FORMAT = 4
 #: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 SAMPLES_FILE, META_FILE, SUMMARY_FILE, HISTOGRAM_FILE = (
@@ -116,6 +117,7 @@ def parameter_columns(n: int) -> list[str]:
         + [f"link_mass_factor_{k + 1}" for k in range(n)]
         + ["payload_mass_kg"]
         + _joint_cols("initial_offset", n, "_rad")
+        + ["coulomb_friction_factor"]
     )
 
 
@@ -245,6 +247,10 @@ def sample_parameters(
     out.update(
         zip(_joint_cols("initial_offset", n, "_rad"), offsets.tolist(), strict=True)
     )
+    # Drawn last, so that the draws before it are those of format 3.
+    out["coulomb_friction_factor"] = float(
+        1.0 + _deviation(rng, sw.coulomb_friction, 1)[0]
+    )
     return out
 
 
@@ -291,10 +297,19 @@ def sample_spec(cfg: LoopSpec, params: dict) -> LoopSpec:
     base = cfg.simulation.initial_offset
     if base is not None:
         offsets = offsets + np.asarray(base, dtype=float)
+    friction = dev.friction
+    factor = params.get("coulomb_friction_factor", 1.0)
+    if factor != 1.0:
+        friction = dataclasses.replace(
+            friction, coulomb_scale=friction.coulomb_scale * factor
+        )
     return dataclasses.replace(
         cfg,
         deviations=dataclasses.replace(
-            dev, mismatch=dataclasses.replace(m, **mismatch), payload=payload
+            dev,
+            mismatch=dataclasses.replace(m, **mismatch),
+            payload=payload,
+            friction=friction,
         ),
         simulation=dataclasses.replace(cfg.simulation, initial_offset=offsets.tolist()),
     )
