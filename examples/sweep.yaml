@@ -20,4 +20,3 @@ sweep:
   link_mass: {kind: uniform, spread: 0.05}         # each link's mass, +-5 %
   payload_mass: [0.0, 2.5]     # [kg] uniform; 2.5 kg is the PUMA 560's rated payload
   initial_offset: {kind: uniform, spread: 0.0}     # [rad] start exactly on the trajectory
-  error_bound: 0.0014          # [rad] the paper's tracking-error figure

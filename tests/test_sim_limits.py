@@ -92,8 +92,14 @@ def test_simulate_warns_about_joint3_and_records_it(tmp_path, caplog):
         status = cli.main(["simulate", "--out", str(out)])
     assert status == 0, f"default run failed: {caplog.text}"
     warnings = [r.getMessage() for r in caplog.records if r.levelname == "WARNING"]
-    assert len(warnings) == 1 and "joint3" in warnings[0], f"warnings: {warnings}"
+    # Before the run the demanded angle; after it, the verdict: the run went
+    # past joint 3's limit too.
+    assert len(warnings) == 2 and "joint3" in warnings[0], f"warnings: {warnings}"
     assert "does not enforce joint limits" in warnings[0], warnings[0]
+    assert (
+        warnings[1].startswith("verdict: ")
+        and "joint3 exceeded its joint range" in warnings[1]
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["partial"] is False, "a complete run is marked partial"
     assert len(summary["limit_warnings"]) == 1, summary["limit_warnings"]

@@ -104,7 +104,9 @@ def test_simulate_shows_a_bar_on_a_terminal(tmp_path, short_config):
     assert status == 0, err
     assert err.count(GAUGE) >= 1 and "\r" in err, f"no progress bar: {err!r}"
     assert "/0.600 s" in err, f"the bar counts simulated seconds: {err!r}"
-    assert "paper scenario: max |theta - theta_d|" in err, err
+    assert "puma560 / PaperCosine / robust_feedforward: max |theta - theta_d|" in err, (
+        err
+    )
 
 
 def test_sweep_shows_a_bar_on_a_terminal(tmp_path, short_sweep):

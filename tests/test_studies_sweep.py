@@ -78,7 +78,7 @@ def test_sampling_is_deterministic_and_within_the_distributions():
         ("sweep.inductance", {"kind": "normal", "spread": 0.4}, "3 sigma"),
         ("sweep.link_mass", {"kind": "gauss", "spread": 0.1}, "uniform, normal"),
         ("sweep.payload_mass", [2.0, 1.0], "0 <= min <= max"),
-        ("sweep.error_bound", 0.0, "sweep.error_bound"),
+        ("simulation.error_bound", 0.0, "simulation.error_bound"),
     ],
 )
 def test_bad_sweep_sections_are_refused(tmp_path, key, value, needle):

@@ -100,4 +100,8 @@ def run(args) -> int:
         PAPER_BOUND,
         done["out"] / "report.html",
     )
+    if args.strict and not all(v["ok"] for v in done["verdicts"].values()):
+        from drake_ff.sim.verdict import MISSED_EXIT
+
+        return MISSED_EXIT
     return 0

@@ -61,7 +61,8 @@ def add_strict_option(p) -> None:
         action="store_true",
         help="refuse (exit 2) a trajectory beyond the joint, speed, voltage or "
         "current limits, or a design whose robustness certificate misses its "
-        "targets, instead of warning",
+        "targets, instead of warning; and exit 4 after a run that misses its "
+        "verdict (simulation.error_bound, or a limit exceeded)",
     )
 
 
@@ -102,14 +103,15 @@ def run(args) -> int:
         write_run_figures(out, results, motors)
     errs = summary["max_abs_tracking_error"]
     log.info(
-        "%s scenario: max |theta - theta_d| = %s rad; %d steps in %.3f s "
-        "(!%s, !%s) -> %s",
-        cfg.scenario,
+        "%s: max |theta - theta_d| = %s rad; %d steps in %.3f s -> %s",
+        summary["run"],
         ", ".join(f"{e:.2e}" for e in errs),
         summary["steps"],
         summary["wall_time_s"],
-        type(cfg.trajectory).__name__,
-        summary["config"]["controller"]["kind"],
         out,
     )
+    if args.strict and not summary["verdict"]["ok"]:
+        from drake_ff.sim.verdict import MISSED_EXIT
+
+        return MISSED_EXIT
     return 0

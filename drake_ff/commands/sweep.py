@@ -62,7 +62,9 @@ def register(sub) -> None:
         "--strict",
         action="store_true",
         help="refuse (exit 2) a design whose robustness certificate misses its "
-        "targets instead of warning",
+        "targets instead of warning, and exit 4 when the sweep misses its "
+        "verdict (a sample outside simulation.error_bound over the whole run, "
+        "or above a motor limit)",
     )
     p.set_defaults(func=run)
 
@@ -111,4 +113,17 @@ def run(args) -> int:
         excess["speed"],
         args.out,
     )
+    if not s["verdict"]["ok"]:
+        log.warning(
+            "verdict: the sweep missed: %d of %d samples outside %.4g rad over the "
+            "whole run, %d above a motor limit",
+            s["samples"] - round((within["whole_run"] or 0.0) * s["samples"]),
+            s["samples"],
+            s["error_bound_rad"],
+            excess["samples"],
+        )
+        if args.strict:
+            from drake_ff.sim.verdict import MISSED_EXIT
+
+            return MISSED_EXIT
     return 0

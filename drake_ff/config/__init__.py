@@ -130,6 +130,13 @@ def config_from_data(
                     )
         else:
             raise ConfigError(f"Config: expected a mapping of sections, got {data!r}")
+        sweep = data.get("sweep")
+        if isinstance(sweep, dict) and "error_bound" in sweep:
+            raise ConfigError(
+                f"sweep.error_bound = {sweep['error_bound']!r}: the bound moved to "
+                "simulation.error_bound (one bound for every run's verdict and "
+                "the sweep's fractions); allowed: simulation.error_bound"
+            )
         upgraded = legacy.upgrade(data, source=source)
         base = defaults_for(upgraded.get("robot"), base_dir=base_dir)
         if scenario is not None:

@@ -34,6 +34,7 @@ from typing import Any, Union
 
 import numpy as np
 
+from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.config.sweep import SweepConfig
 from drake_ff.errors import ConfigError
 
@@ -804,6 +805,10 @@ class SimulationConfig:
     # rest), or a move's end (a CSV file's or the waypoints' last time, the
     # minimum-jerk move's start plus its time) plus TRAJECTORY_HOLD.
     duration: float | None = 2.0
+    # The tracking-error bound of the run's verdict and of a sweep's
+    # fractions [rad] (> 0): max |theta - theta_d| on every joint within it
+    # meets it (default: the paper's published figure).
+    error_bound: float = PAPER_BOUND
     # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()),
     # or "auto": radau3 for a continuous loop, runge_kutta3 (max step <= 2 ms)
     # for one with discrete events (sampled compensator, noise samples), where
@@ -865,7 +870,7 @@ class SimulationConfig:
     systems: str = "compiled"
 
     def validate(self, n: int, where: str = "simulation") -> None:
-        for name in ("duration", "accuracy", "max_step"):
+        for name in ("error_bound", "duration", "accuracy", "max_step"):
             if not getattr(self, name) > 0:
                 raise ConfigError(
                     f"{where}.{name} = {getattr(self, name)!r}; allowed: a number > 0"

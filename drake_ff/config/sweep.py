@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from drake_ff.config.bounds import PAPER_BOUND
 from drake_ff.errors import ConfigError
 
 #: Shapes a :class:`Distribution` can take.
@@ -131,9 +130,6 @@ class SweepConfig:
     # The simulated Coulomb friction (deviations.friction.coulomb_scale, with
     # deviations.friction.coulomb on), one factor for all joints, relative [-].
     coulomb_friction: Distribution = field(default_factory=_dist)
-    # Tracking-error bound of the pass/fail fraction in the summary [rad]
-    # (the paper reports errors within about 0.0014 rad).
-    error_bound: float = PAPER_BOUND
 
     def validate(self, where: str = "sweep", plant: str = "arm", n=None) -> None:
         """Raises ConfigError naming the field, the value and what is allowed."""
@@ -149,10 +145,6 @@ class SweepConfig:
             raise ConfigError(
                 f"{where}.payload_mass = {pm!r}; allowed: [min, max] with "
                 "0 <= min <= max [kg]"
-            )
-        if not self.error_bound > 0.0:
-            raise ConfigError(
-                f"{where}.error_bound = {self.error_bound!r}; allowed: > 0 [rad]"
             )
         if plant != "arm" and (self.link_mass.spread > 0 or pm[1] > 0):
             raise ConfigError(

@@ -156,6 +156,29 @@ def load_design_file(path, motors: MotorSet):
     return design_from_json(data, motors, source=f"design file '{path}'")
 
 
+def run_name(cfg: LoopSpec) -> str:
+    """What ran, in a few words: the robot, the trajectory (kind, or the CSV
+    file's name), the controller and the servo (for the console, summary.json,
+    plots and reports)."""
+    from drake_ff.config import CsvFile, controller_name
+
+    robot = cfg.robot.resolve().name
+    tr = cfg.trajectory
+    what = f"CSV {Path(tr.path).name}" if isinstance(tr, CsvFile) else type(tr).__name__
+    if cfg.robot.plant != "arm":
+        what += ", rotors only"
+    parts = [robot, what, controller_name(cfg.controller)]
+    s = cfg.deviations.sampling
+    if s.rate > 0:
+        servo = f"{s.rate:g} Hz servo"
+        if s.delay:
+            servo += ", 1 sample of delay"
+        if cfg.deviations.sensing.encoder:
+            servo += ", encoder"
+        parts.append(servo)
+    return " / ".join(parts)
+
+
 def summary_data(results: Results, cfg: LoopSpec, design, **extra) -> dict:
     """The content of summary.json.
 
@@ -164,6 +187,7 @@ def summary_data(results: Results, cfg: LoopSpec, design, **extra) -> dict:
     the configuration's unused section.
     """
     s = results.summary()
+    s["run"] = run_name(cfg)
     s["joints"] = [d.name for d in design]
     s["integrator"] = cfg.simulation.integrator
     s["accuracy"] = cfg.simulation.accuracy
@@ -272,7 +296,7 @@ def guarded_run(
         logging.getLogger("drake_ff").warning("Meshcat live view: %s", viewer.web_url())
     loop = build_closed_loop(cfg, design=design, extend=extend)
     guard = DivergenceGuard(loop)
-    with ProgressBar(cfg.simulation.duration, desc=cfg.scenario) as bar:
+    with ProgressBar(cfg.simulation.duration, desc=run_name(cfg)) as bar:
         results = simulate(
             cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
         )
@@ -296,9 +320,13 @@ def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
     holds a results file that disagrees with its summary.json.
     """
     from drake_ff.sim.limits import check_results
+    from drake_ff.sim.verdict import log_verdict, verdict_of
 
     out = Path(out)
+    verdict = verdict_of(results, cfg, motors)
+    log_verdict(verdict, run_name(cfg))
     extra = {
+        "verdict": verdict,
         "limit_warnings": [v.message() for v in violations],
         "limits_exceeded_in_run": [v.message() for v in check_results(results, motors)],
     }

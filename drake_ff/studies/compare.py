@@ -55,7 +55,7 @@ def compare(cfg, *, repeats: int = 2000) -> tuple[dict, dict]:
         specs[name] = spec
         controller = control_law(spec, design, motors, cfg)
         timing = baselines.time_update(controller, len(design), repeats=repeats)
-        entry = _case_entry(name, case, runs)
+        entry = _case_entry(name, case, runs, with_controller(cfg, name), motors)
         entry["operations_per_update"] = baselines.operation_counts(name, design)
         entry["update_time_s"] = timing
         entry["notes"] = entry.pop("notes")  # last, as compare.json always had it
@@ -99,12 +99,14 @@ def compare_realistic(cfg) -> dict:
     from drake_ff.studies import servo
 
     design = design_for(cfg)
+    spec = servo.servo_spec(cfg, servo.REALISTIC)
+    motors = spec.robot.load_motors()
     entries, runs = [], {}
     for name in CONTROLLER_NAMES.values():
         case = servo.run_servo_case(
             cfg, servo.REALISTIC, name, design=design, keep_results=True
         )
-        entries.append(_case_entry(name, case, runs))
+        entries.append(_case_entry(name, case, runs, spec, motors))
     return {
         "bound_rad": PAPER_BOUND,
         "scenario": "realistic",
@@ -113,18 +115,29 @@ def compare_realistic(cfg) -> dict:
     }, runs
 
 
-def _case_entry(name: str, case, runs: dict) -> dict:
-    """One controller's row of a comparison; its results go into ``runs``."""
+def _case_entry(name: str, case, runs: dict, cfg=None, motors=None) -> dict:
+    """One controller's row of a comparison; its results go into ``runs``.
+
+    With the specification that ran and the nominal motors, the row has the
+    run's verdict (:mod:`drake_ff.sim.verdict`), also logged.
+    """
     metrics = dict(case.summary)
+    verdict = None
     if case.results is not None:
         metrics["electrical_energy_j"] = electrical_energy(case.results)
         runs[name] = case.results
+        if cfg is not None and motors is not None:
+            from drake_ff.sim.verdict import log_verdict, verdict_of
+
+            verdict = verdict_of(case.results, cfg, motors)
+            log_verdict(verdict, name)
     return {
         "name": name,
         "max_error_rad": case.max_error,
         "meets_paper_bound": case.meets_bound,
         "diverged": case.diverged,
         "metrics": metrics,
+        **({"verdict": verdict} if verdict is not None else {}),
         "notes": case.notes,
     }
 

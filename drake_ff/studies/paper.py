@@ -234,10 +234,18 @@ def reproduce(
         ),
     )
     worst = max(results["paper"].summary()["max_abs_tracking_error"])
+    from drake_ff.sim.verdict import verdict_of
+
+    verdicts = {
+        name: verdict_of(res, configs.get(name, cfg), motors)
+        for name, res in results.items()
+        if name in configs
+    }
     return {
         "out": out,
         "results": results,
         "worst": worst,
+        "verdicts": verdicts,
         "compared": compared,
         "certificates": certificates,
     }

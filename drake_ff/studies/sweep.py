@@ -851,7 +851,7 @@ def summarize(rows: list[dict], cfg: LoopSpec, *, seed: int, extra=None) -> dict
     from drake_ff.files import run_metadata
 
     ok = [r for r in rows if r["status"] == "ok"]
-    bound = cfg.sweep.error_bound
+    bound = cfg.simulation.error_bound
     metrics = {
         m: _stats(np.array([r[m] for r in ok], dtype=float)) for m in SUMMARY_METRICS
     }
@@ -876,6 +876,17 @@ def summarize(rows: list[dict], cfg: LoopSpec, *, seed: int, extra=None) -> dict
             default=None,
         ),
         "limit_excesses": _excess_counts(ok),
+        "verdict": {
+            "ok": bool(
+                rows
+                and len(ok) == len(rows)
+                and all(r["max_error_rad"] <= bound for r in ok)
+                and _excess_counts(ok)["samples"] == 0
+            ),
+            "bound_rad": bound,
+            "note": "ok when every sample ran, met the bound over the whole run "
+            "and exceeded no motor limit",
+        },
         "fraction_within_bound": {
             "after_start": fraction("max_error_after_start_rad"),
             "whole_run": fraction("max_error_rad"),
