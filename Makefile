@@ -2,6 +2,7 @@
 #   make paper   installs drake_ff's runtime dependencies into .venv (created when
 #                missing) and reproduces the paper
 #   make test    installs drake_ff with its test extra into .venv and runs the tests
+#   make docs    builds the manual (docs/_build/html), warnings as errors
 PYTHON ?= python3
 VENV ?= .venv
 OUT ?= results/paper
@@ -10,7 +11,7 @@ OUT ?= results/paper
 RUNTIME_STAMP := $(VENV)/.drake_ff-runtime
 TEST_STAMP := $(VENV)/.drake_ff-test
 
-.PHONY: paper test test-all bench lint
+.PHONY: paper test test-all bench lint docs
 
 $(RUNTIME_STAMP): pyproject.toml
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -33,6 +34,9 @@ test: $(TEST_STAMP)
 
 test-all: $(TEST_STAMP)
 	$(VENV)/bin/python -m pytest -q -m ''
+
+docs: $(TEST_STAMP)
+	$(VENV)/bin/python -m sphinx -W -b html docs docs/_build/html
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .

@@ -288,7 +288,7 @@ def design_joint(
     """Designs and verifies one joint's K, k0 and mu.
 
     Args:
-        motor: the joint's motor parameters (SI, |G|).
+        motor: the joint's motor parameters (SI, ``|G|``).
         design_inertia: the joint-side inertia [kg m^2] (> 0) the gains are
             computed for, e.g. ``G^2 Jm`` plus the arm's mean ``M_jj``; None =
             the rotor's ``G^2 Jm`` (the paper). The design motor is ``motor``

@@ -1,4 +1,7 @@
-"""Every claim the README makes about a command's output, checked.
+"""Every claim the README and the manual make about a command's output, checked.
+
+The documentation is ``README.md`` and the manual's pages (``docs/*.md``): a
+command line or table moved from one to the other keeps its check.
 
 Each command line in the README's code blocks (``drake-ff ...``, ``make ...``)
 has an entry in ``CLAIMS``: either a check in this file that runs the command
@@ -20,13 +23,22 @@ from drake_ff.cli import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+#: The manual's hand-written pages (the build writes the others).
+MANUAL = sorted(
+    p for p in (ROOT / "docs").glob("*.md") if p.name not in ("measurements.md",)
+)
 SHORT = "simulation:\n  duration: 0.3\n"
 
 
+def docs_text() -> str:
+    """The README and the manual's pages, one text."""
+    return "\n\n".join(p.read_text() for p in (README, *MANUAL))
+
+
 def readme_command_lines() -> list[str]:
-    """The command lines of the README's code blocks."""
+    """The command lines of the documentation's code blocks."""
     lines, inside = [], False
-    for line in README.read_text().splitlines():
+    for line in docs_text().splitlines():
         if line.startswith("```"):
             inside = not inside
             continue
@@ -161,6 +173,22 @@ CLAIMS = {
         "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
     "drake-ff design [--json]": [check_design],
+    "drake-ff report --config FILE --out DIR": [
+        "tests/test_robots_any_arm.py::test_shipped_arms_run_design_simulate_servo_and_export",
+    ],
+    "drake-ff summary --config examples/iiwa14.yaml": [
+        "tests/test_robots_any_arm.py::test_shipped_robots_load_from_their_folders",
+    ],
+    "drake-ff design --config examples/planar2.yaml": [
+        "tests/test_robots_any_arm.py::test_shipped_arms_run_design_simulate_servo_and_export",
+    ],
+    "drake-ff simulate --config examples/realistic.yaml": [
+        "tests/test_studies_servo.py::test_realistic_servo_keeps_every_current_within_its_limit",
+    ],
+    "drake-ff export --config examples/planar2_servo.yaml": [
+        "tests/test_robots_any_arm.py::test_shipped_arms_run_design_simulate_servo_and_export",
+        "tests/test_export_target.py::test_the_main_loop_example_compiles_strictly_and_runs",
+    ],
     "drake-ff tune --config examples/planar2.yaml": [
         "tests/test_studies_tune.py::test_planar2_tuned_is_certified_and_confirmed",
         "tests/test_studies_tune.py::test_outputs_load_and_design_accepts_them",
@@ -225,12 +253,18 @@ CLAIMS = {
 #: Sentences of the README's prose about what commands print or write (as they
 #: read with the line breaks taken out) -> the checks of each.
 PROSE = {
+    "Bad input is one line on stderr and exit status 2": [
+        "tests/test_bad_inputs.py::test_bad_command_line_option",
+    ],
+    "`--strict` makes a miss exit 4": [
+        "tests/test_sim_verdict.py::test_a_realistic_run_with_more_friction_says_it_missed",
+    ],
     "Errors from bad input are one line on stderr and exit status 2": [
         "tests/test_bad_inputs.py::test_bad_command_line_option",
         "tests/test_bad_inputs.py::test_bad_input_in_a_real_process",
     ],
     "`drake-ff design` prints them with the reason for each": [check_design],
-    "Then open `results/paper/report.html` in a browser": [
+    "Then open `results/paper/report.html`: one self-contained page": [
         "tests/test_output_report.py::test_report_is_self_contained",
         "tests/test_output_report.py::test_report_opens_in_chromium",
     ],
@@ -255,7 +289,7 @@ PROSE = {
 
 
 def flat_readme() -> str:
-    return re.sub(r"\s+", " ", README.read_text().replace("\n  ", " "))
+    return re.sub(r"\s+", " ", docs_text().replace("\n  ", " "))
 
 
 def test_prose_claims_are_in_the_readme_and_checked():
@@ -310,8 +344,9 @@ def test_readme_claim(check, tmp_path, capsys):
 
 
 def readme_table(header_start: str) -> tuple[list[str], list[list[str]]]:
-    """The README's Markdown table whose header starts with ``header_start``."""
-    lines = README.read_text().splitlines()
+    """The documentation's Markdown table whose header starts with
+    ``header_start``."""
+    lines = docs_text().splitlines()
     start = next(k for k, line in enumerate(lines) if line.startswith(header_start))
     rows = []
     for line in lines[start + 2 :]:

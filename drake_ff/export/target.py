@@ -3,6 +3,7 @@
 Three C99 files beside the law (:mod:`drake_ff.export.emit_c`):
 
 - ``drake_ff_target.h`` / ``drake_ff_target.c``:
+
   - the desired trajectory as a table, one row per sample of the configured
     run, ``[theta_d, theta_d', theta_d'', theta_d''']`` (the law's
     ``desired`` input, the same doubles the Drake servo read), and
@@ -13,6 +14,7 @@ Three C99 files beside the law (:mod:`drake_ff.export.emit_c`):
     raw counter values each sample and keeps the unwrapped count (the
     difference modulo ``2^bits`` taken as signed, so any motion of less than
     half the counter's range per sample is counted right).
+
 - ``main_loop_example.c``: a fixed-rate loop (POSIX ``clock_nanosleep`` on
   ``CLOCK_MONOTONIC`` to absolute deadlines) that reads the encoders, looks
   up the desired row, steps the law, writes the voltages, detects overruns

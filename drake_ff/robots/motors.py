@@ -80,7 +80,7 @@ class MotorParameters:
 
     @property
     def encoder_resolution(self) -> float:
-        """Joint-angle step of the encoder, 2 pi / (counts |G|) [rad]."""
+        """Joint-angle step of the encoder, ``2 pi / (counts |G|)`` [rad]."""
         return 2.0 * math.pi / (self.encoder_counts * self.gear_ratio)
 
     def validate(self, where: str = "") -> None:

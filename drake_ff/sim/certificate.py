@@ -322,7 +322,7 @@ class LoopResponse:
 
 
 def eigen_figures(loop: LoopResponse) -> dict:
-    """Stability, smallest damping and the rightmost (largest |z|) eigenvalue."""
+    """Stability, smallest damping and the rightmost (largest ``|z|``) eigenvalue."""
     ev = loop.closed_loop_eigenvalues()
     h = loop.period
     if h:

@@ -38,10 +38,11 @@ def verdict_of(results, cfg, motors) -> dict:
         motors: the simulated motors (their limits).
 
     Returns:
-        ``{"ok", "bound_rad", "bound_met", "joints": [{"joint",
-        "max_error_rad", "within"}], "limits_exceeded": [{"joint",
-        "quantity", "value", "limit", "unit", "time_s"}], "voltage_clipped":
-        [{"joint", "limit_v", "first_s", "fraction_of_run"}]}``.
+        A dict: ``ok``, ``bound_rad``, ``bound_met``, ``partial``; ``joints``
+        (per joint ``joint``, ``max_error_rad``, ``within``);
+        ``limits_exceeded`` (per excess ``joint``, ``quantity``, ``value``,
+        ``limit``, ``unit``, ``time_s``); ``voltage_clipped`` (per joint
+        ``joint``, ``limit_v``, ``first_s``, ``fraction_of_run``).
     """
     bound = float(cfg.simulation.error_bound)
     t = np.asarray(results.t)
