@@ -810,41 +810,22 @@ class SimulationConfig:
     # meets it (default: the paper's published figure).
     error_bound: float = PAPER_BOUND
     # Drake integration scheme (pydrake.systems.analysis.GetIntegrationSchemes()),
-    # or "auto": radau3 for a continuous loop, runge_kutta3 (max step <= 2 ms)
-    # for one with discrete events (sampled compensator, noise samples), where
-    # every event restarts an implicit step (angle noise at 1 kHz: radau3 23 s,
-    # RK3 5.5 s for the paper run). radau3 (3rd-order implicit Radau): the
-    # default design keeps the wrist motors' electrical pole at -3000 1/s,
-    # which limits an explicit scheme's step to about 2.5/3000 s (RK3: 2395
-    # steps on the paper run whatever the accuracy); radau3 takes 510 steps
-    # there, with q within 5e-8 rad of a 1e-10 RK5 reference. The first-order
-    # implicit schemes (implicit_euler, radau1, velocity_implicit_euler: 1315-
-    # 1324 steps) got the wrist error wrong by 3-6x at the same accuracy;
-    # bogacki_shampine3 took 9621 steps. pydrake does not bind radau3's
-    # options (Jacobian scheme, reuse): it keeps one Jacobian for the run.
+    # or "auto": radau3 (3rd-order implicit) for a continuous loop, whose
+    # motors' fast electrical poles (about -R/L) would hold an explicit
+    # scheme's step down; runge_kutta3 with steps of at most 2 ms for a loop
+    # with discrete events (a sampled compensator, noise samples), where every
+    # event would restart an implicit step. The measured steps, errors and
+    # times of each scheme: the manual's performance page.
     integrator: str = "auto"
     # Integrator accuracy (relative, error-controlled schemes) (> 0). With
-    # radau3 and max_step 4 ms, 10x tighter moves the max tracking error by
-    # 0.4 % and q by 4e-8 rad. There the steps sit at the cap (510 for 500 at
-    # the cap), so the accuracy mostly sets radau3's Newton tolerance, and the
-    # derivative evaluations are not monotone in it (Newton iterations on the
-    # one reused Jacobian; paper run): 6744 at 5e-3, about 5280 at 3.5e-3 to
-    # 4.5e-3 and at 6e-3, 6215 at 1e-3, 5239 at 1e-2 (1e-2 to 1e-1 give the
-    # same run); over 9 perturbed runs (payload 1-5 kg, R, Km, Jm, L) 4e-3
-    # takes as many as 5e-3, 4.2e-3 and 1e-2 8 % fewer. 5e-3 stays: the only
-    # value tried where 10x tighter moves every joint's max error by < 0.5 %
-    # (the summaries' precision; 3.8e-3 0.50 %, 4e-3 1.0 %, 4.2e-3 0.8 %,
-    # 6e-3 1.05 %, 1e-2 0.66 %).
+    # radau3 at the 4 ms step cap it mostly sets the Newton tolerance; 5e-3
+    # is the loosest value at which 10x tighter moves no joint's max error by
+    # more than the summaries' precision (the manual's performance page).
     accuracy: float = 5e-3
     # Largest integrator step [s] (> 0). The tracking errors are about 1e-6 of
     # the angles, below what the error control weighs, so the step cap sets
-    # their accuracy: the no-load error follows its exact linear response to
-    # 0.7 % of its peak at 4 ms (1.4 % at 5 ms, 0.1 % at 2 ms but 2x the steps).
-    # Paper run (radau3, 5e-3), worst joint's |q - q_ref| / peak error against
-    # a DOP853 1e-10 reference, and drake_ff's wall time (2-core machine under
-    # load): 4 ms 510 steps 0.70 % 184 ms; 5 ms 410 steps 1.4 % 127 ms; 6 ms
-    # 344 steps 2.3 %; 8 ms 262 steps 5.4 %; 10 ms 213 steps 10.3 % 90 ms.
-    # The 20x real-time target (<= 100 ms) needs about the 10 ms cap.
+    # their accuracy (the no-load error follows its exact linear response to
+    # within 1 % of its peak at 4 ms; the manual's performance page).
     max_step: float = 0.004
     # Logging period [s]; 0 logs every integrator step (the default: a fixed
     # period forces the integrator to stop at every sample and costs steps).
