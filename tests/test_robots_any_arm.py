@@ -439,3 +439,34 @@ def test_shipped_arms_run_design_simulate_servo_and_export(name, tmp_path, capsy
     flat = np.concatenate([np.ravel(state[s.name]) for s in exported.law.states])
     gap = np.abs(flat - run.state0).max()
     assert gap == 0.0 if name == "planar2" else gap < 1e-15, gap
+
+
+@pytest.mark.parametrize("name", ["iiwa14", "planar2"])
+def test_every_shipped_motor_value_has_a_source_or_says_assumed(name):
+    """Each value line of the motor file: a mapping's ``source`` (a key the
+    header defines, or ``assumed``) or a trailing comment citing ``[KEY]`` or
+    saying ``assumed`` (Kb may say ``= Km``)."""
+    import re
+
+    path = get_robot(name).motor_path
+    text = path.read_text()
+    header = "\n".join(line for line in text.splitlines() if line.startswith("#"))
+    rows = re.findall(r"^    (\w+): (.*)$", text, re.M)
+    assert len(rows) == 14 * get_robot(name).joint_count, len(rows)
+    for field, rest in rows:
+        m = re.search(r"source: ([\w-]+)", rest)
+        comment = rest.split("#", 1)[1] if "#" in rest else ""
+        if m:
+            key = m.group(1)
+            assert key == "assumed" or re.search(
+                rf"^#\s+\[?{key}\]?\s", header, re.M
+            ), (
+                field,
+                key,
+            )
+        else:
+            assert (
+                "assumed" in comment.lower()
+                or re.search(r"\[\w+\]", comment)
+                or "= Km" in comment
+            ), (field, rest)
