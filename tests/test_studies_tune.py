@@ -388,7 +388,15 @@ def test_save_preset_makes_the_tuned_design_the_robots_default(tmp_path, capsys)
     assert "design_file: design.yaml" in (folder / "robot.yaml").read_text()
     after = design_for(load_config(cfg_path))
     table = json.loads((tmp_path / "t" / "tune.json").read_text())
-    chosen = [j["chosen"]["poles"] for j in table["joints"]]
+    # The preset holds the poles of each order the tune certified; the
+    # configuration (p = 1) designs with the p = 1 ones.
+    chosen = table["poles_by_p"]["1"]
     assert after.info["preset"] == "tuned"
     for d, poles in zip(after, chosen, strict=True):
+        assert sorted(d.outer_poles.real) == sorted(poles), (d.name, poles)
+    from drake_ff.config import replace
+
+    assert set(table["poles_by_p"]) == {"1", "2"}, "both orders are certified here"
+    two = design_for(replace(load_config(cfg_path), **{"controller.p": 2}))
+    for d, poles in zip(two, table["poles_by_p"]["2"], strict=True):
         assert sorted(d.outer_poles.real) == sorted(poles), (d.name, poles)

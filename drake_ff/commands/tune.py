@@ -71,10 +71,10 @@ def register(sub) -> None:
     )
     p.add_argument(
         "--p",
-        type=int,
-        default=1,
-        choices=(1, 2),
-        help="disturbance-model order (default 1)",
+        default="auto",
+        choices=("1", "2", "auto"),
+        help="disturbance-model order: 1, 2, or auto (default: both searched, "
+        "the one that meets the targets with the smaller confirmed error kept)",
     )
     p.add_argument(
         "--search",
@@ -145,7 +145,7 @@ def options_from_args(args):
     from drake_ff.studies.tune import TuneOptions
 
     opts = TuneOptions(
-        p=args.p,
+        p=1 if args.p == "auto" else int(args.p),
         workers=args.workers if args.workers is not None else os.cpu_count() or 1,
         search=args.search,
         limit_margin=args.limit_margin,
@@ -200,6 +200,16 @@ def run(args) -> int:
 
     try:
         table = tune(cfg, opts, on_update=update, progress=step)
+        if args.p == "auto":
+            import dataclasses
+
+            from drake_ff.studies.tune import better_order
+
+            other = tune(
+                cfg, dataclasses.replace(opts, p=2), on_update=None, progress=step
+            )
+            table = better_order(table, other)
+            update(table)
     except KeyboardInterrupt:
         print(
             f"tune interrupted: the best candidates so far are in {out / 'tune.json'}",

@@ -1286,6 +1286,38 @@ def _scale_task(cfg, opts, row, jr, table, over) -> dict:
 # Output.
 
 
+def better_order(first: dict, second: dict) -> dict:
+    """Of two tunes of the same problem at p = 1 and p = 2, the one to keep.
+
+    The one that meets its targets; of two that do (or two that do not), the
+    one whose confirming run has the smaller worst error (p = 1 on a tie, the
+    simpler law). The kept table records both in ``p_search``.
+    """
+
+    def key(t):
+        worst = (t.get("confirm") or {}).get("worst_error", math.inf)
+        return (not t["ok"], worst)
+
+    tables = {int(first["config_changes"].get("controller.p", 1)): first}
+    tables[int(second["config_changes"].get("controller.p", 2))] = second
+    kept = dict(min(tables.values(), key=key))
+    kept["wall_time_s"] = sum(t.get("wall_time_s", 0.0) for t in tables.values())
+    kept["poles_by_p"] = {
+        str(p): t["config_changes"]["controller.outer_poles"]
+        for p, t in sorted(tables.items())
+        if t["ok"] and "controller.outer_poles" in t["config_changes"]
+    }
+    kept["p_search"] = {
+        str(p): {
+            "ok": t["ok"],
+            "worst_error_rad": (t.get("confirm") or {}).get("worst_error"),
+            "problems": t["problems"][:3],
+        }
+        for p, t in sorted(tables.items())
+    }
+    return kept
+
+
 def tuned_config(cfg, table: dict):
     """``cfg`` with the tuned fields of ``table`` filled in."""
     from drake_ff.config import replace
@@ -1357,8 +1389,11 @@ def save_preset(cfg, table: dict, name: str) -> Path:
     if not isinstance(data, dict):
         data = {}
     changes = table.get("config_changes") or {}
-    rows = parse_poles(changes["controller.outer_poles"], "controller.outer_poles")
-    p = int(changes.get("controller.p", cfg.controller.p))
+    by_p = table.get("poles_by_p") or {
+        str(changes.get("controller.p", cfg.controller.p)): changes[
+            "controller.outer_poles"
+        ]
+    }
     reasons = [
         f"drake-ff tune: {jr['chosen']['binding'] or 'every target met'}; "
         f"predicted error {jr['chosen']['objective']:.3g} rad"
@@ -1368,10 +1403,11 @@ def save_preset(cfg, table: dict, name: str) -> Path:
         "inertia": "rotor+arm-mean",
         "reasons": reasons,
         "outer_poles": {
-            p: [
+            int(p): [
                 [float(z.real) if z.imag == 0 else [z.real, z.imag] for z in r]
-                for r in rows
+                for r in parse_poles(rows, "controller.outer_poles")
             ]
+            for p, rows in by_p.items()
         },
     }
     data["default_preset"] = name
