@@ -10,43 +10,27 @@ given sample rate (:func:`sampled_margins`).
 Joint 1's current
 -----------------
 On the realistic servo (:data:`REALISTIC`) joint 1 is the joint closest to
-its current limit (4 A, the motor file's, assumed): 3.84-3.93 A over five
-noise seeds, 3.81-3.96 A over seeds 0-49 (1 % of margin at the worst), 3.80
-A without noise (measured with the corrected sampled law,
-:mod:`drake_ff.systems.discrete_compensator`). The feedforward, computed
-with the file's R and Km, gives the warm motor (R +30 %, Km -5 %) about 27 %
-less torque than the trajectory needs (0.95 / 1.3); after the start joint 1
-needs about 3.3 A steady (3.17 A with the file's Km, 2.0 A of it friction).
-The model observer runs on the file's motor too and predicts the commanded
-acceleration, so the feedback sees the shortfall only slowly (through the
-counted angle and the load state), and how fast it then catches up sets the
-current's peak: joint 1's sampled law (the design file's
-``sampled_outer_poles``, [-200, -200, -25, -25], as
-``deviations.sampling.outer_poles``) lets it fall behind by up to 1.24e-3 rad
-(at 54 ms, 11 % below the paper's 0.0014 rad) and catches up
-with 3.80 A; the counts' noise adds up to 0.3 A (0.08 A rms with the
-observer at 600 rad/s). With exact samples the start costs 3.73 A; with the
-file's motor in the plant 3.64 A (exact samples) and 3.63 A (model observer,
-no noise). Faster laws catch up with more current (five seeds): the previous
-default [-280, -280, -60, -60] with the observer at 300 rad/s 4.15-4.29 A
-and 5.9e-4 rad (4.07 A without noise; 4.08-4.36 A over 25 seeds), the same
-law at 600 rad/s 4.11-4.43 A, the controller's poles at 600 rad/s 4.58-5.10
-A and 3.3e-4 rad. The slow pair sets most of the transient (seeds 0-9 at 600
-rad/s, joint 1's current / error; [fast, slow] pairs): [-180, -25] 3.82-3.92
-A / 1.3e-3 rad, [-200, -25] (the scenario) 3.84-3.96 A / 1.2e-3, [-230, -25]
-3.83-4.02 A / 1.1e-3, [-200, -30] 3.85-3.99 A / 1.1e-3 (3 of seeds 0-49
-above 4 A), [-200, -35] 3.88-4.06 A / 9.7e-4. The observer at 600 rad/s is
-what makes every joint box-stable with it in the certificate's loop
-(:func:`estimator_certificate`; at 300 or 450 rad/s joint 1's box is not);
-with the scenario's law the observer's bandwidth moves the current less
-(seeds 0-9: 3.84-3.94 A at 300 rad/s, 3.82-4.06 A at 800, where one seed's
-noise takes it above 4 A). What the slow law costs is joint 1's error and
-its sensitivity to friction the feedforward does not know (plant friction
-1.5x: 3.3e-3 rad, 5.2 A; seed 0; README "Real servo"). No current limit acts
-in the model: the demand is what it is, not clamped. With the law before the
-correction the friction feedforward was delivered at 1.98x on joint 1; that
-surplus covered most of the warm motor's shortfall, and the scenario of then
-([-280, -280, -60, -60] at 300 rad/s) drew 3.85-3.98 A over five seeds.
+its current limit (4 A, the motor file's, assumed). The feedforward,
+computed with the file's R and Km, gives the warm motor (R +30 %, Km -5 %)
+about 27 % less torque than the trajectory needs (0.95 / 1.3), and most of
+joint 1's steady current after the start is friction. The model observer
+runs on the file's motor too and predicts the commanded acceleration, so
+the feedback sees the shortfall only slowly (through the counted angle and
+the load state), and how fast it then catches up sets the current's peak:
+joint 1's sampled law (the design file's ``sampled_outer_poles``, [-200,
+-200, -25, -25], as ``deviations.sampling.outer_poles``) lets it fall
+behind, within the paper's 0.0014 rad, and catches up with a current below
+the limit; the counts' noise adds a little on top. Faster laws catch up with
+more current and exceed the limit; the slow pole pair sets most of the
+transient, the fast pair less. The observer at 600 rad/s is what makes every
+joint box-stable with it in the certificate's loop
+(:func:`estimator_certificate`; a slower observer leaves joint 1's box
+unstable); with the scenario's law the observer's bandwidth moves the
+current less. What the slow law costs is joint 1's error and its
+sensitivity to friction the feedforward does not know (README "Real
+servo"). No current limit acts in the model: the demand is what it is, not
+clamped. The manual's servo page (docs/servo.md) has the measured currents
+and errors over seeds, pole sets and observer bandwidths.
 """
 
 from __future__ import annotations
@@ -194,7 +178,7 @@ def sampled_margins(
 class ServoOptions:
     """What the servo card and the real plant add to the ideal loop.
 
-    Every field in SI units; :data:`REALISTIC` is the issue's scenario.
+    Every field in SI units; :data:`REALISTIC` is the realistic servo.
     """
 
     # Compensator (and encoder/observer) sample rate [Hz] (> 0).
@@ -271,7 +255,7 @@ class ServoOptions:
         return out
 
 
-#: The issue's realistic scenario: 1 kHz, one sample of delay, 1000-line
+#: The realistic servo scenario: 1 kHz, one sample of delay, 1000-line
 #: encoder (x4), one count of noise, saturation at the motor file's limit, the
 #: sourced friction with its feedforward, a warm motor (R +30 %, Km -5 %);
 #: the robot's sampled laws (its design file's ``sampled_outer_poles``), the
@@ -298,25 +282,15 @@ def servo_spec(cfg, opts: ServoOptions):
     ``.mismatch``), so the same run is ``drake-ff simulate --config
     examples/realistic.yaml`` for :data:`REALISTIC`. Simulation: RK3 at fixed
     steps of half a sample (``simulation.error_control: false``), logs once per
-    sample: on the realistic scenario without noise this keeps q within
-    1.3e-7 rad of an error-controlled RK3 run with 0.1 ms steps, at a fifth of
-    its steps (error control shrinks every step after a voltage step).
-    Measured again with the motor-model observer and the law before its
-    correction (the integrators' relative figures; processor time, load 4 on
-    2 cores; the max errors and peak currents against error-controlled RK3 at
-    accuracy 1e-9 and 0.1 ms steps, 1.38 million steps, 158 s): RK3 at h/2
-    523 ms, max errors within 2.5e-6 rad, peak currents within 0.06 A (a
-    count that flips at another instant moves the run by about that much);
-    radau3 at fixed 1 ms steps 910 ms (Newton iterations and Jacobians cost
-    more than the halved step count saves), implicit Euler at 1 ms 820 ms
-    (j1 peak 4.21 A against 4.10: first order); RK3 at 1 ms is unstable (the
-    warm wrist's electrical pole, -R/L = -3900 1/s, times 1 ms is outside
-    RK3's region, -2.51); RK2 at h/2 under-resolves the wrist's current
-    (peak 0.40 A against 0.49). Logging once per 2 ms or 10 ms saves 4-5 %.
-    Those timings are of the 23-block servo in nested Diagrams; with its
-    16 blocks flat (:class:`~drake_ff.systems.sampled_servo.SampledServo`)
-    RK3 at h/2 takes 363-375 ms wall in ``drake-ff bench`` (5.3-5.5x real
-    time, load 0.9-1.0; 367 ms processor time), same numbers bit for bit.
+    sample. Why: error control shrinks every step after a voltage step, so
+    fixed steps keep the run close to an error-controlled one at a fraction
+    of its steps; an implicit method (radau3, implicit Euler) at a full
+    sample costs more in Newton iterations and Jacobians than the halved
+    step count saves (and implicit Euler is only first order); RK3 at a full
+    1 ms step is unstable (the warm wrist's electrical pole, -R/L, times 1 ms
+    lies outside RK3's stability region); RK2 at h/2 under-resolves the
+    wrist's current. The manual's performance page has the measured
+    comparison of the integrators (errors, peak currents, times).
     """
     from drake_ff.config import replace
 
@@ -596,7 +570,7 @@ def seed_study(cfg, opts: ServoOptions = None, *, seeds=range(5), design=None):
     }
 
 
-#: Speed target of the realistic scenario: simulated time / wall time (issue 12).
+#: Speed target of the realistic scenario: simulated time / wall time.
 REALISTIC_REALTIME_MIN = 5.0
 
 
@@ -673,25 +647,18 @@ def estimator_certificate(cfg, design=None, *, inertia_points=None) -> dict:
     design's while the plant varies over the box. The sampled law is the
     servo's: ``deviations.sampling.outer_poles`` applied by the settings
     (:func:`~drake_ff.sim.certificate.settings_for`).
-    Measured on the realistic servo (examples/realistic.yaml, default
-    design): with its own sampled laws (the design file's) and the model
-    observer at 600 rad/s every joint is box-stable (nominal PM / upper gain
-    margin, worst over the inertia range: joint 1 43.1 deg / 8.3 dB, joint 2
-    43.8 / 10.2, joint 3 42.0 / 10.0, wrist 53.7-54.1 / 10.0). Joint 1's box
-    is not stable with the observer at 450 rad/s (40.5 deg / 7.0 dB) or 300
-    (35.3 / 5.8), nor with joint 1's previous law [-280, -280, -60, -60] at
-    600 rad/s (27.7 / 4.3) or at 300 (16.1 / 2.9, the previous default);
-    joints 2-6 are box-stable at 300 rad/s too (31.0-44.0 deg, joint 3 the
-    tightest). With the controller's poles neither observer keeps the box
-    stable on any joint: the motor-model observer at 300 rad/s keeps joint 1
-    PM 15.6 deg at nominal (GM up 2.7 dB), the kinematic one at 1000 rad/s
-    3.1 deg (joint 1 unstable at the nominal motor with a 2.5 kg payload).
+    On the realistic servo (examples/realistic.yaml, default design), its
+    own sampled laws (the design file's) with the model observer at 600
+    rad/s are what makes every joint box-stable: a slower observer, or a
+    faster joint 1 law, leaves joint 1's box unstable, and with the
+    controller's poles neither observer keeps any joint's box stable.
     Observers designed for the loop recover the margin of the controller's
     poles only with the noise: a Kalman filter with a large fictitious input
     noise (loop-transfer recovery,
     :func:`drake_ff.systems.encoder.kalman_observer_matrices`) makes joint
-    1's box stable at 2.5 A rms of current noise per count (README "Real
-    servo").
+    1's box stable, at the price of much more current noise per count
+    (README "Real servo"). The manual's servo page (docs/servo.md) has the
+    measured margins of each joint, observer and law.
     """
     from drake_ff.sim.certificate import certify, settings_for
     from drake_ff.sim.closed_loop import design_for, nominal_motors

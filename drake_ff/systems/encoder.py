@@ -37,12 +37,11 @@ the count itself (unbiased, integer steps), not the filtered estimate.
 
 The motor-model observer (``estimator="model"``)
 -----------------------------------------------
-The kinematic observer differentiates counts: at 1000 rad/s one count of
-angle noise reaches joint 1's voltage as 1.7 V rms through the velocity
-estimate and 1.4 V through the acceleration, its current as 0.7 A rms
-(5.3-5.8 A peaks on the realistic servo with the controller's poles over
-five seeds, limit 4 A); slower, it lags the trajectory's jerk and the
-discrete design's loop goes unstable (500 rad/s: 4.7e-3 rad, 25 A). The
+The kinematic observer differentiates counts: a fast observer passes one
+count of angle noise to the voltage through the velocity and acceleration
+estimates (gains of order ``w_o`` and ``w_o^2``) and so to the current, which
+can exceed the motor's current limit on the realistic servo; a slow one lags
+the trajectory's jerk and the discrete design's loop goes unstable. The
 model observer predicts the motion from what drives it instead: per joint
 the design's motor model (eq. 31 at the design inertia) plus a load state
 ``v_d`` [V] (the load torque's voltage equivalent, constant between
@@ -56,44 +55,32 @@ voltage the motors get until the next sample (the compensator's
 ``f_k`` is the compensator's friction feedforward inside ``v_k``: it is
 there to cancel the plant's Coulomb friction, which the model does not
 have, so the model sees the voltage without it (with it, each reversal of
-joint 1 is a 2 Tc step the load state must catch: 5.4e-4 rad and 4.7 A
-instead of 3.1e-4 rad and 4.1 A at 300 rad/s, measured with the sampled
-law before its correction). Luenberger gains, not a
-steady-state Kalman filter: the load's spectrum (gravity, the arm's
-inertia around the design's, friction residue, a warm motor) is not
-known, so a Kalman filter's process covariance would be one more guess; a
-pole set is one number whose cost is read directly (a Kalman filter
-tuned over the load state's intensity, 3 to 30 V/s^0.5, gave 4.15 to
-4.6 A at the same seed with the law before its correction: no better).
+a joint is a ``2 Tc`` step the load state must catch, which costs error and
+current). Luenberger gains, not a steady-state Kalman filter: the load's
+spectrum (gravity, the arm's inertia around the design's, friction residue,
+a warm motor) is not known, so a Kalman filter's process covariance would be
+one more guess; a pole set is one number whose cost is read directly (a
+Kalman filter tuned over the load state's intensity did no better).
 The poles: ``exp(-w_o h)``, except that a model mode already faster than
-``w_o`` stays where it is (the wrist's electrical pole, -3000 1/s; moving it
-would put 13 V of noise per count into the wrist's voltage instead of 0.1
-V).
+``w_o`` stays where it is (the wrist's electrical pole, -3000 1/s: moving it
+would multiply the noise per count in the wrist's voltage many times
+over).
 
-What its bandwidth costs (realistic servo, 1 kHz, one sample of delay,
-seed 0): noise rises with ``w_o`` (joint 1 current noise from one count,
-from the linear loop at the controller's poles: 1.01 A rms at 1000 rad/s,
-0.57 A at 600, 0.25 A at 300, 0.12 A at 150; at the realistic servo's joint
-1 law [-200, -200, -25, -25] 0.14, 0.09, 0.05 and 0.03 A), while a load
-change is tracked with a lag of order ``1 / w_o``: the warm motor (R +30 %
-makes the model over-predict every acceleration by about 27 %), the arm's
-inertia away from the design's and the start of the motion are load
-changes, so the tracking error grows as ``w_o`` falls (3.1e-4 rad at 600,
-4.2e-4 at 300, 5.9e-4 at 150, seed 0, the controller's poles; the corrected
-sampled law of :mod:`drake_ff.systems.discrete_compensator`). With the
-previous realistic default's joint 1 law, [-280, -280, -60, -60], no
-bandwidth kept joint 1 within 4 A (seed 0: 4.21-4.30 A from 150 to 700
-rad/s; 25 seeds: 4.08-4.36 A at 300, 4.10-4.23 A at 100; the kinematic
-observer at the controller's poles 5.3-5.8 A over five seeds): the warm
-motor's shortfall against the model, not the noise, is most of it. The
-realistic servo's slower joint 1 law does (seeds 0-49: 3.81-3.96 A with this
-observer at 600 rad/s; seeds 0-9: 3.84-3.94 A at 300, but 3.82-4.06 A at
-800, the faster observer's noise);
-its 600 rad/s is set by the certificate with the observer in the loop
-(every joint box-stable; at 450 rad/s joint 1 is not;
-drake_ff.studies.servo, "Joint 1's current"). The observer also
-needs the voltage, so a law without a voltage output (none here) could not
-use it.
+What its bandwidth costs: noise rises with ``w_o`` (the current noise from
+one count grows with the observer's bandwidth, less so with a slower
+joint law), while a load change is tracked with a lag of order ``1 / w_o``:
+the warm motor (R +30 % makes the model over-predict every acceleration),
+the arm's inertia away from the design's and the start of the motion are
+load changes, so the tracking error grows as ``w_o`` falls. Most of joint
+1's peak current is the warm motor's shortfall against the model, not the
+noise; the realistic servo's joint 1 law is slow enough to keep joint 1
+within its current limit with this observer. Its bandwidth (600 rad/s) is
+set by the certificate with the observer in the loop (every joint
+box-stable; a slower observer leaves joint 1 outside its box;
+drake_ff.studies.servo, "Joint 1's current"). The manual's servo page
+(docs/servo.md) has the measured noise, errors and currents against the
+bandwidth and the joint laws. The observer also needs the voltage, so a law
+without a voltage output (none here) could not use it.
 
 The plant's back-emf keeps using the true velocity (the sensing stage only
 feeds the controller).
@@ -176,9 +163,8 @@ def model_observer_poles(model, period: float, bandwidth: float) -> np.ndarray:
     (``Re s < -w_o``: the wrist's electrical pole near -R/L = -3000 1/s) stays
     where it is, ``exp(s h)``; the others, and the load state's, go to
     ``exp(-w_o h)``. Slowing a fast mode would take an injection gain that
-    amplifies the counts' noise by orders of magnitude (a 500 rad/s observer
-    on the wrist with all four poles moved passes 13 V of noise per count
-    std into the voltage, one that keeps the mode 0.1 V).
+    amplifies the counts' noise by orders of magnitude (the manual's servo
+    page, docs/servo.md, compares the two).
     """
     s_model = np.linalg.eigvals(model.A)
     z = [np.exp(s * period) for s in s_model if s.real < -bandwidth]
@@ -277,9 +263,9 @@ def kalman_observer_matrices(
     ``load_noise`` [V^2] per sample on the load state's random walk and
     ``measurement_noise`` [rad^2] on the counted angle. A large
     ``input_noise`` is loop-transfer recovery at the plant input: the loop
-    through the observer approaches the exact-state loop (README "Real
-    servo": on joint 1 the certificate's box becomes stable at 1e6 V^2, with
-    2.5 A rms of current from one count of noise).
+    through the observer approaches the exact-state loop, at the price of
+    more current noise per count (README "Real servo" and the manual's servo
+    page have the measured trade-off).
     """
     import scipy.linalg as sla
 

@@ -41,10 +41,10 @@ class SampledServo(Diagram):
     The sensing's and the compensator's blocks are added flat into this
     Diagram (:func:`~drake_ff.systems.encoder.add_encoder_sensing`,
     :func:`~drake_ff.systems.discrete_compensator.add_discrete_compensator`),
-    not as two nested Diagrams: each nesting level costs every continuous
-    derivative evaluation of the loop about 0.6 us, although the servo only
-    computes at the samples (the realistic servo's 12000 evaluations: ~7 ms
-    per level). ``compensator`` and ``sensing`` are the handles of those
+    not as two nested Diagrams: each nesting level adds a cost to every
+    continuous derivative evaluation of the loop, although the servo only
+    computes at the samples (the manual's performance page has the measured
+    cost). ``compensator`` and ``sensing`` are the handles of those
     blocks (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensatorBlocks`,
     :class:`~drake_ff.systems.encoder.EncoderSensingBlocks`), with the
     accessors of the Diagrams passed in (their ports by name, the named
@@ -61,8 +61,8 @@ class SampledServo(Diagram):
             (:func:`~drake_ff.systems.discrete_compensator.friction_schedule`,
             the same blocks, the same numbers) and held in one
             TrajectorySource instead of four blocks (one more for d = 1, the
-            hold) that cost every derivative evaluation (~18 ms of the
-            realistic run). The servo must then run that trajectory.
+            hold) that would cost every derivative evaluation. The servo
+            must then run that trajectory.
         duration: the run's length [s], with ``trajectory``.
     """
 
