@@ -3,6 +3,8 @@
 #                missing) and reproduces the paper
 #   make test    installs drake_ff with its test extra into .venv and runs the tests
 #   make docs    builds the manual (docs/_build/html), warnings as errors
+#   make measurements  reruns the manual's measured tables (docs/measured/*.md;
+#                ONLY=NAME for one job or fragment, WORKERS=N)
 PYTHON ?= python3
 VENV ?= .venv
 OUT ?= results/paper
@@ -11,7 +13,7 @@ OUT ?= results/paper
 RUNTIME_STAMP := $(VENV)/.drake_ff-runtime
 TEST_STAMP := $(VENV)/.drake_ff-test
 
-.PHONY: paper test test-all bench lint docs
+.PHONY: paper test test-all bench lint docs measurements
 
 $(RUNTIME_STAMP): pyproject.toml
 	test -x $(VENV)/bin/python || $(PYTHON) -m venv $(VENV)
@@ -37,6 +39,10 @@ test-all: $(TEST_STAMP)
 
 docs: $(TEST_STAMP)
 	$(VENV)/bin/python -m sphinx -W -b html docs docs/_build/html
+
+WORKERS ?= 1
+measurements: $(RUNTIME_STAMP)
+	$(VENV)/bin/python docs/measure.py --workers $(WORKERS) $(if $(ONLY),--only $(ONLY))
 
 lint: $(TEST_STAMP)
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .

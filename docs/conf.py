@@ -24,7 +24,8 @@ extensions = [
 ]
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 master_doc = "index"
-exclude_patterns = ["_build", "gallery/README.txt"]
+# docs/measured/*.md are fragments the pages include (docs/measure.py).
+exclude_patterns = ["_build", "gallery/README.txt", "measured"]
 myst_heading_anchors = 3
 # The pages were the README's sections: links to the project's files (not
 # pages of the manual) stay plain links.
