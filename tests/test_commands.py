@@ -162,8 +162,18 @@ def test_paper_command_report_and_figures(tmp_path, capsys):
     report = (tmp_path / "report.md").read_text()
     assert "0.0014" in report and "joint 3" in report
     no_load = json.loads((tmp_path / "no-load" / "summary.json").read_text())
-    # Without load the error is the start transient only: it decays below 1e-6 rad.
-    assert max(no_load["max_abs_tracking_error_after_start"]) < 1e-6
+    paper = json.loads((tmp_path / "paper" / "summary.json").read_text())
+    # Figs. 2 and 4 come from one controller, as in the paper: the same gains.
+    assert no_load["design"] == paper["design"]
+    assert "one design for both columns" in report
+    # The robust default is designed on the rotor plus the arm's mean inertia:
+    # on the rotors alone that mismatch outlasts the start, and the report
+    # says why (the paper's own rotor-only design: test_output_report.py).
+    fig2 = claims[1]
+    after = max(no_load["max_abs_tracking_error_after_start"])
+    assert fig2["after_start"] == after and after > 1e-6
+    assert fig2["holds"] is False and "arm's inertia" in fig2["why"]
+    assert "3.29 kg m^2 against the rotor's 0.784" in fig2["why"]
 
 
 def test_paper_gains_joint5_misprint_handled():

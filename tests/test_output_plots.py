@@ -124,8 +124,8 @@ def test_the_check_sees_a_hidden_curve(scenario_results):
     fig, ax = plt.subplots()
     res = results["no-load"]
     ax.plot(res.t, res.tracking_error[:, 1], label="joint 2")
-    ax.plot(res.t, res.tracking_error[:, 2], label="joint 3")
-    assert hidden_curves(fig), "joints 2 and 3 coincide without load; must be flagged"
+    ax.plot(res.t, res.tracking_error[:, 1].copy(), label="joint 3")
+    assert hidden_curves(fig), "two curves of one joint's data must be flagged"
     plots.close(fig)
 
 

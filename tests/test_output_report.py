@@ -287,3 +287,25 @@ def test_a_refused_compared_design_is_named_not_run(tmp_path):
     checked = [{"claim": "x", "measured": 1e-5, "holds": True}]
     text = paper_report._compared_text(checked, got)
     assert "not run beside it (refused by the arm check)" in text, text
+
+
+def test_both_scenarios_run_one_design_per_preset(paper_out):
+    """Figs. 2 and 4 from the same gains (as in the paper), for each preset;
+    the paper's own choice, the design on the rotor alone, shows Fig. 2's
+    pure start transient, and the report says which design ran."""
+    other = paper.PAPER_PRESET
+    for prefix in ("", f"{other}/"):
+        designs = [
+            json.loads((paper_out / f"{prefix}{s}" / "summary.json").read_text())[
+                "design"
+            ]
+            for s in paper.SCENARIOS
+        ]
+        assert designs[0] == designs[1], prefix
+    rotor = json.loads((paper_out / other / "no-load" / "summary.json").read_text())
+    assert max(rotor["max_abs_tracking_error_after_start"]) < 1e-6
+    claims = json.loads((paper_out / "claims.json").read_text())
+    assert claims[1]["compared"]["holds"] is True
+    report = (paper_out / "report.md").read_text()
+    assert "one design for both columns, no load and with load" in report
+    assert "designed on the rotor plus the arm's mean inertia" in report

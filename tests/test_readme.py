@@ -380,7 +380,11 @@ def both_designs():
             "paper": simulate(c, design=design).summary(),
             "certificate": certificate_for(c, design, motors, linearize=False),
         }
-    out["robust"]["no-load"] = simulate(paper.without_arm(cfg)).summary()
+        if preset == "robust":
+            # The same gains on the rotors alone (Fig. 2, as in the paper).
+            out[preset]["no-load"] = simulate(
+                paper.without_arm(c), design=design
+            ).summary()
     return out
 
 

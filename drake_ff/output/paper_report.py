@@ -246,8 +246,10 @@ def report_markdown(
         f"{paper.t[-1]:.2f} s; initial condition "
         f"'{paper.info.get('initial_condition')}'; integrator "
         f"{paper.info.get('integrator')} at accuracy {paper.info.get('accuracy')}.",
-        f"{motor_text(cfg)} Gains: the configured design "
-        f"({design_label(design)}, p = {design.p}; outer poles [1/s]: "
+        f"{motor_text(cfg)} Gains: one design for both columns, no load and "
+        f"with load, as in the paper: the configured design "
+        f"({design_label(design)}, {inertia_text(design)}, p = {design.p}; "
+        "outer poles [1/s]: "
         + "; ".join(f"{d.name} {_poles_text(d.outer_poles)}" for d in design)
         + ")."
         + (
@@ -273,6 +275,8 @@ def report_markdown(
     lines += ["", "## The paper's claims", ""]
 
     def shown(measured):
+        if measured is None:
+            return "nothing (the run stopped)"
         if isinstance(measured, list):
             return ", ".join(f"{v:.3g}" for v in measured)
         if isinstance(measured, float):
@@ -282,6 +286,8 @@ def report_markdown(
     for c in claims:
         verdict = "holds" if c["holds"] else "DOES NOT HOLD"
         line = f"- {c['claim']}: measured {shown(c['measured'])} — {verdict}"
+        if c.get("why"):
+            line += f" ({c['why']})"
         real = c.get("realistic")
         if real is not None and real["measured"] is not None:
             rv = "holds" if real["holds"] else "DOES NOT HOLD"
@@ -520,16 +526,40 @@ def trajectory_text(cfg) -> str:
     return f"The joints follow a {type(tr).__name__} trajectory (the configuration's)"
 
 
+def inertia_text(design) -> str:
+    """What inertia the design's models were made for, in words."""
+    rule = design.info.get("inertia")
+    inertias = design.info.get("design_inertia")
+    where = {
+        "rotor": "designed on the rotor alone",
+        "rotor+arm-mean": "designed on the rotor plus the arm's mean inertia",
+    }.get(rule, f"designed on the inertia rule {rule!r}" if rule else "")
+    if inertias:
+        where += f" ({design[0].name}: {inertias[0]:.3g} kg m^2)"
+    return where or "design inertia not recorded"
+
+
 def motor_text(cfg) -> str:
     """Which motor file, and what in the shipped one is assumed."""
     path = getattr(getattr(cfg, "robot", None), "motor_file", "") if cfg else ""
     if path:
         return f"Motor parameters: {path}."
-    from drake_ff.robots import default_motor_file
+    from drake_ff.robots import models_dir
 
-    return (
-        f"Motor parameters: models/{default_motor_file().name} (R, L, the wrist "
-        "Km and all limits are assumed)."
+    robot = cfg.robot.resolve() if cfg is not None else None
+    if robot is None:
+        from drake_ff.robots import get_robot
+
+        robot = get_robot()
+    shown = Path(robot.motor_path)
+    try:
+        shown = shown.relative_to(models_dir().parent)
+    except ValueError:
+        pass
+    fields = robot.load_motors().assumed_fields().values()
+    assumed = sorted({f for fs in fields for f in fs})
+    return f"Motor parameters: {shown}" + (
+        f" (assumed: {', '.join(assumed)})." if assumed else "."
     )
 
 
@@ -601,8 +631,15 @@ def report_sections(
             "text": f"{trajectory_text(cfg)}, for {paper.t[-1]:.2f} s from rest "
             f"(initial condition '{paper.info.get('initial_condition')}'; "
             f"integrator {paper.info.get('integrator')} at accuracy "
-            f"{paper.info.get('accuracy')}). {motor_text(cfg)} The figures below "
-            "are this project's, not the paper's."
+            f"{paper.info.get('accuracy')}). {motor_text(cfg)} One design runs "
+            f"both scenarios, no load and with load, as in the paper: "
+            f"{design_label(design)}, {inertia_text(design)}."
+            + (
+                f" Without the arm, {checked[1]['why']}."
+                if checked[1].get("why")
+                else ""
+            )
+            + " The figures below are this project's, not the paper's."
         },
         {"heading": "The paper's claims"},
         {

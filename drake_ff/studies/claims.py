@@ -53,7 +53,13 @@ def _claims_of(paper, no_load, motors) -> list[dict]:
             "holds": bool(all(ok["current"])),
         },
     ]
-    if no_load is not None:
+    if no_load is not None and no_load.partial:
+        rows[1] |= {
+            "holds": False,
+            "why": "the no-load run "
+            + no_load.info.get("stopped", "stopped early (divergence guard)"),
+        }
+    elif no_load is not None:
         sn = no_load.summary()
         rows[1] |= {
             "measured": max(sn["max_abs_tracking_error"]),
@@ -61,6 +67,34 @@ def _claims_of(paper, no_load, motors) -> list[dict]:
             "holds": bool(max(sn["max_abs_tracking_error_after_start"]) < 1e-6),
         }
     return rows
+
+
+def no_load_mismatch(design, motors) -> str | None:
+    """Why the no-load run is more than the start transient, or None.
+
+    Both scenarios run one design (as in the paper). A design whose model
+    carries more than the rotor's inertia (the robust default: the rotor
+    plus the arm's mean) meets, on the rotors alone, a plant lighter than
+    its model: the feedforward over-drives it and the outer loop rejects the
+    difference as it rejects a load, so the error outlasts the start.
+    """
+    inertias = design.info.get("design_inertia")
+    if not inertias:
+        return None
+    ratios = [
+        (d.name, j, float(m.reflected_inertia))
+        for d, j, m in zip(design, inertias, motors, strict=True)
+        if j > float(m.reflected_inertia) * (1 + 1e-9)
+    ]
+    if not ratios:
+        return None
+    name, j, rotor = max(ratios, key=lambda r: r[1] / r[2])
+    return (
+        f"the design's model carries the arm's inertia ({name}: {j:.3g} kg m^2 "
+        f"against the rotor's {rotor:.3g}); on the rotors alone the loop rejects "
+        "that mismatch like a load. The paper designs on the rotor alone "
+        "(preset paper-rotor-only), where the claim is tested as printed"
+    )
 
 
 def claims(design, motors, results) -> list[dict]:
@@ -74,6 +108,9 @@ def claims(design, motors, results) -> list[dict]:
     "holds", "realistic"}`` measured the same way with that preset's design.
     """
     rows = _claims_of(results["paper"], results["no-load"], motors)
+    why = no_load_mismatch(design, motors)
+    if why and rows[1]["holds"] is False and "why" not in rows[1]:
+        rows[1]["why"] = why
     if REALISTIC in results:
         for row, real in zip(
             rows, _claims_of(results[REALISTIC], None, motors), strict=True

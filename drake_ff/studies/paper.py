@@ -77,23 +77,97 @@ def without_arm(cfg: LoopSpec) -> LoopSpec:
 def run_scenarios(cfg: LoopSpec):
     """Runs both plant kinds ("no-load", "paper"), no guard.
 
-    Each scenario runs its own design (drake_ff.sim.factories.design_for):
-    the same poles, on the inertia of that scenario's plant (the rotors alone
-    for "no-load", the paper's Fig. 2; rotor plus the arm's mean for "paper"
-    with the default design inertia).
+    One controller runs both, as in the paper (Figs. 2 and 4 come from the
+    gains of its Table 2): the design of the "paper" scenario
+    (:func:`scenario_design`), run on the rotors alone for "no-load".
 
     Returns:
-        ``(paper design, motors, {scenario: Results})``.
+        ``(the design, motors, {scenario: Results})``.
     """
-    from drake_ff.sim.factories import design_for, nominal_motors
+    from drake_ff.sim.factories import nominal_motors
 
     motors = nominal_motors(cfg)
-    results, design = {}, None
-    for scenario in ("no-load", "paper"):
-        c = without_arm(cfg) if scenario == "no-load" else cfg
-        design = design_for(c, motors)
-        results[scenario] = simulate(c, design=design)
+    design = scenario_design(cfg, motors)
+    results = {
+        s: simulate(without_arm(cfg) if s == "no-load" else cfg, design=design)
+        for s in SCENARIOS
+    }
     return design, motors, results
+
+
+def scenario_design(cfg: LoopSpec, motors):
+    """The one design both scenarios run: ``cfg``'s, on the arm's plant.
+
+    Its design inertia follows the controller's rule on the plant WITH the
+    arm (for the robust default the rotor plus the arm's mean inertia); the
+    no-load run (Fig. 2) uses the same gains on the rotors alone, so that
+    the no-load and with-load columns are one controller's, as in the paper.
+    A design made for the rotor alone ("paper-rotor-only") is the paper's own
+    choice and shows Fig. 2's pure start transient; a design for a heavier
+    model also carries that model's mismatch in the no-load run.
+    """
+    from drake_ff.sim.factories import design_for
+
+    return design_for(cfg, motors)
+
+
+def unstable_without_arm(cfg: LoopSpec, design, motors) -> list[str]:
+    """The joints whose loop is unstable on the rotor alone, in words.
+
+    The nominal motor with no arm inertia, the continuous loop, or the
+    sampled one at ``deviations.sampling`` (rate, delay, method, the sampled
+    poles) when configured. A design made for a heavier model has a higher
+    loop gain there (the ratio of the inertias), which a sampled loop may
+    not tolerate.
+    """
+    import numpy as np
+
+    from drake_ff.sim.certificate import (
+        continuous_loop,
+        sampled_law,
+        sampled_loop,
+        settings_for,
+    )
+
+    smp = cfg.deviations.sampling
+    settings = settings_for(cfg) if smp.rate > 0 else None
+    inertias = design.info.get("design_inertia") or [None] * len(design)
+    out = []
+    for d, m, j in zip(design, motors, inertias, strict=True):
+        if smp.rate > 0:
+            law = sampled_law(
+                settings.sampled_joint(d, smp.method),
+                1.0 / smp.rate,
+                smp.delay,
+                smp.method,
+            )
+            A, B, C = sampled_loop(law, m, 0.0)
+            worst = float(np.abs(np.linalg.eigvals(A + B @ C)).max())
+            bad, figure = worst >= 1.0, f"|z| = {worst:.4g} at {smp.rate:g} Hz"
+        else:
+            A, B, C = continuous_loop(d, m, 0.0)
+            worst = float(np.linalg.eigvals(A + B @ C).real.max())
+            bad, figure = worst >= 0.0, f"Re s = {worst:.4g} 1/s"
+        if bad:
+            made = f"designed for {j:.3g} kg m^2, " if j is not None else ""
+            out.append(
+                f"{d.name}'s loop ({made}rotor alone "
+                f"{float(m.reflected_inertia):.3g} kg m^2) is unstable: {figure}"
+            )
+    return out
+
+
+def no_load_stop_text(cfg: LoopSpec, design, motors, guard) -> str:
+    """Why the no-load run stopped: the loop's instability when it is one."""
+    t = guard.stop.get("time") if isinstance(guard.stop, dict) else None
+    at = f" at t = {t:.4g} s" if isinstance(t, float) else ""
+    unstable = unstable_without_arm(cfg, design, motors)
+    if unstable:
+        return (
+            f"diverged{at}: the one design on the rotors alone is unstable "
+            f"({'; '.join(unstable)})"
+        )
+    return guard.stop["message"]
 
 
 def reproduce(
@@ -107,10 +181,10 @@ def reproduce(
 ) -> dict:
     """``drake-ff paper``: both scenarios, the realistic servo, every file.
 
-    Each scenario runs its own design (the same poles on that plant's
-    inertia: the rotors alone without the arm); the report shows the arm's.
-    Both scenarios' limits and certificates are checked before either runs,
-    so that ``strict`` refuses before anything is written. Each scenario runs
+    Both scenarios run one design, the paper scenario's
+    (:func:`scenario_design`), as the paper's Figs. 2 and 4 do. Both
+    scenarios' limits and the certificate are checked before either runs, so
+    that ``strict`` refuses before anything is written. Each scenario runs
     under the divergence guard and is written to ``out_dir/<scenario>``; then
     the realistic servo run (``realistic``; with ``simulation.systems: leaf``
     it keeps the compiled systems, its sampled controller having no leaf
@@ -142,18 +216,20 @@ def reproduce(
     from drake_ff.errors import SimulationError
     from drake_ff.files import atomic_write_json, atomic_write_text, ensure_dir
     from drake_ff.sim.certificate import pre_run_check
-    from drake_ff.sim.closed_loop import design_for, nominal_motors
+    from drake_ff.sim.closed_loop import nominal_motors
     from drake_ff.sim.limits import check_before_run
     from drake_ff.sim.runs import guarded_run, refuse_unused_sections, write_run
 
     refuse_unused_sections(cfg, "paper")
     motors = nominal_motors(cfg)
     configs = {s: without_arm(cfg) if s == "no-load" else cfg for s in SCENARIOS}
-    designs = {s: design_for(c, motors) for s, c in configs.items()}
-    design = designs["paper"]
+    design = scenario_design(cfg, motors)
+    designs = dict.fromkeys(configs, design)
     checks = {s: check_before_run(c, motors, strict=strict) for s, c in configs.items()}
-    for s, c in configs.items():
-        pre_run_check(c, designs[s], motors, strict=strict)
+    # The certificate is the design's over the arm's inertia range: the
+    # no-load run is a reproduction of Fig. 2 on a plant the design was not
+    # made for (the report's margins table gives its margins there).
+    pre_run_check(cfg, design, motors, strict=strict)
     results = {}
     out = None
     for scenario, c in configs.items():
@@ -166,7 +242,15 @@ def reproduce(
         )
         out = ensure_dir(out_dir) if out is None else out
         write_run(out / scenario, res, c, designs[scenario], guard, violations, motors)
-        if res.partial:
+        if res.partial and scenario == "no-load":
+            # The one design on a plant it was not made for: a stop is a
+            # finding of the reproduction (reported), not a failed command.
+            res.info["stopped"] = no_load_stop_text(c, design, motors, guard)
+            log.warning(
+                "warning: no-load scenario stopped: %s; the report shows it",
+                res.info["stopped"],
+            )
+        elif res.partial:
             raise SimulationError(
                 f"{scenario} scenario: {guard.stop['message']}; partial results in "
                 f"{out / scenario}; no figures or report written"
@@ -260,12 +344,11 @@ def _run_compared(preset, configs, checks, motors, out, results, *, realistic):
     """
     from drake_ff.config import replace
     from drake_ff.errors import DesignError
-    from drake_ff.sim.closed_loop import design_for
     from drake_ff.sim.runs import guarded_run, write_run
 
     cfgs = {s: replace(c, **{"controller.preset": preset}) for s, c in configs.items()}
     try:
-        designs = {s: design_for(c, motors) for s, c in cfgs.items()}
+        designs = dict.fromkeys(cfgs, scenario_design(cfgs["paper"], motors))
     except DesignError as e:
         log.info("preset %s is not run beside the configured design: %s", preset, e)
         return {"preset": preset, "refused": str(e)}
