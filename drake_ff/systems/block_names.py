@@ -14,8 +14,8 @@ class FlatBlocks:
     """Blocks added to a caller's DiagramBuilder, standing for one Diagram.
 
     A Diagram nested in another costs every continuous derivative evaluation
-    of the loop its own context level (about 0.6 us on the realistic servo,
-    ~7 ms of its run): the sampled servo therefore adds its sensing and its
+    of the loop its own context level (the manual's performance page has the
+    measured cost): the sampled servo therefore adds its sensing and its
     compensator flat into one builder, and this handle keeps what callers
     used of the Diagram they replace, by the same names:
     ``HasInputPort``/``HasOutputPort``, ``GetOutputPort(name)``,

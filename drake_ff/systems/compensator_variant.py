@@ -50,9 +50,9 @@ class CompensatorVariant(Diagram):
     each joint's integrator chain: ``E (u_sat - u_raw)`` with ``E`` placing
     all eigenvalues of ``A_j - E C_j`` (the chain closed through the voltage
     it outputs) at ``-1 / T_t``; for p = 1 that is ``(1/T_t + b1) / k0`` on
-    ``w``, for p = 2 both ``w`` and ``w'`` are corrected (0.1.0 corrected
-    only ``w'``, which leaves the saturated chain a lightly damped double
-    integrator: 0.58 rad at a 36 V limit, worse than no anti-windup).
+    ``w``, for p = 2 both ``w`` and ``w'`` are corrected (correcting only
+    ``w'`` would leave the saturated chain a lightly damped double
+    integrator, worse than no anti-windup).
 
     Args:
         design: the nominal design.

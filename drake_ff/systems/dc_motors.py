@@ -118,10 +118,10 @@ class DCMotorBlocks:
     ``[q; qdot; v]``, the circuits' LinearSystem, the output Demultiplexer
     ``[tau; i]``) to the closed loop's own builder, without DCMotors'
     wrapper Diagram: every derivative evaluation of the loop then crosses one
-    Diagram boundary and one Demultiplexer fewer (measured on the paper run:
-    2.2 us of a 25 us evaluation; same arithmetic, the circuits' rows are
-    those of the benchmark's floor). This handle gives the loop what it used
-    of DCMotors, by the same names:
+    Diagram boundary and one Demultiplexer fewer (same arithmetic: the
+    circuits' rows are those of the benchmark's floor; the manual's
+    performance page has the measured saving). This handle gives the loop
+    what it used of DCMotors, by the same names:
 
     - ``GetInputPort("joint_state")`` (the plant's ``[q; qdot]``, 2n) and
       ``GetInputPort("voltage")`` [V];

@@ -79,7 +79,7 @@ def friction_schedule(law: SampledLaw, trajectory, duration: float) -> np.ndarra
     (:func:`add_discrete_compensator`'s ``friction_values``) holds them in one
     TrajectorySource instead of four blocks evaluated at every sample (each
     block costs every continuous derivative evaluation of the loop its
-    cache invalidation, ~5 ms of the realistic run per block).
+    cache invalidation).
 
     Args:
         law: :func:`discrete_law`'s, with its friction feedforward.

@@ -100,24 +100,22 @@ inverse at ``t_{k-1} + tau`` and the friction feedforward ``f_{k-1}``. So
 ``D`` holds ``u_ff`` at ``t_k + tau`` and ``-F u_ff`` at ``t_k + tau - h``
 (both Taylor maps of ``y_k``), and the friction term is ``f_k - F
 f_{k-1}``. With the plant on its desired trajectory the voltage is then
-exactly the feedforward of its own interval, ``ff_k`` (tested). Leaving
-``ff_{k-1}`` inside the pipe's feedback (the law before this was written
-down scaled ``u_ff`` by ``1 + Fu`` and left ``f`` unscaled) feeds the
-feedforward back through ``F``: ``f`` was delivered at ``f / (1 - F)`` in
-steady state, twice the file's Coulomb voltage on joint 1 at the realistic
-servo's poles (``F = 0.495``), which the integrator had to take back at the
-start and at every velocity reversal (with an exact motor model, 4.8 A
-against 3.6 A without the delay), and ``u_ff`` lagged by ``F h / (1 - F)``,
-about one sample.
+exactly the feedforward of its own interval, ``ff_k`` (tested). Why
+``ff_{k-1}`` must not stay inside the pipe's feedback: it would feed the
+feedforward back through ``F``, so that ``f`` is delivered at ``f / (1 -
+F)`` in steady state (about twice the file's Coulomb voltage on joint 1 at
+the realistic servo's poles, ``F = 0.495``), which the integrator has to
+take back at the start and at every velocity reversal (extra current), and
+``u_ff`` would lag by ``F h / (1 - F)``, about one sample.
 
 Anti-windup (both designs, every integrator state): ``Ed`` is the output
 injection that puts the eigenvalues of ``Ad - Ed C`` (per joint, restricted to
 that joint's integrators) all at ``exp(-h / T_t)``. While the voltage is
 clipped, ``u_k - u_raw_k = -(C w_k + ...) + V`` feeds back on the integrator
 chain's output, so every state of the chain (for p = 2 both ``w`` and
-``w'``) settles with time constant ``T_t`` instead of winding up. The 0.1.0
-variant corrected only the last state of the chain, which leaves the p = 2
-chain a lightly damped double integrator while saturated.
+``w'``) settles with time constant ``T_t`` instead of winding up. Correcting
+only the last state of the chain would leave the p = 2 chain a lightly
+damped double integrator while saturated.
 """
 
 from __future__ import annotations

@@ -92,8 +92,8 @@ def add_coulomb_friction(builder, motors: MotorSet, ramp_velocity: float):
     """Adds :class:`CoulombFriction`'s blocks flat to ``builder`` (the loop's).
 
     No wrapper Diagram, so a derivative evaluation of the loop crosses no
-    extra Diagram boundary (measured on the realistic servo: 0.7 us of a
-    33 us evaluation). Returns ``(state input, friction torque output)``
+    extra Diagram boundary (each boundary costs every evaluation its cache
+    invalidation). Returns ``(state input, friction torque output)``
     ports, to connect to the plant's state and applied generalized force.
     """
     return _add_ramp_blocks(builder, motors, ramp_velocity, prefix="coulomb_friction_")

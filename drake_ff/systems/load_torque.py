@@ -59,9 +59,8 @@ def add_load_torque(builder, bare_plant, state, acceleration):
     named "load_torque", its inputs connected to ``state`` ([q; qdot], rad and
     rad/s) and ``acceleration`` (qddot, rad/s^2). The closed loop uses this
     form: a Diagram boundary costs every derivative evaluation (its context
-    is marked stale with every change of time and state), and this one cost
-    3 % of the paper run (thread processor time 177.7 -> 172.3 ms) for a
-    signal that is only logged.
+    is marked stale with every change of time and state), which this one
+    would add for a signal that is only logged.
 
     Returns:
         The block; its output ``get_output_port_generalized_force()`` is the
