@@ -743,8 +743,8 @@ def zoh_discretize(A, B, period: float, *, method: str = "expm"):
             ``expm``; the sampled law and the analysis use it); "series":
             scaling and squaring of the Taylor series (order 16; about 1e-16
             relative for these small matrices), for the certificate's many
-            small calls: on a loaded machine scipy's routine costs 1-8 ms per
-            4 x 4 call, this one 30 microseconds.
+            small calls: scipy's routine has a per-call overhead that
+            dominates for a 4 x 4 matrix, which this one avoids.
 
     Raises:
         DesignError: an unknown method.

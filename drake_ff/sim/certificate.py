@@ -32,11 +32,11 @@ certificate evaluates the joint's loop over all of that:
 
 Frequency responses are evaluated from the transfer function's polynomials on
 a log grid (crossings refined by Brent's method to 1e-12 relative), so a case
-costs about a millisecond. What was learned with it (the robot's design file):
-the 0.1.0 design is unstable on joint 1 with the arm's inertia at several
-corners; the wrist needs its fast pole at the electrical pole R/L; the
-discrete design keeps 42-60 deg at 1 kHz with a one-sample delay where the
-emulated one keeps 20 deg on joint 1.
+is cheap enough to certify a whole box of cases before every run. What it
+shows for a robot's design is in that robot's design file (its reasons): for
+the default robot, that the wrist needs its fast pole at the electrical pole
+R/L and that at 1 kHz with a one-sample delay the discrete design keeps far
+more phase margin than the emulated one.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ BOX_FIELDS = {
     "Jm": ("rotor_inertia",),
     "L": ("inductance",),
 }
-#: Targets of the continuous loop (issue 11) and of the sampled one (issue 12).
+#: Robustness targets of the continuous loop and of the sampled one.
 TARGETS = {
     "phase_margin_deg": 45.0,
     "gain_margin_db": 6.0,
@@ -893,8 +893,8 @@ def certificate_for(
 ) -> dict:
     """The certificate of ``design`` on ``cfg``: arm inertia, SISO cases, Drake.
 
-    The certificate is a pure function of its arguments and costs about 5 s
-    with the default grid (0.4 s for :func:`pre_run_check`'s); within one
+    The certificate is a pure function of its arguments and, with the
+    default grid, takes much longer than :func:`pre_run_check`'s; within one
     process, a second call with equal arguments (by their pickled bytes, and
     the same files under the configuration's paths) returns a copy of the
     first result instead of recomputing it (the test suite certifies the
@@ -999,7 +999,8 @@ def pre_run_check(cfg, design, motors=None, *, strict: bool = False) -> dict:
     """The quick certificate checked before a run: a warning, an error if strict.
 
     Continuous cases on a 3-point inertia grid (min, design, max) times the
-    box; the sampled cases only when the compensator is sampled. About 0.4 s.
+    box; the sampled cases only when the compensator is sampled: small
+    enough to run before every simulation.
 
     Raises:
         DesignError: with ``strict`` and a certificate that fails.

@@ -15,37 +15,27 @@ block reports ``tau_l`` for the logs: the bare arm's inverse dynamics,
 LoadTorque's block added without its wrapper Diagram
 (:func:`~drake_ff.systems.load_torque.add_load_torque`).
 
-What a run costs (the paper scenario, radau3 at accuracy 5e-3 and max step
-4 ms: 510 steps, 6744 derivative evaluations, 5183 of them the Radau stages
-and 1561 the error estimate's; one Jacobian): the wall time is almost all
-derivative evaluations. One costs about 19 us (the bench's profile, load
-1.5), of which the MultibodyPlant's articulated-body forward dynamics is
-about 11 us and Drake's cache invalidation most of the rest (each
-evaluation sets the time and the state, which marks stale every cache
-entry downstream of them, so every block and every Diagram boundary on
-that path costs a little: about 0.11 us per block for a time change, 0.23
-us for a block downstream of the plant's state, 0.6 us per Diagram level).
-The native floor of the benchmark (one flat diagram of the same C++ blocks,
-the trajectory's offset and jerk folded into the compensator's
-AffineSystem) costs about 16.7 us; the remaining 2 us are the card's
-trajectory and compensator as named Diagrams and the blocks the controller
-contract's ports and the trajectory's two outputs need (the ``[q; qdot;
-qddot]`` Multiplexer, the compensator's input Multiplexer, the motors'
-output Demultiplexer for an exact current, the offset AffineSystem and the
-jerk's Sine). The motors' three blocks and the Coulomb ramp's (realistic
-servo) are added flat to the loop's builder
+What a run costs: the wall time is almost all derivative evaluations, and
+one evaluation is mostly the MultibodyPlant's articulated-body forward
+dynamics and Drake's cache invalidation (each evaluation sets the time and
+the state, which marks stale every cache entry downstream of them, so every
+block and every Diagram boundary on that path costs a little). Hence the
+loop is kept flat: the motors' three blocks and the Coulomb ramp's
+(realistic servo) are added flat to the loop's builder
 (:func:`~drake_ff.systems.dc_motors.add_dc_motors`,
 :func:`~drake_ff.systems.friction.add_coulomb_friction`), the motors taking
-the plant's whole state, so no Demultiplexer splits off ``qdot``: same
-arithmetic (bit-identical runs), paper run 174 -> 166 ms wall, realistic
-servo 469 -> 424 ms processor time (load 1-2). The logging-only blocks (the
-load torque, the log Multiplexer) are evaluated only when the logger
-publishes, once per step (about 27 us a step with the load torque's inverse
-dynamics, 14 ms of a run). ``drake-ff bench --runs 5`` (load 1.3-1.9):
-drake_ff 167 ms against the floor's 145 ms (ratio 1.15; 1.35 before the
-trajectory lost its Multiplexer and Demultiplexer, 1.27 before the load
-torque's block lost its wrapper Diagram, 1.22 before the motors joined the
-loop flat).
+the plant's whole state, so no Demultiplexer splits off ``qdot`` (same
+arithmetic, bit-identical runs); what remains above the benchmark's native
+floor (one flat diagram of the same C++ blocks, the trajectory's offset and
+jerk folded into the compensator's AffineSystem) is the card's trajectory
+and compensator as named Diagrams and the blocks the controller contract's
+ports and the trajectory's two outputs need (the ``[q; qdot; qddot]``
+Multiplexer, the compensator's input Multiplexer, the motors' output
+Demultiplexer for an exact current, the offset AffineSystem and the jerk's
+Sine). The logging-only blocks (the load torque, the log Multiplexer) are
+evaluated only when the logger publishes, once per step. ``drake-ff bench``
+measures the run against the floor; the manual's performance page has the
+profile.
 """
 
 from __future__ import annotations
@@ -379,7 +369,8 @@ def integration_settings(diagram, cfg: LoopSpec) -> tuple[str, float]:
 
     ``auto`` (the default) is ``radau3`` for a continuous diagram: the default
     design's wrist pole at -3000 1/s makes explicit schemes stability-limited
-    (RK3: 2395 steps on the paper run, radau3: 510). A diagram with discrete
+    (RK3 takes several times radau3's steps on the paper run; the manual's
+    performance page). A diagram with discrete
     state (a sampled compensator, held noise samples) has events at least
     every sample, each restarting an implicit step and its Jacobian, so there
     ``auto`` is ``runge_kutta3`` with steps of at most 2 ms.
@@ -388,7 +379,7 @@ def integration_settings(diagram, cfg: LoopSpec) -> tuple[str, float]:
     if s.integrator != "auto":
         return s.integrator, s.max_step
     # The system's own counts: no context to allocate (a context of the
-    # closed loop costs about 1 ms, a tenth of a percent of a run each).
+    # closed loop is not free to build, and this runs before every run).
     if diagram.num_discrete_state_groups() > 0 or diagram.num_abstract_states() > 0:
         return AUTO_SCHEMES[1], min(s.max_step, AUTO_EVENT_MAX_STEP)
     return AUTO_SCHEMES[0], s.max_step

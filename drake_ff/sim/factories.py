@@ -408,10 +408,11 @@ def sampled_current_loop_problem(spec, rate: float, delay: int, min_pm: float = 
     with the phase of a first-order loop (90 deg); sampled at ``rate`` [Hz]
     with ``delay`` samples of computation delay it loses ``w_c (d + 1/2) h``
     more (the hold's half sample and the delay), so its phase margin is
-    about ``90 - w_c (d + 1/2) h`` [deg]. Measured on the realistic servo
-    (1 kHz, one sample): the default 2000 rad/s (margin -82 deg) runs into
-    the voltage clip on every joint at 22-26 A on joints 1-3, exact samples
-    or not; at 500 rad/s (47 deg) it tracks to 1.16e-3 rad.
+    about ``90 - w_c (d + 1/2) h`` [deg]. On the realistic servo (1 kHz, one
+    sample) that estimate is negative for the default 2000 rad/s, and the
+    loop runs into the voltage clip on every joint, exact samples or not; a
+    bandwidth with a positive margin (500 rad/s: 47 deg) tracks within the
+    paper's bound (the manual's servo page has the measured run).
 
     Args:
         spec: the controller specification (only ComputedTorque is checked).
@@ -435,7 +436,7 @@ def sampled_current_loop_problem(spec, rate: float, delay: int, min_pm: float = 
 
 
 def _sampled_controller(cfg, spec, design, nominal, *, law=None, model_plant=None):
-    """The sampled controller of issue 12 (``deviations.sampling.rate > 0``).
+    """The sampled controller of the real servo (``deviations.sampling.rate > 0``).
 
     The paper's compensator (and its feedforward-only branch) as the sampled
     law (:class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`:
