@@ -27,7 +27,7 @@ def add_config_option(p) -> None:
     )
 
 
-#: Named scenarios beyond the plant kinds: the realistic servo of issue 12
+#: Named scenarios beyond the plant kinds: the realistic sampled servo
 #: (examples/realistic.yaml's deviations and simulation settings applied on
 #: top of the configuration).
 REALISTIC_SCENARIO = "realistic"

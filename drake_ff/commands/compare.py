@@ -10,8 +10,8 @@ robustness matrix (each mismatch alone and all together, friction, saturation,
 sampling, noise, estimated acceleration); ``--study`` runs break-point
 searches: the worst value of a knob that still meets the paper's 0.0014 rad.
 
-``--scenario realistic`` runs every controller on the real servo of issue 12
-instead (1 kHz, one sample of delay, encoder and observer, angle noise, the
+``--scenario realistic`` runs every controller on the realistic sampled
+servo instead (1 kHz, one sample of delay, encoder and observer, angle noise, the
 motor file's voltage limit, sourced friction, warm motor; the baselines
 sampled at the same rate and delay behind the same encoder). ``--study
 budget`` is the effect budget of that scenario (each effect off in turn and
@@ -59,7 +59,7 @@ def register(sub) -> None:
         choices=("ideal", "realistic"),
         default="ideal",
         help="ideal: the configuration as given (default); realistic: the real "
-        "servo of issue 12",
+        "sampled servo (1 kHz, encoder and observer, limits, friction)",
     )
     p.add_argument(
         "--strict",

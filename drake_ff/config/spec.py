@@ -838,16 +838,18 @@ class SimulationConfig:
     # Offset of q(0) from theta_d(0) per joint [rad]; null = none.
     initial_offset: list[float] | None = None
     # Error control of the integrator; false = fixed steps of max_step (the
-    # realistic servo: RK3 at half a sample keeps q within 1.3e-7 rad of an
-    # error-controlled run at 0.1 ms steps, with a fifth of the steps).
+    # realistic servo: RK3 at half a sample stays close to an error-controlled
+    # run at a fraction of its steps, since error control shrinks every step
+    # after a voltage step; the manual's performance page).
     error_control: bool = True
     # The kind of the card's three systems (DC motors, eq. 32 trajectory
     # generator, robust feedforward compensator): "compiled", Diagrams of
     # Drake's C++ blocks (no Python per step); "leaf", pure-Python
     # LeafSystems with the equations written out (same ports, held start and
-    # results to 1e-9 rad, about 4x slower). "leaf" needs a !PaperCosine
-    # trajectory and a !RobustFeedforward or !FeedforwardOnly controller
-    # without saturation, sampling or sensing (those have no leaf kind).
+    # results to 1e-9 rad; slower, Python runs at every derivative). "leaf"
+    # needs a !PaperCosine trajectory and a !RobustFeedforward or
+    # !FeedforwardOnly controller without saturation, sampling or sensing
+    # (those have no leaf kind).
     systems: str = "compiled"
 
     def validate(self, n: int, where: str = "simulation") -> None:

@@ -109,7 +109,7 @@ def _friction_ops(law: SampledLaw, n: int) -> tuple[list, list, list]:
 def discrete_compensator_law(
     law: SampledLaw, design: Design, sensing=None, desired_start=None
 ) -> DiscreteLaw:
-    """The C law of the sampled servo (issue 12): observer and compensator.
+    """The C law of the sampled servo: observer and compensator.
 
     ``law`` is the DiscreteCompensator's ``discrete_law()`` (the module's
     difference equations); ``sensing`` its

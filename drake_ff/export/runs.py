@@ -1,7 +1,7 @@
 """The closed-loop runs behind the export: test vectors and software in the loop.
 
-:func:`controller_and_law` takes, for a configuration, the sampled servo of
-issue 12 that the simulation runs (the factories' SampledServo: the
+:func:`controller_and_law` takes, for a configuration, the realistic sampled
+servo that the simulation runs (the factories' SampledServo: the
 :class:`~drake_ff.systems.discrete_compensator.DiscreteCompensator`, behind
 the :class:`~drake_ff.systems.encoder.EncoderSensing` when an encoder is
 configured) and the :class:`~drake_ff.export.law.DiscreteLaw` of that same
@@ -100,7 +100,7 @@ def controller_and_law(cfg: LoopSpec, design: Design | None = None) -> Servo:
 
     The servo is the controller the loop's factories build for the
     specification (:func:`drake_ff.sim.factories.make_controller`: with
-    ``deviations.sampling.rate > 0`` the paper's compensator is issue 12's
+    ``deviations.sampling.rate > 0`` the paper's compensator is the
     :class:`~drake_ff.systems.sampled_servo.SampledServo`, a
     DiscreteCompensator with the configured delay, design method,
     saturation and friction feedforward, behind the encoder and its

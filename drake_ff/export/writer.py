@@ -62,7 +62,8 @@ FILES = (
     README,
     MANIFEST,
 )
-#: Relative difference the open-loop proof allows (the issue's bound).
+#: Relative difference the open-loop proof allows (C law against the Drake
+#: law, to rounding).
 REL_TOL = 1e-12
 
 

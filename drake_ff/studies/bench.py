@@ -76,15 +76,17 @@ SCALING_ACCURACIES = (1e-2, 1e-3, 1e-4, 1e-5)
 SCALING_MAX_STEPS = (0.004, 0.005, 0.01)
 
 
-#: The targets of the performance issues (checked and reported, not enforced):
-#: issue 11 asks 20x real time on the robust default (0.1.0's issue: 15x).
+#: The performance targets (checked and reported, not enforced): the robust
+#: default at 20x real time or faster, within 1.3x of the native floor's time
+#: and 6x faster than the SciPy baseline, its angles within 1e-6 rad of the
+#: accurate reference solution.
 TARGETS = {
     "ratio_to_floor_max": 1.3,
     "speedup_vs_scipy_min": 6.0,
     "realtime_factor_min": 20.0,
     "max_deviation_rad_max": 1e-6,
 }
-#: Issue 20: an arm with more joints than the default robot runs its
+#: Target: an arm with more joints than the default robot runs its
 #: realistic servo at or above the default robot's real-time factor.
 SERVO_RATIO_MIN = 1.0
 
@@ -122,7 +124,7 @@ def run_python_compensator(cfg: LoopSpec, loop=None) -> dict:
     """The project's diagram with the pure-Python compensator (its leaf kind).
 
     Same ports and equations, evaluated in Python at every derivative: the
-    cost a Python LeafSystem adds (the issue asks for its ratio).
+    cost a Python LeafSystem adds (reported as a ratio to the compiled run).
     """
     from drake_ff.systems import RobustFeedforwardCompensatorLeaf
 
@@ -279,7 +281,7 @@ def run_bench(
         python_variant: also time the pure-Python compensator variant.
         c_step: also time one call of the exported C controller
             (:func:`c_step_figures`; skipped without a C compiler).
-        realistic: also time issue 12's realistic servo scenario
+        realistic: also time the realistic servo scenario
             (:func:`drake_ff.studies.servo.realistic_timing`), reported beside
             the ideal figure.
         arms: also measure the derivative cost and the run against its own
@@ -527,7 +529,7 @@ def _meets_targets(out: dict) -> dict:
 def c_step_figures(cfg: LoopSpec) -> dict:
     """Time per call and flops of the exported C step (drake_ff.export.timing).
 
-    The law timed is the realistic servo of issue 12 that ``drake-ff export
+    The law timed is the realistic servo that ``drake-ff export
     --scenario realistic`` writes for the configuration (1 kHz, one sample of
     delay, the encoder observer, the friction feedforward, saturation).
     """
@@ -746,8 +748,8 @@ def servo_figures(robots=None, *, runs: int = 3) -> dict:
         ``{"default": the default robot's name, "robots": {robot: {"joints",
         "duration_s", "wall_s", "realtime_factor", "steps",
         "over_default"}}}``: ``over_default`` is the ratio of the arm's
-        real-time factor to the default robot's (issue 20 asks >=
-        :data:`SERVO_RATIO_MIN` of an arm with more joints).
+        real-time factor to the default robot's (the target is >=
+        :data:`SERVO_RATIO_MIN` for an arm with more joints).
     """
     from drake_ff.robots import get_robot
     from drake_ff.studies.servo import REALISTIC, build_servo_kwargs, servo_simulation

@@ -6,7 +6,7 @@ voltage control on one specification (every section applies to all of
 them, :func:`drake_ff.studies.robustness.run_case`); times one control update
 of each and counts its operations. :func:`robustness_matrix` runs the
 standard robustness cases; :func:`compare_realistic` every controller on the
-realistic servo of issue 12 (:mod:`drake_ff.studies.servo`), and
+realistic sampled servo (:mod:`drake_ff.studies.servo`), and
 :func:`servo_study` its effect budget, friction and seed studies.
 :func:`run_compare` is ``drake-ff compare``: it puts these together, writes
 every file and hands each part to the caller as it is done, so that the

@@ -66,8 +66,8 @@ def divergence_monitor(loop):
     """The divergence guard of every run (drake_ff.sim.guard.DivergenceGuard).
 
     Checked after every integrator step: angle, speed, current and voltage
-    against 10x the motor file's limits (0.1.0 checked only |q| < 10 rad, and
-    reported a run at 20.7 kV as not diverged).
+    against 10x the motor file's limits (an angle-only check would call an
+    unstable sampled run whose voltage diverges "not diverged").
     """
     from drake_ff.sim.guard import DivergenceGuard
 
@@ -94,8 +94,8 @@ def run_case(
     notes: list = []
     loop = build_closed_loop(cfg, design=design)
     # The guard stops a run whose voltage, current or speed leaves its
-    # envelope (10x the motor file's limits), not only its angle: 0.1.0
-    # reported an unstable sampled run at 20.7 kV as not diverged.
+    # envelope (10x the motor file's limits), not only its angle: an unstable
+    # sampled run can diverge in voltage while its angles stay small.
     guard = divergence_monitor(loop)
     try:
         res = simulate(cfg, loop=loop, monitors=(guard,))

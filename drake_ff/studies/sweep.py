@@ -40,19 +40,14 @@ header says how many it holds (:func:`joints_of`).
 
 Link masses and the payload reach the sample's plant by rewriting the URDF's
 ``<inertial>`` values before parsing (and a payload body welded at the
-flange), not as MultibodyPlant parameters in the context. Measured
-(examples/sweep.yaml, 2 s samples, 2 cores under load 4-5, best of 15): the
-URDF rewrite costs 0.72 ms and the plant built from the rewritten text about
-0.4-0.8 ms more than from the file; the diagram of a sample 69-82 ms; a whole
-2 s sample 760 ms (about 340 ms on a quiet machine). Setting the same seven
-masses with ``Body.SetMass`` in a reused plant's context takes 0.01 ms, and
-its dynamics agree with the rewritten plant's to rounding (mass matrix 2e-16,
-gravity 0, bias term 1.5e-15 relative, 50 random states), not bit for bit.
-But the sample's diagram is rebuilt anyway (the motor parameters the sweep
-also varies are fixed in the matrices of C++ LinearSystems at construction),
-so the context would save at most the 0.4-0.8 ms rewrite, about 0.1 % of a
-sample, and would change the last digits of every row of an existing
-samples file: the rewrite stays.
+flange), not as MultibodyPlant parameters in the context. Why: the sample's
+diagram is rebuilt anyway (the motor parameters the sweep also varies are
+fixed in the matrices of C++ LinearSystems at construction), so setting the
+masses with ``Body.SetMass`` in a reused plant's context would save only the
+rewrite, a small part of a sample's cost; its dynamics agree with the
+rewritten plant's to rounding, not bit for bit, so it would also change the
+last digits of every row of an existing samples file. The manual's
+performance page has the measured costs.
 
 The one exception to "every file is written atomically" is ``samples.csv``
 while a sweep runs: it is appended to row by row on purpose, and each row is
@@ -88,9 +83,9 @@ from drake_ff.files import (
 
 log = logging.getLogger("drake_ff")
 
-#: Version of the samples.csv and sweep.json layout (part of the hash). 1 had
-#: the metadata in a comment line above the column names; 2 had no limit
-#: columns; 3 no Coulomb friction factor.
+#: Version of the samples.csv and sweep.json layout (part of the hash), raised
+#: whenever the columns or the metadata change, so that a folder written in
+#: another layout is refused instead of resumed.
 FORMAT = 4
 #: Thread-count variables of the BLAS and OpenMP runtimes under numpy.
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
