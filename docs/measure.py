@@ -119,7 +119,7 @@ def g(x, digits: int = 2) -> str:
     """An error [rad] (two significant digits), "diverged" for None or inf."""
     if x is None or not np.isfinite(x):
         return "diverged"
-    return f"{x:.{digits}g}" if abs(x) >= 1e-3 else f"{x:.{digits - 1}e}"
+    return f"{x:.{digits}g}" if abs(x) >= 0.1 else f"{x:.{digits - 1}e}"
 
 
 def f1(x) -> str:
@@ -319,8 +319,7 @@ def job_compare_realistic(args):
     write_fragment(
         "compare_realistic",
         clock(),
-        "`drake-ff compare --scenario realistic --out DIR` (noise seed 0, worst "
-        "joint)",
+        "`drake-ff compare --scenario realistic --out DIR` (noise seed 0, worst joint)",
         table(head, rows),
     )
 
@@ -383,7 +382,7 @@ def job_servo(args):
     over = (cur > np.array(ilim)).sum(axis=0)
     rows = [
         ["max abs error [rad]"]
-        + [spread(err[:, j], lambda x: f"{x:.3g}") for j in range(len(names))],
+        + [spread(err[:, j], lambda x: g(x, 3)) for j in range(len(names))],
         ["max abs current [A]"]
         + [spread(cur[:, j], lambda x: f"{x:.2f}") for j in range(len(names))],
         ["seeds over the current limit"] + [int(x) for x in over],
@@ -694,7 +693,11 @@ def job_bench(args):
     from drake_ff.studies.bench import run_bench
 
     clock = Clock()
-    b = run_bench(runs=3)
+    b = (
+        run_bench(runs=3)
+        if args.bench_json is None
+        else json.loads(Path(args.bench_json).read_text())
+    )
     what = "`drake-ff bench --json --runs 3` (median of 3 interleaved runs)"
     rt = 2.0 / b["drake_ff_s"]
     rows = [
@@ -715,34 +718,35 @@ def job_bench(args):
             ]
         )
     c = b.get("c_step") or {}
-    for key, label in (("realistic", "exported C step, realistic servo"),):
-        if isinstance(c.get(key), dict) and "seconds" in c[key]:
-            rows.append([label, f"{1e9 * c[key]['seconds']:.0f} ns"])
+    if "ns_per_call" in c:
+        flops = (c.get("flops_per_step") or {}).get("total", "-")
+        rows.append(
+            [
+                "exported C step, realistic servo",
+                f"{c['ns_per_call']:.0f} ns per call ({flops} operations)",
+            ]
+        )
     targets = b.get("meets_targets", {})
     rows.append(
         ["targets met", ", ".join(f"{k}: {v}" for k, v in targets.items()) or "-"]
     )
     write_fragment("bench", clock(), what, table(["figure", "measured"], rows))
 
-    arms = b.get("arms") or {}
-    servos = b.get("servos") or {}
+    servos = (b.get("servos") or {}).get("robots") or {}
     rows = []
-    for name, a in (arms.get("arms") or arms).items() if isinstance(arms, dict) else []:
-        if not isinstance(a, dict):
-            continue
-        s = (servos.get("servos") or servos).get(name, {})
+    for name, a in (b.get("arms") or {}).items():
+        sv = servos.get(name) or {}
         rows.append(
             [
-                a.get("joints", "-"),
+                a["joints"],
                 name,
-                _pair(a, "derivative_us", "floor_derivative_us", "{:.1f}"),
+                _pair(
+                    a, "drake_ff_derivative_us", "native_floor_derivative_us", "{:.1f}"
+                ),
                 _pair(a, "drake_ff_s", "native_floor_s", "{:.0f}", 1e3),
                 f2(a.get("ratio_to_floor")),
-                (
-                    f"{s['realtime_factor']:.1f}x"
-                    if isinstance(s, dict) and "realtime_factor" in s
-                    else "-"
-                ),
+                f"{a['realtime_factor']:.1f}x" if "realtime_factor" in a else "-",
+                f"{sv['realtime_factor']:.1f}x" if "realtime_factor" in sv else "-",
             ]
         )
     write_fragment(
@@ -757,20 +761,21 @@ def job_bench(args):
                 "derivative, drake_ff / floor [us]",
                 "run / floor [ms]",
                 "ratio to floor",
-                "realistic servo",
+                "x real time",
+                "realistic servo, x real time",
             ],
             rows,
         ),
     )
-    sc = (b.get("scaling") or {}).get("max_steps") or []
+    sc = (b.get("scaling") or {}).get("max_step") or []
     rows = [
         [
             f"{1e3 * r['max_step_s']:g} ms",
             r.get("steps", "-"),
             f"{1e3 * r['drake_ff_s']:.0f} ms",
-            f"{2.0 / r['drake_ff_s']:.1f}x",
-            f"{100 * r['tracking_error_error']:.2f} %"
-            if r.get("tracking_error_error") is not None
+            f"{r['realtime_factor']:.1f}x",
+            f"{100 * max(r['tracking_error_error']):.2f} %"
+            if r.get("tracking_error_error")
             else "-",
         ]
         for r in sc
@@ -787,7 +792,6 @@ def job_bench(args):
             rows,
         ),
     )
-    (OUT / ".bench.json").write_text(json.dumps(b, indent=1, default=str))
 
 
 def _pair(a, k1, k2, fmt, scale=1.0):
@@ -970,6 +974,12 @@ def main(argv=None) -> int:
         type=int,
         default=1,
         help="processes for the sweeps and the tunes (default 1)",
+    )
+    parser.add_argument(
+        "--bench-json",
+        metavar="FILE",
+        help="the bench job's figures from this `drake-ff bench --json` file "
+        "instead of a new run",
     )
     args = parser.parse_args(argv)
     names = args.only or list(JOBS)

@@ -35,5 +35,10 @@ def test_the_manual_builds_without_warnings(tmp_path):
     # The measured table is this build's, with its version and machine.
     assert "drake_ff 0.1.0" in built and "cores" in built
     assert "planar2" in built and "iiwa14" in built
+    # The pages' measured tables are docs/measure.py's fragments, stamped.
+    for page in ("results", "servo", "performance", "usage"):
+        html = (out / f"{page}.html").read_text()
+        assert "Measured with drake_ff" in html and "docs/measure.py" in html, page
+        assert "<table" in html, page
     api = (out / "api.html").read_text()
     assert "verdict_of" in api and "Robot" in api

@@ -30,9 +30,19 @@ MANUAL = sorted(
 SHORT = "simulation:\n  duration: 0.3\n"
 
 
+#: The manual's measured tables, written by docs/measure.py and included by
+#: the pages (tests/test_measured.py checks their stamps).
+MEASURED = sorted((ROOT / "docs" / "measured").glob("*.md"))
+
+
 def docs_text() -> str:
     """The README and the manual's pages, one text."""
     return "\n\n".join(p.read_text() for p in (README, *MANUAL))
+
+
+def tables_text() -> str:
+    """The README, the manual's pages and the measured fragments they include."""
+    return "\n\n".join(p.read_text() for p in (README, *MANUAL, *MEASURED))
 
 
 def readme_command_lines() -> list[str]:
@@ -345,8 +355,8 @@ def test_readme_claim(check, tmp_path, capsys):
 
 def readme_table(header_start: str) -> tuple[list[str], list[list[str]]]:
     """The documentation's Markdown table whose header starts with
-    ``header_start``."""
-    lines = docs_text().splitlines()
+    ``header_start`` (the README's, a page's or a measured fragment's)."""
+    lines = tables_text().splitlines()
     start = next(k for k, line in enumerate(lines) if line.startswith(header_start))
     rows = []
     for line in lines[start + 2 :]:
@@ -389,7 +399,8 @@ def both_designs():
 
 
 def test_readme_results_table_is_both_presets_paper_runs(both_designs):
-    """'Results': `drake-ff paper`'s report.md figures, both designs."""
+    """'Results' (docs/measured/paper.md): `drake-ff paper`'s report.md
+    figures, both designs."""
     head, rows = readme_table("| joint | max abs error, no load [rad]")
     robust, old = both_designs["robust"], both_designs["paper-rotor-only"]
     columns = {
@@ -411,7 +422,8 @@ def test_readme_results_table_is_both_presets_paper_runs(both_designs):
 
 
 def test_readme_certificate_table_is_the_certificates(both_designs):
-    """'The robust default and its certificate': certificate_table of both."""
+    """'The robust default and its certificate' (docs/measured/certificate.md):
+    certificate_table of both."""
     from drake_ff.output import paper_report
 
     table = paper_report.certificate_table(
@@ -431,7 +443,8 @@ def test_readme_certificate_table_is_the_certificates(both_designs):
 
 
 def test_readme_comparison_rows_of_the_paper_controller(both_designs):
-    """'Comparison on the paper scenario': its robust feedforward rows."""
+    """'Comparison on the paper scenario' (docs/measured/compare_ideal.md): its
+    robust feedforward rows."""
     head, rows = readme_table("| controller | design | max error [rad]")
     k = head.index("max error [rad]")
     got = {r[1]: shown(r[k]) for r in rows if r[0] == "robust_feedforward"}
@@ -452,7 +465,8 @@ def test_readme_shows_the_report_first():
 
 @pytest.mark.slow
 def test_readme_robustness_and_break_point_tables_are_the_code_s():
-    """'Robustness' and 'Where it holds': the paper's controller, both designs."""
+    """'Robustness' and 'Where it holds' (docs/measured/robustness.md,
+    breakpoints.md): the paper's controller, both designs."""
     from drake_ff.config import load_config, replace
     from drake_ff.sim.factories import design_for
     from drake_ff.studies.robustness import find_breakpoint, run_case, standard_cases
