@@ -176,3 +176,16 @@ def test_voltage_limit_lines_are_the_motor_file_limits(paper_figures):
         line.get_ydata()[0] for line in ax.get_lines() if len(line.get_xdata()) == 2
     )
     assert levels == [-limit, limit], levels
+
+
+def test_every_run_figure_names_what_ran(scenario_results, simulate_figures):
+    """The title's second line is the run's name (robot / trajectory /
+    controller), the one summary.json and the console give."""
+    _, results = scenario_results
+    for name, fig in simulate_figures.items():
+        scenario = name.split("/")[0]
+        run = results[scenario].info["run"]
+        assert run.startswith("puma560 / PaperCosine"), run
+        assert title_of(fig).endswith("\n" + run), (name, title_of(fig))
+    assert ", rotors only" in results["no-load"].info["run"]
+    assert ", rotors only" not in results["paper"].info["run"]

@@ -246,6 +246,13 @@ def report_markdown(
         f"{paper.t[-1]:.2f} s; initial condition "
         f"'{paper.info.get('initial_condition')}'; integrator "
         f"{paper.info.get('integrator')} at accuracy {paper.info.get('accuracy')}.",
+        "Runs: "
+        + "; ".join(
+            f"{key}: {res.info['run']}"
+            for key, res in results.items()
+            if res.info.get("run")
+        )
+        + ".",
         f"{motor_text(cfg)} Gains: one design for both columns, no load and "
         f"with load, as in the paper: the configured design "
         f"({design_label(design)}, {inertia_text(design)}, p = {design.p}; "

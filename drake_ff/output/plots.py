@@ -94,7 +94,10 @@ def _title(results, what: str, joints, number: int | None, load=True) -> str:
     """ "Fig. N: what, which joints, which load" (no "Fig." without a number)."""
     parts = [what, joints_phrase(joints), scenario_phrase(results) if load else ""]
     text = ", ".join(p for p in parts if p)
-    return f"Fig. {number}: {text}" if number else text[0].upper() + text[1:]
+    title = f"Fig. {number}: {text}" if number else text[0].upper() + text[1:]
+    # The second line names what ran (drake_ff.sim.runs.run_name).
+    run = getattr(results, "info", {}).get("run")
+    return f"{title}\n{run}" if run else title
 
 
 def _lines(ax, t, data, joints, label, scale=1.0):

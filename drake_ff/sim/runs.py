@@ -167,7 +167,11 @@ def run_name(cfg: LoopSpec) -> str:
     what = f"CSV {Path(tr.path).name}" if isinstance(tr, CsvFile) else type(tr).__name__
     if cfg.robot.plant != "arm":
         what += ", rotors only"
-    parts = [robot, what, controller_name(cfg.controller)]
+    controller = controller_name(cfg.controller)
+    preset = getattr(cfg.controller, "preset", None)
+    if preset:
+        controller += f" ({preset})"
+    parts = [robot, what, controller]
     s = cfg.deviations.sampling
     if s.rate > 0:
         servo = f"{s.rate:g} Hz servo"
@@ -300,6 +304,7 @@ def guarded_run(
         results = simulate(
             cfg, loop=loop, monitors=[guard, bar], realtime_rate=1.0 if meshcat else 0.0
         )
+    results.info["run"] = run_name(cfg)
     if viewer is not None:
         from drake_ff.sim.meshcat import draw_paths
 
@@ -323,6 +328,7 @@ def write_run(out, results, cfg, design, guard, violations, motors) -> dict:
     from drake_ff.sim.verdict import log_verdict, verdict_of
 
     out = Path(out)
+    results.info.setdefault("run", run_name(cfg))
     verdict = verdict_of(results, cfg, motors)
     log_verdict(verdict, run_name(cfg))
     extra = {

@@ -88,10 +88,13 @@ def run_scenarios(cfg: LoopSpec):
 
     motors = nominal_motors(cfg)
     design = scenario_design(cfg, motors)
-    results = {
-        s: simulate(without_arm(cfg) if s == "no-load" else cfg, design=design)
-        for s in SCENARIOS
-    }
+    from drake_ff.sim.runs import run_name
+
+    results = {}
+    for s in SCENARIOS:
+        c = without_arm(cfg) if s == "no-load" else cfg
+        results[s] = simulate(c, design=design)
+        results[s].info["run"] = run_name(c)
     return design, motors, results
 
 
