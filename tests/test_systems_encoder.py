@@ -257,3 +257,27 @@ def test_kalman_observer_recovers_the_loop_only_with_the_noise():
         kalman_observer_matrices(
             jd.model, 1e-3, input_noise=1.0, load_noise=1.0, measurement_noise=0.0
         )
+
+
+def test_discrete_gramian_solves_the_lyapunov_equation_without_a_solve():
+    """P = A P A^T + Q to rounding, on a random stable A and on a loop whose
+    states differ by twelve orders of magnitude in scale (where the direct
+    solver's Kronecker system is singular to working precision)."""
+    import warnings
+
+    from drake_ff.studies.servo import discrete_gramian
+
+    rng = np.random.default_rng(3)
+    for scale in (1.0, 1e6):
+        A = rng.normal(size=(7, 7))
+        A *= 0.99 / np.max(np.abs(np.linalg.eigvals(A)))
+        T = np.diag(np.logspace(0, np.log10(scale), 7))
+        A = T @ A @ np.linalg.inv(T)
+        b = T @ rng.normal(size=7)
+        Q = np.outer(b, b)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            P = discrete_gramian(A, Q)
+        residual = P - A @ P @ A.T - Q
+        assert np.abs(residual).max() <= 1e-10 * np.abs(P).max(), scale
+        assert np.all(np.linalg.eigvalsh((P + P.T) / 2) >= -1e-9 * np.abs(P).max())

@@ -242,11 +242,13 @@ def summary_lines(table: dict) -> list[str]:
     for j in table["joints"]:
         c = j["chosen"] or {}
         n_eval = sum(r.get("evaluated", False) for r in j["candidates"])
+        n_ok = sum(bool(r.get("ok")) for r in j["candidates"])
         lines.append(
             f"{j['name']}: {'certified' if j['ok'] else 'NOT certified'}, poles "
             f"{[round(x, 4) for x in c.get('poles', [])]}, predicted error "
-            f"{c.get('objective', float('nan')):.3g} rad ({n_eval} of "
-            f"{len(j['candidates'])} candidates certified)"
+            f"{c.get('objective', float('nan')):.3g} rad ({n_ok} of the "
+            f"{n_eval} candidates checked meet the targets, of "
+            f"{len(j['candidates'])})"
         )
     s = table.get("sampled")
     if s and s.get("chosen") is not None:

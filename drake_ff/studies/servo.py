@@ -90,8 +90,6 @@ def current_noise_rms(
     current (the plant's third state) from the discrete Lyapunov equation.
     Infinite for an unstable loop.
     """
-    import scipy.linalg as sla
-
     from drake_ff.sim.certificate import joint_plant, sampled_loop
 
     A, B, C = sampled_loop(law, motor, extra_inertia, observer)
@@ -107,8 +105,28 @@ def current_noise_rms(
     b = Acl[:, 0].copy()
     b[:3] -= Phi[:, 0]
     sigma = float(resolution) * np.sqrt(1.0 + 1.0 / 12.0)
-    P = sla.solve_discrete_lyapunov(Acl, np.outer(b, b) * sigma**2)
+    P = discrete_gramian(Acl, np.outer(b, b) * sigma**2)
     return float(np.sqrt(P[2, 2]))
+
+
+def discrete_gramian(A, Q, *, rtol: float = 1e-13, max_doublings: int = 60):
+    """``P = sum_k A^k Q (A^k)^T``, the solution of ``P = A P A^T + Q``.
+
+    By doubling (Smith's method: ``P <- P + A P A^T``, ``A <- A^2``), which
+    needs no linear solve: the loop's states differ in scale by many orders
+    of magnitude (angles against integrator states), where the Kronecker
+    form of the direct solver is singular to working precision. ``A`` must
+    be stable (spectral radius < 1).
+    """
+    P = np.array(Q, dtype=float)
+    Ak = np.array(A, dtype=float)
+    for _ in range(max_doublings):
+        step = Ak @ P @ Ak.T
+        P = P + step
+        Ak = Ak @ Ak
+        if np.max(np.abs(step)) <= rtol * np.max(np.abs(P)):
+            break
+    return P
 
 
 def _margins_of(L) -> dict:
