@@ -37,19 +37,7 @@ COMMENTED = {"drake_ff/config/spec.py"}
 
 #: Not checked yet: another change is rewriting these files' documentation.
 #: Remove a file from this list once its docstrings pass; the list only shrinks.
-NOT_YET = {
-    "drake_ff/studies/paper.py",
-    "drake_ff/studies/claims.py",
-    "drake_ff/output/paper_report.py",
-    "drake_ff/output/plots.py",
-    "drake_ff/output/report.py",
-    "drake_ff/studies/tune.py",
-    "drake_ff/commands/tune.py",
-    "drake_ff/commands/paper.py",
-    "drake_ff/commands/report.py",
-    "drake_ff/sim/verdict.py",
-    "drake_ff/sim/runs.py",
-}
+NOT_YET: set[str] = set()
 
 _TIME = r"(?:ms|µs|us|ns|s|sec|seconds?|min|minutes?|h|hours?)"
 _NUM = r"\d+(?:\.\d+)?(?:e-?\d+)?"

@@ -306,6 +306,37 @@ def test_iiwa14_tune(tmp_path):
 
 
 @pytest.mark.slow
+def test_iiwa14_is_blocked_by_its_assumed_motor_box(tmp_path):
+    """The evidence behind the iiwa's missed certification: the same arm and
+    move with every motor uncertainty of its file halved (the box of a motor
+    identified to about half the assumed spreads) certifies joints 2-7; joint
+    1, whose arm inertia spans 0.07-5.7 kg m^2 on a 3.4 kg m^2 rotor, still
+    misses PM >= 45 deg (about 42.5 deg) with every candidate."""
+    import re
+    import shutil
+
+    folder = tmp_path / "iiwa_half"
+    shutil.copytree(ROOT / "models" / "iiwa14", folder)
+    motors = folder / "motors.yaml"
+    text = re.sub(
+        r"uncertainty: ([0-9.]+)",
+        lambda m: f"uncertainty: {float(m.group(1)) / 2:g}",
+        motors.read_text(),
+    )
+    motors.write_text(text)
+    path = tmp_path / "iiwa_half.yaml"
+    path.write_text(f"robot:\n  folder: {folder}\nsimulation:\n  duration: 2.5\n")
+    table = tune(load_config(path), TuneOptions(workers=2))
+    ok = {j["name"]: j["ok"] for j in table["joints"]}
+    assert [n for n, passed in ok.items() if not passed] == ["iiwa_joint_1"], ok
+    j1 = table["joints"][0]
+    assert j1["chosen"]["binding"] == "phase_margin_deg", j1["chosen"]
+    pm = float(re.search(r"phase_margin ([0-9.]+) deg", j1["problem"]).group(1))
+    assert 40.0 < pm < 45.0, j1["problem"]
+    assert table["confirm"]["worst_error"] < 1.4e-3
+
+
+@pytest.mark.slow
 def test_planar2_servo_tune_and_export(tmp_path):
     cfg = load_config(EXAMPLES / "planar2_servo.yaml")
     out = tmp_path / "tuned"
@@ -400,3 +431,31 @@ def test_save_preset_makes_the_tuned_design_the_robots_default(tmp_path, capsys)
     two = design_for(replace(load_config(cfg_path), **{"controller.p": 2}))
     for d, poles in zip(two, table["poles_by_p"]["2"], strict=True):
         assert sorted(d.outer_poles.real) == sorted(poles), (d.name, poles)
+
+
+def test_a_limit_no_slower_law_lowers_is_named_as_the_moves():
+    """The confirming runs' evidence in the message: peaks that do not fall
+    with slower laws are the move's and the plant's, and the margin that
+    would accept the kept law is given when the limit itself is kept."""
+
+    def run(peak, err):
+        row = {
+            "name": "joint1",
+            "max_abs_current": peak,
+            "max_abs_voltage": 27.0,
+            "max_abs_error": err,
+            "current_limit": 4.0,
+            "voltage_limit": 60.0,
+        }
+        return {"joints": [row]}
+
+    rounds = [run(3.912, 1.08e-3), run(3.900, 1.46e-3), run(4.081, 1.67e-3)]
+    over = {"joint": 0, "name": "joint1", "what": "max_abs_current"}
+    table = {"demand": [{"joint": "joint1", "current_a": 2.78, "voltage_v": 26.9}]}
+    text = tune_mod._limit_conflict(over, rounds, 0, table)
+    assert "3 sampled laws" in text and "3.9-4.08 A" in text, text
+    assert "the move alone needs 2.78 A" in text, text
+    assert "--limit-margin 0.022 or less accepts it" in text, text
+    beyond = tune_mod._limit_conflict(over, rounds, 2, table)
+    assert "beyond the limit 4 A: raise it or slow the move" in beyond, beyond
+    assert tune_mod._limit_conflict(over, rounds[:1], 0, table) == ""

@@ -1,7 +1,7 @@
 """drake-ff paper: reproduce the paper (the main job).
 
-Runs the "no-load" and "paper" scenarios with the default design (or the
-configuration's), then the paper run on a realistic servo (issue 12: the
+Runs the "no-load" and "paper" scenarios with one design, the default (or
+the configuration's), then the paper run on a realistic servo (the
 sampled compensator at 1 kHz with one sample of delay, a 1000-line encoder
 and observer, angle noise, the motor file's voltage limit, the sourced
 friction with its feedforward and a warm motor; --no-realistic skips it;

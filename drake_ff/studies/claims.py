@@ -100,7 +100,7 @@ def no_load_mismatch(design, motors) -> str | None:
 def claims(design, motors, results) -> list[dict]:
     """The paper's claims beside the measured figures.
 
-    With a ``"realistic"`` entry in ``results`` (the real servo of issue 12)
+    With a ``"realistic"`` entry in ``results`` (the realistic sampled servo)
     every claim also carries ``"realistic": {"measured", "holds", ...}``
     measured on it (no-load is not run on the servo: None there). With a
     compared preset's runs (:func:`~drake_ff.output.paper_report.compared_in`)

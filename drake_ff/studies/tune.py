@@ -1,4 +1,4 @@
-"""The tuner (issue 21): per joint, a certified design with the best tracking.
+"""The tuner: per joint, a certified design with the best tracking.
 
 The certificate (:mod:`drake_ff.sim.certificate`) is per joint: each
 joint's loop over the arm's inertia range times the motor box. So is the
@@ -75,7 +75,7 @@ BOUND = PAPER_BOUND
 
 
 def _cert():
-    """The certificate's module (drake_ff.sim.certificate; formerly in studies)."""
+    """The certificate's module (drake_ff.sim.certificate)."""
     try:
         from drake_ff.sim import certificate
     except ImportError:  # pragma: no cover - the layout before the move
@@ -1239,7 +1239,9 @@ def confirm_and_adjust(tuned, cfg, opts, table, on_update) -> None:
             row = next(x for x in jr["scales"] if x["poles"] == sp[jr["name"]])
             jr["chosen"] = dict(row, note=jr["chosen"].get("note", ""))
     table["confirm"].update({key: final[key] for key in final}, kept_round=k)
-    table["problems"] += [o["text"] for o in final["over_limits"]]
+    table["problems"] += [
+        o["text"] + _limit_conflict(o, rounds, k, table) for o in final["over_limits"]
+    ]
     if not final["within_bound"]:
         table["problems"].append(
             f"the confirming run's worst error {final['worst_error']:.3g} rad is "
@@ -1247,6 +1249,50 @@ def confirm_and_adjust(tuned, cfg, opts, table, on_update) -> None:
         )
     if final["partial"]:
         table["problems"].append("the confirming simulation stopped early")
+
+
+def _limit_conflict(over: dict, rounds: list, kept: int, table: dict) -> str:
+    """Why a peak over a limit stayed, from the confirming runs' evidence.
+
+    Where several sampled laws were run and none brought the joint's peak
+    under the limit less the margin, the peak is set by the move and the
+    plant, not by the law's speed: the text gives the peaks the laws
+    reached, what the move needs without the loop, and what would resolve
+    the conflict (it is the margin only when the limit itself is kept).
+    """
+    j, what = over["joint"], over["what"]
+    peaks = [c["joints"][j][what] for c in rounds]
+    if len(rounds) < 2:
+        return ""
+    row = rounds[0]["joints"][j]
+    lim = row["current_limit" if what == "max_abs_current" else "voltage_limit"]
+    unit = "A" if what == "max_abs_current" else "V"
+    errors = [c["joints"][j]["max_abs_error"] for c in rounds]
+    text = (
+        f"; {len(rounds)} sampled laws, each slower than the last, reached "
+        f"{min(peaks):.3g}-{max(peaks):.3g} {unit} (worst errors "
+        f"{min(errors):.3g}-{max(errors):.3g} rad): the peak is the move's and "
+        "the plant's, not the law's"
+    )
+    need = next(
+        (d for d in table.get("demand", []) if d["joint"] == over["name"]), None
+    )
+    key = "current_a" if unit == "A" else "voltage_v"
+    if need is not None:
+        text += (
+            f" (the move alone needs {need[key]:.3g} {unit} on the nominal plant; "
+            "the configured deviations add the rest)"
+        )
+    peak = peaks[kept]
+    if peak <= lim:
+        text += (
+            f"; the kept law's {peak:.3g} {unit} is within the limit {lim:g} "
+            f"{unit} itself: --limit-margin {np.floor(1e3 * (1 - peak / lim)) / 1e3:g}"
+            " or less accepts it"
+        )
+    else:
+        text += f"; beyond the limit {lim:g} {unit}: raise it or slow the move"
+    return text
 
 
 def _scale_task(cfg, opts, row, jr, table, over) -> dict:
