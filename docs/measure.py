@@ -37,10 +37,11 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 import numpy as np  # noqa: E402
 
-#: Spreads shown as "min-max (median)" over the sweep's and seeds' samples.
+#: Sample counts: small where a page only needs an illustration (each
+#: fragment's stamp says its count).
 SERVO_SEEDS = 20
 NOMINAL_SEEDS = 5
-SWEEP_SAMPLES = 100
+SWEEP_SAMPLES = 300
 SWEEP_SEED = 1
 
 
@@ -620,7 +621,7 @@ def job_sweep(args):
     """Monte Carlo sweeps of the shipped sweep configurations."""
     from drake_ff.config import load_config, replace
     from drake_ff.studies.paper import PAPER_PRESET
-    from drake_ff.studies.sweep import run_sweep
+    from drake_ff.studies.sweep import read_samples, run_sweep
 
     clock = Clock()
     cases = [
@@ -647,7 +648,13 @@ def job_sweep(args):
             wall = time.perf_counter() - start
             frac = s["fraction_within_bound"]
             ex = s["limit_excesses"]
-            ratio = s["metrics"].get("limit_ratio", {})
+            rows_by_index, _ = read_samples(Path(tmp) / str(k) / "samples.csv")
+            ratios = [
+                r["limit_ratio"]
+                for r in rows_by_index.values()
+                if isinstance(r.get("limit_ratio"), float)
+                and np.isfinite(r["limit_ratio"])
+            ]
             rows.append(
                 [
                     f"`{path}`",
@@ -658,7 +665,7 @@ def job_sweep(args):
                     f"{100 * frac['after_start']:.0f} %",
                     g(s["worst_error_rad"]),
                     ex["samples"],
-                    f2(ratio.get("max")),
+                    f2(max(ratios)) if ratios else "-",
                     f"{wall:.0f} s",
                 ]
             )
@@ -917,7 +924,8 @@ def job_tune(args):
                     f"{certified} of {len(joints)} joints",
                     p,
                     g(conf.get("worst_error")),
-                    f"{proc.returncode}" + (f": {problems[0]}" if problems else ""),
+                    f"{proc.returncode}"
+                    + (f": {problems[0].split(' (over ')[0]}" if problems else ""),
                 ]
             )
             print(f"  tune {label} done ({wall:.0f} s)", flush=True)
