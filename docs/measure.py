@@ -949,6 +949,100 @@ def job_tune(args):
     )
 
 
+#: Samples of the realistic servo's robustness sweep (#21's check asks >= 100).
+TUNED_SWEEP_SAMPLES = 100
+
+
+def job_sweep_tuned(args):
+    """The realistic servo's sweep, hand-tuned laws against the tuner's.
+
+    `drake-ff tune` on examples/realistic.yaml; its tuned fields applied to
+    examples/sweep_realistic.yaml (spreads +-10 % on R, L, Km, Jm and
+    friction, payload 0-2 kg); both sweeps with the same samples and seed.
+    The nominal run's peaks are the confirming run's (tune) and the
+    configuration's own run (hand-tuned).
+    """
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import simulate
+    from drake_ff.studies.sweep import read_samples, run_sweep
+
+    clock = Clock()
+    exe = Path(sys.executable).with_name("drake-ff")
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "tune"
+        cmd = [str(exe), "-q", "tune", "--out", str(out), "--workers"]
+        cmd += [str(args.workers), "--config", str(ROOT / "examples/realistic.yaml")]
+        subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        changes = json.loads((out / "tune.json").read_text())["config_changes"]
+        base = load_config(ROOT / "examples/sweep_realistic.yaml")
+        cases = [("hand-tuned (the scenario's)", base)]
+        cases.append(("tuned (drake-ff tune)", replace(base, **changes)))
+        # Joint 1 faster than the tuner allows (0.7 x the controller's poles):
+        # what keeping every sample within the bound costs in current.
+        fast = {k: v for k, v in changes.items()}
+        laws = dict(fast["deviations.sampling.outer_poles"])
+        first = base.robot.load_motors().names[0]
+        laws[first] = [0.7 * x for x in fast["controller.outer_poles"][0]]
+        fast["deviations.sampling.outer_poles"] = laws
+        cases.append(
+            (f"tuned, {first} at 0.7 x the controller's poles", replace(base, **fast))
+        )
+        for k, (label, cfg) in enumerate(cases):
+            nominal = simulate(cfg).summary()
+            limits = np.array(cfg.robot.load_motors().column("current_limit"))
+            peak = np.array(nominal["max_abs_current"]) / limits
+            s = run_sweep(
+                cfg,
+                samples=TUNED_SWEEP_SAMPLES,
+                seed=SWEEP_SEED,
+                out=Path(tmp) / str(k),
+                workers=args.workers,
+                plots=False,
+            )
+            frac = s["fraction_within_bound"]
+            by_index, _ = read_samples(Path(tmp) / str(k) / "samples.csv")
+            within_limits = sum(
+                1
+                for r in by_index.values()
+                if isinstance(r.get("limit_ratio"), float) and r["limit_ratio"] <= 1.0
+            )
+            rows.append(
+                [
+                    label,
+                    g(max(nominal["max_abs_tracking_error"])),
+                    f2(float(peak.max())),
+                    s["samples"],
+                    f"{100 * frac['whole_run']:.0f} %",
+                    f"{100 * frac['after_start']:.0f} %",
+                    f"{100 * within_limits / s['samples']:.0f} %",
+                    g(s["worst_error_rad"]),
+                ]
+            )
+            print(f"  sweep_tuned {label} done", flush=True)
+    write_fragment(
+        "sweep_tuned",
+        clock(),
+        "`drake-ff tune --config examples/realistic.yaml`, its tuned fields on "
+        f"`examples/sweep_realistic.yaml`; `drake-ff sweep --samples "
+        f"{TUNED_SWEEP_SAMPLES} --seed {SWEEP_SEED}` of both (target: >= 95 % "
+        "within 0.0014 rad over the whole run, nominal currents within limits)",
+        table(
+            [
+                "sampled laws",
+                "nominal worst error [rad]",
+                "nominal peak current / limit",
+                "samples",
+                "within 0.0014 rad, whole run",
+                "after t >= 0.1 s",
+                "within every motor limit",
+                "worst error [rad]",
+            ],
+            rows,
+        ),
+    )
+
+
 #: job -> (function, the fragments it writes)
 JOBS = {
     "paper": (job_paper, ["paper"]),
@@ -964,6 +1058,7 @@ JOBS = {
     "integrators": (job_integrators, ["integrators"]),
     "bench": (job_bench, ["bench", "bench_arms", "bench_step_cap"]),
     "sweep": (job_sweep, ["sweep"]),
+    "sweep_tuned": (job_sweep_tuned, ["sweep_tuned"]),
     "tune": (job_tune, ["tune"]),
 }
 FRAGMENTS = {frag: job for job, (_, frags) in JOBS.items() for frag in frags}
