@@ -1043,6 +1043,60 @@ def job_sweep_tuned(args):
     )
 
 
+def job_plant_spread(args):
+    """Per shipped arm and joint, how much the motor model varies over the
+    certificate's cases (drake_ff.studies.tune.plant_spread)."""
+    from drake_ff.config import defaults_for
+    from drake_ff.robots import shipped_robots
+    from drake_ff.sim.certificate import settings_for
+    from drake_ff.sim.design_choice import arm_ranges
+    from drake_ff.sim.factories import nominal_motors
+    from drake_ff.studies.tune import plant_spread
+
+    clock = Clock()
+    rows = []
+    for name in shipped_robots():
+        cfg = defaults_for({"name": name})
+        cfg.validate()
+        motors = nominal_motors(cfg)
+        s = settings_for(cfg)
+        ranges = arm_ranges(cfg, motors, s.payload_max)
+        for m, r in zip(motors, ranges, strict=True):
+            sp = plant_spread(m, s.corners(m.name), r)
+            box = s.box_of(m.name)
+            lo, hi = sp["electrical_pole"]
+            rows.append(
+                [
+                    name,
+                    m.name,
+                    ", ".join(f"{k} {100 * v:.0f} %" for k, v in box.items() if v),
+                    f"{r[0]:.3g}-{r[1]:.3g}",
+                    f"{m.gear_ratio**2 * m.rotor_inertia:.3g}",
+                    f"{sp['gain_ratio']:.3g}",
+                    f"{lo:.3g}-{hi:.3g}",
+                ]
+            )
+    write_fragment(
+        "plant_spread",
+        clock(),
+        "`drake_ff.studies.tune.plant_spread` of each shipped arm's default "
+        "move (the certificate's box and the arm's inertia range, payload "
+        "included)",
+        table(
+            [
+                "arm",
+                "joint",
+                "motor box (+-)",
+                "arm inertia [kg m^2]",
+                "rotor G^2 Jm [kg m^2]",
+                "spread of Km / (G J L) [x]",
+                "R/L [1/s]",
+            ],
+            rows,
+        ),
+    )
+
+
 #: job -> (function, the fragments it writes)
 JOBS = {
     "paper": (job_paper, ["paper"]),
@@ -1060,6 +1114,7 @@ JOBS = {
     "sweep": (job_sweep, ["sweep"]),
     "sweep_tuned": (job_sweep_tuned, ["sweep_tuned"]),
     "tune": (job_tune, ["tune"]),
+    "plant_spread": (job_plant_spread, ["plant_spread"]),
 }
 FRAGMENTS = {frag: job for job, (_, frags) in JOBS.items() for frag in frags}
 

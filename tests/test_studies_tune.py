@@ -459,3 +459,29 @@ def test_a_limit_no_slower_law_lowers_is_named_as_the_moves():
     beyond = tune_mod._limit_conflict(over, rounds, 2, table)
     assert "beyond the limit 4 A: raise it or slow the move" in beyond, beyond
     assert tune_mod._limit_conflict(over, rounds[:1], 0, table) == ""
+
+
+def test_plant_spread_is_the_box_times_the_inertia_range():
+    """b = Km / (|G| J L) over the box's corners at both ends of the arm's
+    inertia range: its max/min is the product of the extreme factors."""
+    from drake_ff.sim.certificate import settings_for
+    from drake_ff.sim.design_choice import arm_ranges
+    from drake_ff.sim.factories import nominal_motors
+
+    cfg = load_config()
+    motors = nominal_motors(cfg)
+    s = settings_for(cfg)
+    lo, hi = arm_ranges(cfg, motors, s.payload_max)[0]
+    m = motors[0]
+    box = s.box_of(m.name)
+    got = tune_mod.plant_spread(m, s.corners(m.name), (lo, hi))
+    g2 = m.gear_ratio**2
+    j_max = (1 + box["Jm"]) * m.rotor_inertia + hi / g2
+    j_min = (1 - box["Jm"]) * m.rotor_inertia + lo / g2
+    want = (1 + box["Km"]) / (1 - box["Km"]) * (1 + box["L"]) / (1 - box["L"])
+    want *= j_max / j_min
+    assert got["gain_ratio"] == pytest.approx(want, rel=1e-12)
+    rl = m.resistance / m.inductance
+    assert got["electrical_pole"][0] == pytest.approx(
+        rl * (1 - box["R"]) / (1 + box["L"]), rel=1e-12
+    )

@@ -742,6 +742,42 @@ def demand(cfg, motors, t, tau_l, qd, qdd, design_inertia, margin: float) -> lis
 FALLBACK_SLACK = 0.05
 
 
+def plant_spread(motor, corners, arm_range) -> dict:
+    """How much one joint's motor model varies over the certificate's cases.
+
+    The input gain ``b = Km / (|G| J L)`` of eq. (31), with ``J`` the rotor
+    plus the arm's inertia reflected to the motor, and the electrical pole
+    ``R / L``, over every corner of the box at both ends of the arm's
+    inertia range. A fixed-gain design must keep its margins over the whole
+    spread of ``b``: its loop's crossover moves with it.
+    """
+    from drake_ff.sim.certificate import vary_motor
+
+    gains, poles = [], []
+    for c in corners:
+        v = vary_motor(motor, c)
+        for arm in arm_range:
+            jm = v.rotor_inertia + float(arm) / v.gear_ratio**2
+            gains.append(v.torque_constant / (v.gear_ratio * jm * v.inductance))
+            poles.append(v.resistance / v.inductance)
+    return {
+        "gain_ratio": max(gains) / min(gains),
+        "electrical_pole": (min(poles), max(poles)),
+    }
+
+
+def _spread_text(motor, corners, arm_range) -> str:
+    """The infeasible joint's plant spread, and what narrows it."""
+    sp = plant_spread(motor, corners, arm_range)
+    lo, hi = sp["electrical_pole"]
+    return (
+        f"; over that range the motor's gain Km / (|G| J L) varies "
+        f"{sp['gain_ratio']:.3g}x and R/L spans {lo:.3g}-{hi:.3g} 1/s, more than "
+        "one fixed-gain design keeps its margins over: narrow the motor file's "
+        "uncertainties with identified values, or lower the payload"
+    )
+
+
 def _least_bad(rows: list[dict]) -> dict:
     """The candidate an infeasible joint keeps (:data:`FALLBACK_SLACK`)."""
     done = [r for r in rows if r["evaluated"]]
@@ -888,7 +924,7 @@ def tune(
                     f"{m.name}: no candidate meets the targets; best candidate "
                     f"{_poles_text(best['poles'])}: {best['figure']} (over arm "
                     f"inertia {ranges[j][0]:.3g}-{ranges[j][1]:.3g} kg m^2 x the "
-                    "motor box)"
+                    "motor box)" + _spread_text(m, s_cont.corners(m.name), ranges[j])
                 )
                 jrow["problem"] = msg
                 table["problems"].append(msg)
