@@ -64,7 +64,12 @@ def test_paper_command_stops_on_an_unstable_design(tmp_path, capsys, monkeypatch
     monkeypatch.setattr(cl, "design_for", lambda cfg, motors=None: design)
     out = tmp_path / "paper"
     status, lines = run_cli(capsys, ["paper", "--out", str(out)])
-    assert_one_line_error(status, lines, ["no-load scenario", "joint1"], "paper")
+    # The no-load run (the one design on the rotors alone) stopping is a
+    # finding the report would show: a warning naming its cause. The paper
+    # scenario's stop ends the command with one error line.
+    warned = [x for x in lines if x.startswith("warning: no-load scenario stopped")]
+    assert len(warned) == 1 and "joint1" in warned[0], lines
+    assert_one_line_error(status, lines, ["paper scenario", "joint1"], "paper")
     written = sorted(p.name for p in out.rglob("*"))
     assert "results_partial.npz" in written, f"no partial results: {written}"
     for name in ("results.npz", "report.md", "claims.json"):

@@ -109,7 +109,7 @@ def scenario_design(cfg: LoopSpec, motors):
     choice and shows Fig. 2's pure start transient; a design for a heavier
     model also carries that model's mismatch in the no-load run.
     """
-    from drake_ff.sim.factories import design_for
+    from drake_ff.sim.closed_loop import design_for
 
     return design_for(cfg, motors)
 
