@@ -309,3 +309,25 @@ def test_both_scenarios_run_one_design_per_preset(paper_out):
     report = (paper_out / "report.md").read_text()
     assert "one design for both columns, no load and with load" in report
     assert "designed on the rotor plus the arm's mean inertia" in report
+
+
+def test_the_fig2_reason_names_what_the_robot_offers():
+    """The reason's remedy is the robot's own rotor-only preset where it has
+    one (the PUMA's paper-rotor-only), else the inertia rule to set."""
+    from pathlib import Path
+
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import design_for, nominal_motors
+    from drake_ff.studies.claims import no_load_mismatch
+
+    root = Path(__file__).resolve().parents[1]
+    for cfg, remedy in (
+        (load_config(), "preset paper-rotor-only"),
+        (load_config(root / "examples" / "iiwa14.yaml"), "controller.inertia: rotor"),
+    ):
+        motors = nominal_motors(cfg)
+        why = no_load_mismatch(design_for(cfg, motors), motors)
+        assert remedy in why and "against the rotor's" in why, why
+    rotor = replace(load_config(), **{"controller.preset": paper.PAPER_PRESET})
+    motors = nominal_motors(rotor)
+    assert no_load_mismatch(design_for(rotor, motors), motors) is None

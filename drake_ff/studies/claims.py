@@ -89,11 +89,15 @@ def no_load_mismatch(design, motors) -> str | None:
     if not ratios:
         return None
     name, j, rotor = max(ratios, key=lambda r: r[1] / r[2])
+    presets = getattr(motors.robot, "presets", None) if motors.robot else None
+    names = presets.by_name if presets is not None else {}
+    rotor_only = [n for n, p in names.items() if p.inertia == "rotor"]
+    how = f"preset {rotor_only[0]}" if rotor_only else "controller.inertia: rotor"
     return (
         f"the design's model carries the arm's inertia ({name}: {j:.3g} kg m^2 "
         f"against the rotor's {rotor:.3g}); on the rotors alone the loop rejects "
-        "that mismatch like a load. The paper designs on the rotor alone "
-        "(preset paper-rotor-only), where the claim is tested as printed"
+        f"that mismatch like a load. The paper designs on the rotor alone ({how}), "
+        "where the claim is tested as printed"
     )
 
 
@@ -110,6 +114,8 @@ def claims(design, motors, results) -> list[dict]:
     rows = _claims_of(results["paper"], results["no-load"], motors)
     why = no_load_mismatch(design, motors)
     if why and rows[1]["holds"] is False and "why" not in rows[1]:
+        if "Hz servo" in results["no-load"].info.get("run", ""):
+            why += "; the sampled law adds its own error"
         rows[1]["why"] = why
     if REALISTIC in results:
         for row, real in zip(
