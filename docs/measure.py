@@ -949,6 +949,79 @@ def job_tune(args):
     )
 
 
+def job_servo_integrators(args):
+    """The realistic servo's integration: fixed steps of each scheme against
+    an error-controlled reference (the reason for RK3 at half a sample)."""
+    from drake_ff.config import load_config, replace
+    from drake_ff.sim.closed_loop import design_for, simulate
+
+    clock = Clock()
+    cfg = load_config(ROOT / "examples/realistic.yaml")
+    design = design_for(cfg)
+    h = 1.0 / cfg.deviations.sampling.rate
+
+    def run(scheme, control, step, accuracy=None):
+        fields = {
+            "simulation.integrator": scheme,
+            "simulation.error_control": control,
+            "simulation.max_step": step,
+        }
+        if accuracy is not None:
+            fields["simulation.accuracy"] = accuracy
+        c = replace(cfg, **fields)
+        start = time.perf_counter()
+        res = simulate(c, design=design)
+        return res, time.perf_counter() - start
+
+    ref, _ = run("runge_kutta3", True, 0.1 * h, 1e-7)
+    ref_err = np.abs(ref.q - ref.q_desired).max(axis=0)
+    ref_cur = np.abs(ref.current).max(axis=0)
+    cases = [
+        ("runge_kutta3", 0.5, "the scenario's"),
+        ("runge_kutta3", 1.0, ""),
+        ("runge_kutta2", 0.5, ""),
+        ("radau3", 1.0, ""),
+        ("implicit_euler", 1.0, ""),
+    ]
+    rows = []
+    for scheme, frac, note in cases:
+        res, wall = run(scheme, False, frac * h)
+        err = np.abs(res.q - res.q_desired).max(axis=0)
+        cur = np.abs(res.current).max(axis=0)
+        rows.append(
+            [
+                f"`{scheme}`" + (f" ({note})" if note else ""),
+                f"{frac:g} x the sample period",
+                int(res.steps),
+                g(float(np.max(np.abs(err - ref_err)))),
+                g(float(np.max(np.abs(cur - ref_cur)))),
+                f"{1e3 * wall:.0f} ms",
+            ]
+        )
+    write_fragment(
+        "servo_integrators",
+        clock(),
+        "`examples/realistic.yaml` with `simulation.integrator` and `max_step` "
+        "set, `error_control: false`; deviations from a `runge_kutta3` run "
+        "with error control at accuracy 1e-7 and steps of at most a tenth of "
+        "a sample: the largest difference of a joint's max tracking error "
+        "[rad] and of its peak current [A]; wall time of one run. A fixed "
+        "explicit step the warm motors' electrical modes cannot take is "
+        "divided until it can (the run says so): the steps column shows it",
+        table(
+            [
+                "integrator",
+                "fixed step",
+                "steps",
+                "max-error deviation [rad]",
+                "peak-current deviation [A]",
+                "wall time",
+            ],
+            rows,
+        ),
+    )
+
+
 #: Samples of the realistic servo's robustness sweep (#21's check asks >= 100).
 TUNED_SWEEP_SAMPLES = 100
 
@@ -1110,6 +1183,7 @@ JOBS = {
     "robustness": (job_robustness, ["robustness"]),
     "breakpoints": (job_breakpoints, ["breakpoints"]),
     "integrators": (job_integrators, ["integrators"]),
+    "servo_integrators": (job_servo_integrators, ["servo_integrators"]),
     "bench": (job_bench, ["bench", "bench_arms", "bench_step_cap"]),
     "sweep": (job_sweep, ["sweep"]),
     "sweep_tuned": (job_sweep_tuned, ["sweep_tuned"]),
