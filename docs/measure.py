@@ -1022,7 +1022,7 @@ def job_servo_integrators(args):
     )
 
 
-#: Samples of the realistic servo's robustness sweep (#21's check asks >= 100).
+#: Samples of the realistic servo's robustness sweep (its target asks >= 100).
 TUNED_SWEEP_SAMPLES = 100
 
 
@@ -1053,7 +1053,7 @@ def job_sweep_tuned(args):
         cases.append(("tuned (drake-ff tune)", replace(base, **changes)))
         # Joint 1 faster than the tuner allows (0.7 x the controller's poles):
         # what keeping every sample within the bound costs in current.
-        fast = {k: v for k, v in changes.items()}
+        fast = dict(changes)
         laws = dict(fast["deviations.sampling.outer_poles"])
         first = base.robot.load_motors().names[0]
         laws[first] = [0.7 * x for x in fast["controller.outer_poles"][0]]

@@ -1,4 +1,4 @@
-"""drake-ff tune (issue 21): the search per joint, its outputs, its errors.
+"""drake-ff tune: the search per joint, its outputs, its errors.
 
 The default run tunes the planar arm (about 10 s per tune) and small grids;
 the iiwa 14, the servo configurations and the export are marked slow.
@@ -310,8 +310,8 @@ def test_iiwa14_is_blocked_by_its_assumed_motor_box(tmp_path):
     """The evidence behind the iiwa's missed certification: the same arm and
     move with every motor uncertainty of its file halved (the box of a motor
     identified to about half the assumed spreads) certifies joints 2-7; joint
-    1, whose arm inertia spans 0.07-5.7 kg m^2 on a 3.4 kg m^2 rotor, still
-    misses PM >= 45 deg (about 42.5 deg) with every candidate."""
+    1, whose arm inertia spans most of its rotor's again, still misses
+    PM >= 45 deg by a few degrees with every candidate."""
     import re
     import shutil
 

@@ -536,13 +536,12 @@ def trajectory_text(cfg) -> str:
 def inertia_text(design) -> str:
     """What inertia the design's models were made for, in words."""
     rule = design.info.get("inertia")
-    inertias = design.info.get("design_inertia")
     where = {
         "rotor": "designed on the rotor alone",
         "rotor+arm-mean": "designed on the rotor plus the arm's mean inertia",
     }.get(rule, f"designed on the inertia rule {rule!r}" if rule else "")
-    if inertias:
-        where += f" ({design[0].name}: {inertias[0]:.3g} kg m^2)"
+    if where:
+        where += f" ({design[0].name}: {design[0].design_inertia:.3g} kg m^2)"
     return where or "design inertia not recorded"
 
 

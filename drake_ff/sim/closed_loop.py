@@ -602,6 +602,7 @@ def simulate(
         "initial_condition": cfg.simulation.initial_condition,
         "systems": cfg.simulation.systems,
         "scenario": cfg.scenario,
+        "sample_rate": cfg.deviations.sampling.rate,
         "trajectory": type(cfg.trajectory).__name__,
         "controller": loop.compensator.get_name(),
     }

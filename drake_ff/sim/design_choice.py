@@ -200,24 +200,19 @@ def design_for_config(cfg, motors) -> design_mod.Design:
 
     d = pole_design_of(cfg)
     preset, rule = inertia_rule(cfg)
-    inertias = design_inertia(cfg, motors)
     design = design_mod.design_all(
         motors,
         p=d.p,
         outer_poles=parse_poles(d.outer_poles, "controller.outer_poles"),
         inner_poles=parse_poles(d.inner_poles, "controller.inner_poles"),
         b_coeffs=d.b,
-        design_inertia=inertias,
+        design_inertia=design_inertia(cfg, motors),
         preset=preset,
     )
-    rotors = [float(m.reflected_inertia) for m in motors]
     design.info = {
         "preset": preset,
         "poles": "controller.outer_poles" if d.outer_poles is not None else preset,
         "inertia": rule if isinstance(rule, str) else "per-joint values",
-        # The joint-side inertia each joint's model was designed on [kg m^2]
-        # (the rotor's G^2 Jm where the rule adds no arm).
-        "design_inertia": [float(x) for x in inertias] if inertias else rotors,
     }
     if not d.allow_unstable:
         bad = unstable_on_arm(design, arm_ranges(cfg, motors))

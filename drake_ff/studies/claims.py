@@ -78,13 +78,10 @@ def no_load_mismatch(design, motors) -> str | None:
     its model: the feedforward over-drives it and the outer loop rejects the
     difference as it rejects a load, so the error outlasts the start.
     """
-    inertias = design.info.get("design_inertia")
-    if not inertias:
-        return None
     ratios = [
-        (d.name, j, float(m.reflected_inertia))
-        for d, j, m in zip(design, inertias, motors, strict=True)
-        if j > float(m.reflected_inertia) * (1 + 1e-9)
+        (d.name, d.design_inertia, float(m.reflected_inertia))
+        for d, m in zip(design, motors, strict=True)
+        if d.design_inertia > float(m.reflected_inertia) * (1 + 1e-9)
     ]
     if not ratios:
         return None
@@ -114,7 +111,7 @@ def claims(design, motors, results) -> list[dict]:
     rows = _claims_of(results["paper"], results["no-load"], motors)
     why = no_load_mismatch(design, motors)
     if why and rows[1]["holds"] is False and "why" not in rows[1]:
-        if "Hz servo" in results["no-load"].info.get("run", ""):
+        if results["no-load"].info.get("sample_rate", 0.0) > 0:
             why += "; the sampled law adds its own error"
         rows[1]["why"] = why
     if REALISTIC in results:

@@ -134,9 +134,8 @@ def unstable_without_arm(cfg: LoopSpec, design, motors) -> list[str]:
 
     smp = cfg.deviations.sampling
     settings = settings_for(cfg) if smp.rate > 0 else None
-    inertias = design.info.get("design_inertia") or [None] * len(design)
     out = []
-    for d, m, j in zip(design, motors, inertias, strict=True):
+    for d, m in zip(design, motors, strict=True):
         if smp.rate > 0:
             law = sampled_law(
                 settings.sampled_joint(d, smp.method),
@@ -152,10 +151,10 @@ def unstable_without_arm(cfg: LoopSpec, design, motors) -> list[str]:
             worst = float(np.linalg.eigvals(A + B @ C).real.max())
             bad, figure = worst >= 0.0, f"Re s = {worst:.4g} 1/s"
         if bad:
-            made = f"designed for {j:.3g} kg m^2, " if j is not None else ""
             out.append(
-                f"{d.name}'s loop ({made}rotor alone "
-                f"{float(m.reflected_inertia):.3g} kg m^2) is unstable: {figure}"
+                f"{d.name}'s loop (designed for {d.design_inertia:.3g} kg m^2, "
+                f"rotor alone {float(m.reflected_inertia):.3g} kg m^2) is unstable: "
+                f"{figure}"
             )
     return out
 

@@ -474,14 +474,6 @@ def _shortfall(j: dict, s, *, continuous: bool = True) -> tuple[float, str, str]
     if not continuous:
         return _sampled_shortfall(j, s, worst)
 
-    def consider(x, target, name, text):
-        nonlocal worst
-        short = (target - x) / target if target else 0.0
-        if not math.isfinite(x):
-            short = 0.0 if x > 0 else 10.0
-        if short > worst[0]:
-            worst = (short, name, text)
-
     cont = j["continuous"]
     if not cont["stable_everywhere"]:
         c = cont["unstable"][0]
@@ -502,7 +494,8 @@ def _shortfall(j: dict, s, *, continuous: bool = True) -> tuple[float, str, str]
         ("delay_margin_s", "delay_margin_s", "ms", 1e3),
     ):
         x = w[fig]
-        consider(
+        worst = _worse(
+            worst,
             x["value"],
             t[key],
             fig,
@@ -514,18 +507,19 @@ def _shortfall(j: dict, s, *, continuous: bool = True) -> tuple[float, str, str]
     return _sampled_shortfall(j, s, worst)
 
 
+def _worse(worst: tuple, x: float, target: float, name: str, text: str) -> tuple:
+    """``worst`` or ``(shortfall, name, text)`` of one figure against its
+    target, whichever falls further short (relative to the target; a
+    non-finite figure: 0 when infinite margin, 10 when -inf or NaN)."""
+    short = (target - x) / target if target else 0.0
+    if not math.isfinite(x):
+        short = 0.0 if x > 0 else 10.0
+    return (short, name, text) if short > worst[0] else worst
+
+
 def _sampled_shortfall(j: dict, s, worst) -> tuple[float, str, str]:
     """:func:`_shortfall`'s sampled part, after ``worst`` (the continuous)."""
     t = s.targets
-
-    def consider(x, target, name, text):
-        nonlocal worst
-        short = (target - x) / target if target else 0.0
-        if not math.isfinite(x):
-            short = 0.0 if x > 0 else 10.0
-        if short > worst[0]:
-            worst = (short, name, text)
-
     for row in j.get("sampled", []):
         if row["method"] != "discrete" or row["delay_samples"] != max(s.delays):
             continue
@@ -547,7 +541,8 @@ def _sampled_shortfall(j: dict, s, worst) -> tuple[float, str, str]:
             ("gain_margin_down_db", "sampled_gain_margin_db"),
         ):
             x = nw[fig]
-            consider(
+            worst = _worse(
+                worst,
                 x["value"],
                 t[key],
                 "sampled_" + fig,
@@ -751,6 +746,9 @@ def plant_spread(motor, corners, arm_range) -> dict:
     inertia range. A fixed-gain design must keep its margins over the whole
     spread of ``b``: its loop's crossover moves with it.
     """
+    import dataclasses
+
+    from drake_ff.design import MotorModel
     from drake_ff.sim.certificate import vary_motor
 
     gains, poles = [], []
@@ -758,7 +756,9 @@ def plant_spread(motor, corners, arm_range) -> dict:
         v = vary_motor(motor, c)
         for arm in arm_range:
             jm = v.rotor_inertia + float(arm) / v.gear_ratio**2
-            gains.append(v.torque_constant / (v.gear_ratio * jm * v.inductance))
+            gains.append(
+                MotorModel.from_parameters(dataclasses.replace(v, rotor_inertia=jm)).b
+            )
             poles.append(v.resistance / v.inductance)
     return {
         "gain_ratio": max(gains) / min(gains),
